@@ -1,0 +1,23 @@
+"""linkage: planar linkage kinematics and pivot analysis for bicycle rear suspensions.
+
+Data flows one way: bike file -> :class:`Bike` -> :func:`solve` (positions
+over the stroke) -> :func:`analyze` (curves) -> outputs (table, JSON, CSV,
+plot, viewer).  Units: mm, degrees, N, N*m, %.  Coordinates: BB origin, x
+towards the front wheel, y up, drive side in view.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from . import examples
+from .analysis import CURVE_NAMES, Analysis, Curves, analyze
+from .bike import Bike, Body, Drivetrain, Shock, Wheels, load_bike
+from .errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
+from .stroke import BatchSolution, Solution, solve, solve_batch
+
+__all__ = [
+    "__version__", "examples", "Analysis", "Curves", "CURVE_NAMES", "analyze", "Bike", "Body", "Drivetrain",
+    "Shock", "Wheels", "load_bike", "Solution", "BatchSolution", "solve", "solve_batch", "LinkageError",
+    "BikeFileError", "GeometryError", "AssemblyError", "UsageError",
+]

@@ -1,0 +1,153 @@
+"""Force metrics: the ground, anti-squat, anti-rise and pivot torque.
+
+Every metric is computed by virtual work on the mechanism (exact velocities
+from :mod:`linkage.stroke`); :func:`anti_squat_construction` and
+:func:`anti_rise_construction` give the classical line constructions, which
+the tests show agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import UsageError
+from .points import cross, line_intersection, perp
+
+__all__ = ["ATTITUDES", "Ground", "ground", "anti_squat", "anti_rise", "brake_centre",
+           "anti_squat_construction", "anti_rise_construction"]
+
+ATTITUDES = ("level", "pitch")
+
+
+@dataclass(frozen=True)
+class Ground:
+    """The ground line and contact patches at each sample.
+
+    Attributes
+    ----------
+    rear_contact, front_contact : ndarray, shape (..., 2)
+        Contact patches (mm, frame coordinates).
+    along : ndarray, shape (..., 2)
+        Unit vector along the ground, forwards.
+    normal : ndarray, shape (..., 2)
+        Unit normal, upwards.
+    wheelbase : ndarray, shape (...)
+        Contact-patch distance along the ground (mm).
+    cg_height : ndarray, shape (...)
+        Height of the mass centre above the ground (mm).
+    """
+
+    rear_contact: np.ndarray
+    front_contact: np.ndarray
+    along: np.ndarray
+    normal: np.ndarray
+    wheelbase: np.ndarray
+    cg_height: np.ndarray
+
+    def height(self, p: np.ndarray) -> np.ndarray:
+        """Height of point(s) ``p`` above the ground (mm)."""
+        return np.sum((p - self.rear_contact) * self.normal, axis=-1)
+
+
+def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centre, *,
+           attitude: str = "level") -> Ground:
+    """The ground for an attitude (``"level"`` or ``"pitch"``; see definitions)."""
+    axle = np.asarray(axle, dtype=float)
+    front = np.broadcast_to(np.asarray(front_axle, dtype=float), axle.shape)
+    if attitude == "level":
+        normal = np.broadcast_to(np.array([0.0, 1.0]), axle.shape)
+        rear_c = axle - rear_radius * normal
+        along = np.broadcast_to(np.array([1.0, 0.0]), axle.shape)
+        front_c = np.stack([front[..., 0], rear_c[..., 1]], axis=-1)
+    elif attitude == "pitch":
+        d = front - axle
+        dist = np.hypot(d[..., 0], d[..., 1])
+        beta = np.arctan2(d[..., 1], d[..., 0])
+        alpha = np.arccos((front_radius - rear_radius) / dist)
+        normal = np.stack([np.cos(beta + alpha), np.sin(beta + alpha)], axis=-1)
+        # the normal must point up: for a lower tangent the rotation is +alpha
+        rear_c = axle - rear_radius * normal
+        front_c = front - front_radius * normal
+        along = np.stack([normal[..., 1], -normal[..., 0]], axis=-1)
+    else:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    wb = np.sum((front_c - rear_c) * along, axis=-1)
+    h = np.sum((np.asarray(mass_centre, dtype=float) - rear_c) * normal, axis=-1)
+    return Ground(rear_c, front_c, along, normal, wb, h)
+
+
+def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radius: float) -> np.ndarray:
+    """Anti-squat (%) by virtual work.
+
+    100 x (generalised force of chain tension and traction that extends the
+    suspension) / (generalised force of the load transfer that compresses
+    it), with ``F R_rear = T r_cog`` and ``dN = F h_cg / wb``.  Both forces
+    reduce to the axle because the rear wheel is in torque balance.  NaN
+    where the axle moves along the ground (no load-transfer work).
+    """
+    f = np.asarray(r_cog) / rear_radius  # traction per unit chain tension
+    extend = -(np.sum(chain_direction * axle_velocity, axis=-1) + f * np.sum(ground.along * axle_velocity, axis=-1))
+    compress = f * ground.cg_height / ground.wheelbase * np.sum(ground.normal * axle_velocity, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.abs(compress) > 1e-12, 100.0 * extend / compress, np.nan)
+
+
+def brake_centre(axle, axle_velocity, omega) -> np.ndarray:
+    """Instant centre of the caliper body: ``axle + (w x v_axle)/|w|^2``; NaN if it translates."""
+    from .instant_centre import instant_centre
+
+    return instant_centre(axle, axle_velocity, omega)
+
+
+def anti_rise(axle, axle_velocity, omega_brake, ground: Ground) -> np.ndarray:
+    """Anti-rise (%) by virtual work, rear wheel locked to the caliper body.
+
+    100 x (generalised force of the braking force that compresses) /
+    (generalised force of the rear load transfer that extends).
+    """
+    v_c = axle_velocity + omega_brake[..., None] * perp(ground.rear_contact - axle)
+    compress = -np.sum(ground.along * v_c, axis=-1)
+    extend = ground.cg_height / ground.wheelbase * np.sum(ground.normal * v_c, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.abs(extend) > 1e-12, 100.0 * compress / extend, np.nan)
+
+
+def _line_height_at_front(through, ground: Ground) -> np.ndarray:
+    """Height, over the front contact patch, of the line from the rear contact through ``through``."""
+    rel = through - ground.rear_contact
+    run = np.sum(rel * ground.along, axis=-1)
+    rise = np.sum(rel * ground.normal, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return rise / run * ground.wheelbase
+
+
+def anti_squat_construction(axle, ic, chain_point, chain_direction, ground: Ground, *, axle_velocity=None):
+    """Anti-squat (%) by the line construction, and the construction point.
+
+    The line from the rear contact patch through the point where the chain
+    line meets the line axle-IC; anti-squat = 100 x its height over the front
+    contact patch / ``h_cg``.  Where the IC is at infinity, the line axle-IC
+    is the normal to the axle path (``axle_velocity`` rotated 90 degrees).
+
+    Returns
+    -------
+    percent : ndarray, shape (...)
+    point : ndarray, shape (..., 2)
+    """
+    towards = ic - axle
+    if axle_velocity is not None:
+        towards = np.where(np.isfinite(ic), towards, perp(axle_velocity))
+    x = line_intersection(chain_point, chain_direction, axle, towards)
+    return 100.0 * _line_height_at_front(x, ground) / ground.cg_height, x
+
+
+def anti_rise_construction(brake_point, ground: Ground):
+    """Anti-rise (%) by the line from the rear contact patch through the brake centre."""
+    return 100.0 * _line_height_at_front(brake_point, ground) / ground.cg_height
+
+
+def moment(points, forces, about) -> np.ndarray:
+    """z-moment (N mm) about ``about`` of forces ``forces`` applied at ``points``."""
+    return cross(points - about, forces)

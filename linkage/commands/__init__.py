@@ -1,0 +1,1 @@
+"""Sub-commands of the ``linkage`` command line, one module each."""

@@ -1,0 +1,52 @@
+"""``linkage analyze``: every kinematic curve of a bike, as a table, JSON or CSV."""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_bike_argument(parser, *, nargs="?"):
+    """The optional BIKE.toml argument shared by the commands (default: the bundled example)."""
+    parser.add_argument("bike", nargs=nargs, metavar="BIKE.toml",
+                        help="bike file (default: the bundled Horst four-bar example)")
+
+
+def load_bike_argument(value):
+    """Load the bike named on the command line, or the bundled example."""
+    from .. import examples
+    from ..bike import load_bike
+
+    return examples.load() if value is None else load_bike(value)
+
+
+def emit(text: str, out: str | None) -> None:
+    """Print ``text``, or write it atomically to ``out``."""
+    if out:
+        from ..fileio import atomic_write_text
+
+        atomic_write_text(out, text)
+    else:
+        sys.stdout.write(text)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("analyze", help="kinematic curves and summary of a bike",
+                       description="Solve a bike over its shock stroke and report every kinematic curve.")
+    add_bike_argument(p)
+    p.add_argument("--gear", help="CHAINRINGxCOG, e.g. 32x24 (default: first chainring, middle cog)")
+    p.add_argument("--steps", type=int, default=201, help="stroke samples from top-out to full stroke (default 201)")
+    p.add_argument("--attitude", choices=("level", "pitch"), default="level",
+                   help="where the ground is (default level)")
+    p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
+    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..analysis import analyze
+
+    bike = load_bike_argument(args.bike)
+    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude)
+    text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
+    emit(text, args.out)
+    return 0

@@ -1,0 +1,42 @@
+"""Plain-text tables for the terminal."""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["summary_table"]
+
+
+def _fmt(x, spec=".1f"):
+    return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def summary_table(analysis) -> str:
+    """Summary of an :class:`~linkage.analysis.Analysis` as aligned text."""
+    s = analysis.summary
+    sag = s["at_sag"]
+    b = analysis.bike
+    ring, cog = analysis.gear
+    lines = [
+        f"{b.name}  ({ring}x{cog}, {analysis.attitude} attitude, {len(analysis.curves.shock_stroke)} steps)",
+        "",
+        f"  wheel travel          {s['wheel_travel']:8.1f} mm   (shock stroke {s['shock_stroke']:g} mm)",
+        f"  leverage ratio        {s['leverage_ratio_start']:8.3f} start  {s['leverage_ratio_sag']:.3f} sag  "
+        f"{s['leverage_ratio_end']:.3f} end",
+        f"  progression           {s['progression']:8.1f} %",
+        "",
+        f"  at sag ({100 * s['sag']:.0f} % stroke = {sag['shock_stroke']:.1f} mm):",
+        f"    wheel travel        {sag['wheel_travel']:8.1f} mm",
+        f"    axle                ({sag['axle_x']:.1f}, {sag['axle_y']:.1f}) mm",
+        f"    instant centre      ({_fmt(sag['ic_x'])}, {_fmt(sag['ic_y'])}) mm",
+        f"    chain growth        {sag['chain_growth']:8.1f} mm",
+        f"    pedal kickback      {sag['pedal_kickback']:8.2f} deg",
+        f"    anti-squat          {_fmt(sag['anti_squat']):>8} %",
+        f"    anti-rise           {_fmt(sag['anti_rise']):>8} %",
+        "",
+        "  gear      anti-squat   kickback   (at sag)",
+    ]
+    for row in s["gears"]:
+        r, c = row["gear"]
+        lines.append(f"  {r:>3}x{c:<4} {_fmt(row['anti_squat']):>9} %  {_fmt(row['pedal_kickback'], '.2f'):>7} deg")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,469 @@
+"""Springs and dampers seen at the rear wheel through the linkage.
+
+All functions take plain arrays: the kinematic curves of the core
+(``stroke`` and ``wheel_travel`` in mm, ``leverage_ratio`` = d wheel_travel /
+d stroke, dimensionless) and masses in kg, positions in mm.  Forces are in N,
+shock spring rates in N/mm (and lb/in), pressures in MPa = N/mm^2 (and bar,
+psi), volumes in mm^3 (cm^3 at the command line).
+
+Virtual work links shock and wheel: ``F_wheel dw = F_shock ds``, so
+``F_wheel = F_shock / LR`` and, for a shock rate ``k`` and damping ``c``::
+
+    wheel_rate    = k / LR^2            (the spring's own contribution)
+    c_wheel       = c_shock / LR^2      i.e.  c_shock = c_wheel * LR^2
+
+The full tangent stiffness at the wheel also has the leverage-change term,
+``dF_wheel/dw = k / LR^2 - F_shock * (dLR/ds) / LR^3``; it is reported as
+``tangent_wheel_rate`` and is what the linear ride model uses, so that the
+linear and the nonlinear (leverage-curve) simulations agree for small motion.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import UsageError
+from .params import GRAVITY
+
+__all__ = [
+    "LeverageCurve", "MassSplit", "CoilSpring", "AirSpring", "SpringSizing", "DamperSizing",
+    "SeedSizing", "mass_split", "wheel_force", "wheel_rate", "size_coil", "size_air",
+    "size_damper", "natural_frequency", "seed_rear_sizing", "N_PER_MM_PER_LB_PER_IN",
+    "ATMOSPHERE", "MPA_PER_PSI",
+]
+
+#: 1 lb/in in N/mm (0.45359237 kg * 9.80665 m/s^2 / 25.4 mm).
+N_PER_MM_PER_LB_PER_IN = 0.45359237 * 9.80665 / 25.4
+#: Standard atmosphere (MPa).
+ATMOSPHERE = 0.101325
+#: 1 psi in MPa.
+MPA_PER_PSI = 0.45359237 * 9.80665 / 25.4**2
+
+
+def _check_sag(sag: float) -> float:
+    sag = float(sag)
+    if not math.isfinite(sag) or not 0.0 < sag < 1.0:
+        raise UsageError(f"sag must be a fraction of the stroke strictly between 0 and 1, not {sag:g}")
+    return sag
+
+
+@dataclass(frozen=True)
+class LeverageCurve:
+    """Wheel travel against shock stroke.
+
+    Attributes
+    ----------
+    stroke : ndarray, shape (N,)
+        Shock stroke (mm), increasing from 0 (top-out).
+    wheel_travel : ndarray, shape (N,)
+        Vertical wheel travel (mm), increasing.
+    leverage_ratio : ndarray, shape (N,)
+        d wheel_travel / d stroke (dimensionless, > 0).
+    """
+
+    stroke: np.ndarray
+    wheel_travel: np.ndarray
+    leverage_ratio: np.ndarray
+
+    def __post_init__(self):
+        s, w, lr = (np.asarray(a, dtype=float) for a in (self.stroke, self.wheel_travel, self.leverage_ratio))
+        if s.ndim != 1 or s.shape != w.shape or s.shape != lr.shape or s.size < 2:
+            raise UsageError("stroke, wheel_travel and leverage_ratio must be 1-D arrays of one length >= 2")
+        if np.any(np.diff(s) <= 0):
+            raise UsageError("stroke must increase strictly")
+        if np.any(lr <= 0):
+            raise UsageError(f"leverage ratio must be positive, found {lr.min():g}")
+        for name, a in (("stroke", s), ("wheel_travel", w), ("leverage_ratio", lr)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def constant(cls, ratio: float, stroke: float, *, n: int = 101) -> "LeverageCurve":
+        """A linear linkage: ``wheel_travel = ratio * stroke`` over ``stroke`` mm."""
+        s = np.linspace(0.0, float(stroke), n)
+        return cls(s, ratio * s, np.full(n, float(ratio)))
+
+    @property
+    def max_stroke(self) -> float:
+        return float(self.stroke[-1])
+
+    @property
+    def max_travel(self) -> float:
+        return float(self.wheel_travel[-1] - self.wheel_travel[0])
+
+    def ratio_at(self, stroke) -> np.ndarray:
+        """Leverage ratio at ``stroke`` (mm), linear interpolation."""
+        return np.interp(stroke, self.stroke, self.leverage_ratio)
+
+    def travel_at(self, stroke) -> np.ndarray:
+        """Wheel travel (mm, from top-out) at ``stroke`` (mm)."""
+        return np.interp(stroke, self.stroke, self.wheel_travel) - self.wheel_travel[0]
+
+    def stroke_at(self, travel) -> np.ndarray:
+        """Shock stroke (mm) at wheel ``travel`` (mm from top-out)."""
+        return np.interp(travel, self.wheel_travel - self.wheel_travel[0], self.stroke)
+
+
+@dataclass(frozen=True)
+class MassSplit:
+    """Static weight on each axle from the mass centre's x position.
+
+    Attributes
+    ----------
+    total_mass : float
+        kg.
+    rear_fraction : float
+        Share of the weight on the rear contact patch.
+    rear_load, front_load : float
+        N on the rear and front tyres.
+    rear_sprung_load, front_sprung_load : float
+        N carried by the rear suspension and the fork (tyre load minus the
+        unsprung weight).
+    rear_sprung_mass, front_sprung_mass : float
+        The same in kg.
+    """
+
+    total_mass: float
+    rear_fraction: float
+    rear_load: float
+    front_load: float
+    rear_sprung_load: float
+    front_sprung_load: float
+
+    @property
+    def rear_sprung_mass(self) -> float:
+        return self.rear_sprung_load / GRAVITY
+
+    @property
+    def front_sprung_mass(self) -> float:
+        return self.front_sprung_load / GRAVITY
+
+
+def mass_split(*, total_mass: float, mass_centre_x: float, rear_axle_x: float, front_axle_x: float,
+               rear_unsprung_mass: float = 0.0, front_unsprung_mass: float = 0.0) -> MassSplit:
+    """Split ``total_mass`` (kg) between the axles by moments about the contact patches.
+
+    On level ground the rear share is ``(x_front - x_cg) / (x_front - x_rear)``.
+    Positions are mm in frame coordinates.
+    """
+    for name, m in (("total mass", total_mass), ("rear unsprung mass", rear_unsprung_mass),
+                    ("front unsprung mass", front_unsprung_mass)):
+        if not math.isfinite(m) or m < 0:
+            raise UsageError(f"{name} must not be negative, not {m:g} kg")
+    if total_mass <= 0:
+        raise UsageError(f"total mass must be positive, not {total_mass:g} kg")
+    wb = front_axle_x - rear_axle_x
+    if wb <= 0:
+        raise UsageError(f"front axle x {front_axle_x:g} mm must be ahead of rear axle x {rear_axle_x:g} mm")
+    rear_fraction = (front_axle_x - mass_centre_x) / wb
+    if not 0.0 < rear_fraction < 1.0:
+        raise UsageError(f"mass centre x {mass_centre_x:g} mm is not between the axles")
+    weight = total_mass * GRAVITY
+    rear, front = weight * rear_fraction, weight * (1.0 - rear_fraction)
+    rs, fs = rear - rear_unsprung_mass * GRAVITY, front - front_unsprung_mass * GRAVITY
+    if rs <= 0 or fs <= 0:
+        raise UsageError("the unsprung masses weigh more than an axle's share of the total mass")
+    return MassSplit(float(total_mass), float(rear_fraction), float(rear), float(front), float(rs), float(fs))
+
+
+@dataclass(frozen=True)
+class CoilSpring:
+    """A linear coil: ``F = preload + rate * s`` (N, ``s`` stroke in mm).
+
+    Attributes
+    ----------
+    rate : float
+        N/mm.
+    preload : float
+        N at top-out.
+    """
+
+    rate: float
+    preload: float = 0.0
+
+    @property
+    def rate_lb_per_in(self) -> float:
+        return self.rate / N_PER_MM_PER_LB_PER_IN
+
+    def force(self, stroke) -> np.ndarray:
+        """Shock force (N) at ``stroke`` (mm)."""
+        return self.preload + self.rate * np.asarray(stroke, dtype=float)
+
+    def rate_at(self, stroke) -> np.ndarray:
+        """d force / d stroke (N/mm)."""
+        return np.full(np.shape(stroke), float(self.rate))
+
+
+@dataclass(frozen=True)
+class AirSpring:
+    """A positive-chamber gas spring, polytropic ``p V^n = const``.
+
+    ``V(s) = volume - spacers - piston_area * s``; force
+    ``F = (p(s) - p_atm) * piston_area`` with ``p`` absolute.  The negative
+    chamber and seal friction are not modelled: the top-out force equals the
+    gauge pressure times the piston area.
+
+    Attributes
+    ----------
+    pressure : float
+        Gauge pressure at top-out (MPa).
+    volume : float
+        Positive-chamber volume at top-out without spacers (mm^3).
+    piston_area : float
+        mm^2.
+    spacers : float
+        Volume-spacer volume (mm^3).
+    polytropic_index : float
+        1.0 isothermal (slow, as when setting sag), 1.4 adiabatic air.
+    atmosphere : float
+        Absolute ambient pressure (MPa).
+    """
+
+    pressure: float
+    volume: float
+    piston_area: float
+    spacers: float = 0.0
+    polytropic_index: float = 1.0
+    atmosphere: float = ATMOSPHERE
+
+    @property
+    def pressure_bar(self) -> float:
+        return self.pressure * 10.0
+
+    @property
+    def pressure_psi(self) -> float:
+        return self.pressure / MPA_PER_PSI
+
+    def chamber(self, stroke) -> np.ndarray:
+        """Chamber volume (mm^3) at ``stroke`` (mm)."""
+        return self.volume - self.spacers - self.piston_area * np.asarray(stroke, dtype=float)
+
+    def force(self, stroke) -> np.ndarray:
+        v0 = self.volume - self.spacers
+        p = (self.pressure + self.atmosphere) * (v0 / self.chamber(stroke)) ** self.polytropic_index
+        return (p - self.atmosphere) * self.piston_area
+
+    def rate_at(self, stroke) -> np.ndarray:
+        """d force / d stroke (N/mm): ``n p A^2 / V``."""
+        v0 = self.volume - self.spacers
+        v = self.chamber(stroke)
+        p = (self.pressure + self.atmosphere) * (v0 / v) ** self.polytropic_index
+        return self.polytropic_index * p * self.piston_area**2 / v
+
+
+def wheel_force(spring, curve: LeverageCurve) -> np.ndarray:
+    """Vertical force (N) at the wheel along the curve, ``F_shock / LR``; shape (N,)."""
+    return spring.force(curve.stroke) / curve.leverage_ratio
+
+
+def wheel_rate(spring, curve: LeverageCurve, *, tangent: bool = False) -> np.ndarray:
+    """Wheel rate (N/mm) along the curve; shape (N,).
+
+    ``tangent=False``: ``k(s) / LR^2`` (``k`` the spring's own rate; the
+    issue's and the usual definition).  ``tangent=True``: ``dF_wheel/dw``
+    including the leverage-change term ``-F dLR/ds / LR^3``.
+    """
+    lr = curve.leverage_ratio
+    k = spring.rate_at(curve.stroke) / lr**2
+    if not tangent:
+        return k
+    dlr = np.gradient(lr, curve.stroke)
+    return k - spring.force(curve.stroke) * dlr / lr**3
+
+
+@dataclass(frozen=True)
+class SpringSizing:
+    """A spring that gives the target sag under the rear sprung load.
+
+    Attributes
+    ----------
+    spring : CoilSpring or AirSpring
+    sag : float
+        Target (and achieved) sag, fraction of stroke.
+    sag_stroke, sag_travel : float
+        mm of shock stroke and of vertical wheel travel at sag.
+    leverage_ratio : float
+        At sag.
+    shock_force : float
+        N at sag (= rear sprung load * LR).
+    wheel_rate, tangent_wheel_rate : float
+        N/mm at sag, see :func:`wheel_rate`.
+    rear_sprung_mass : float
+        kg.
+    natural_frequency : float
+        Hz, ``sqrt(tangent_wheel_rate / rear_sprung_mass) / 2 pi``: the rear
+        sprung mass alone on the rear suspension (tyre rigid).
+    """
+
+    spring: object
+    sag: float
+    sag_stroke: float
+    sag_travel: float
+    leverage_ratio: float
+    shock_force: float
+    wheel_rate: float
+    tangent_wheel_rate: float
+    rear_sprung_mass: float
+    natural_frequency: float
+
+    @property
+    def kind(self) -> str:
+        return "coil" if isinstance(self.spring, CoilSpring) else "air"
+
+
+def natural_frequency(rate_n_per_mm: float, mass_kg: float) -> float:
+    """``sqrt(k / m) / (2 pi)`` in Hz for ``k`` in N/mm and ``m`` in kg."""
+    return math.sqrt(rate_n_per_mm * 1000.0 / mass_kg) / (2.0 * math.pi)
+
+
+def _sizing(spring, curve, sag, s_sag, load):
+    lr = float(curve.ratio_at(s_sag))
+    kw_all = wheel_rate(spring, curve)
+    kt_all = wheel_rate(spring, curve, tangent=True)
+    kw = float(np.interp(s_sag, curve.stroke, kw_all))
+    kt = float(np.interp(s_sag, curve.stroke, kt_all))
+    m = load / GRAVITY
+    return SpringSizing(spring, sag, s_sag, float(curve.travel_at(s_sag)), lr, float(spring.force(s_sag)),
+                        kw, kt, m, natural_frequency(max(kt, 0.0), m))
+
+
+def size_coil(curve: LeverageCurve, *, rear_sprung_load: float, sag: float, preload: float = 0.0) -> SpringSizing:
+    """Coil rate that puts the shock at ``sag`` (fraction of stroke) under the load.
+
+    Solves ``preload + k * s_sag = rear_sprung_load * LR(s_sag)``.
+    """
+    sag = _check_sag(sag)
+    if rear_sprung_load <= 0:
+        raise UsageError(f"rear sprung load must be positive, not {rear_sprung_load:g} N")
+    s_sag = sag * curve.max_stroke
+    need = rear_sprung_load * float(curve.ratio_at(s_sag))
+    if preload >= need:
+        raise UsageError(f"preload {preload:g} N alone exceeds the {need:.0f} N shock force at sag")
+    return _sizing(CoilSpring((need - preload) / s_sag, preload), curve, sag, s_sag, rear_sprung_load)
+
+
+def size_air(curve: LeverageCurve, *, rear_sprung_load: float, sag: float, volume: float,
+             piston_area: float, spacers: float = 0.0, polytropic_index: float = 1.0,
+             atmosphere: float = ATMOSPHERE) -> SpringSizing:
+    """Top-out gauge pressure that puts the shock at ``sag`` under the load.
+
+    ``volume``, ``spacers`` in mm^3, ``piston_area`` in mm^2.  Solves
+    ``((p0 + p_atm) (V0/V(s_sag))^n - p_atm) A = F_needed`` for ``p0``.
+
+    Raises
+    ------
+    UsageError
+        The chamber empties within the stroke, or the volume is so small that
+        even atmospheric pressure at top-out gives more than the sag force.
+    """
+    sag = _check_sag(sag)
+    if not volume > 0:
+        raise UsageError(f"air volume must be positive, not {volume / 1000:g} cm^3")
+    if not piston_area > 0:
+        raise UsageError(f"air piston area must be positive, not {piston_area:g} mm^2")
+    if spacers < 0:
+        raise UsageError(f"volume spacers must not be negative, not {spacers / 1000:g} cm^3")
+    if not polytropic_index >= 1.0:
+        raise UsageError(f"polytropic index must be at least 1, not {polytropic_index:g}")
+    v0 = volume - spacers
+    swept = piston_area * curve.max_stroke
+    if v0 <= swept:
+        raise UsageError(f"air volume {volume / 1000:g} cm^3 (less {spacers / 1000:g} cm^3 spacers) is smaller than "
+                         f"the {swept / 1000:.1f} cm^3 the piston sweeps over the stroke")
+    s_sag = sag * curve.max_stroke
+    need = rear_sprung_load * float(curve.ratio_at(s_sag))
+    ratio = (v0 / (v0 - piston_area * s_sag)) ** polytropic_index
+    p0 = (need / piston_area + atmosphere) / ratio - atmosphere
+    if p0 <= 0:
+        min_v = _min_volume(need, piston_area, s_sag, polytropic_index, atmosphere) + spacers
+        raise UsageError(f"air volume {volume / 1000:g} cm^3 is too small to reach sag {sag:g}: even 0 bar at "
+                         f"top-out gives {(atmosphere * ratio - atmosphere) * piston_area:.0f} N > "
+                         f"{need:.0f} N; use at least {min_v / 1000:.0f} cm^3")
+    spring = AirSpring(p0, volume, piston_area, spacers, polytropic_index, atmosphere)
+    return _sizing(spring, curve, sag, s_sag, rear_sprung_load)
+
+
+def _min_volume(need, area, s_sag, n, atm):
+    # p0 = 0 gauge: atm * (V0/(V0 - A s))^n = need/A + atm
+    r = ((need / area + atm) / atm) ** (1.0 / n)
+    return r * area * s_sag / (r - 1.0)
+
+
+@dataclass(frozen=True)
+class DamperSizing:
+    """Damping for a target ratio at sag.
+
+    Attributes
+    ----------
+    damping_ratio : float
+    wheel_damping : float
+        ``c_wheel = 2 zeta sqrt(k_wheel m)`` (N s/m).
+    shock_damping : float
+        ``c_shock = c_wheel LR^2`` (N s/m).
+    """
+
+    damping_ratio: float
+    wheel_damping: float
+    shock_damping: float
+
+
+def size_damper(*, wheel_rate: float, sprung_mass: float, leverage_ratio: float,
+                damping_ratio: float) -> DamperSizing:
+    """Shock damping coefficient for ``damping_ratio`` (``wheel_rate`` N/mm, mass kg)."""
+    if damping_ratio < 0 or not math.isfinite(damping_ratio):
+        raise UsageError(f"damping ratio must not be negative, not {damping_ratio:g}")
+    if sprung_mass <= 0:
+        raise UsageError(f"sprung mass must be positive, not {sprung_mass:g} kg")
+    cw = 2.0 * damping_ratio * math.sqrt(max(wheel_rate, 0.0) * 1000.0 * sprung_mass)
+    return DamperSizing(float(damping_ratio), cw, cw * leverage_ratio**2)
+
+
+@dataclass(frozen=True)
+class SeedSizing:
+    """The first seed's section 4 rear spring/damper sizing, reproduced.
+
+    The seed writes the rear-wheel case as a rotation: inertia ``J`` (its
+    ``Jr = 0.2 kg m^2``) and the spring acting through a factor it prints as
+    ``0.19`` (read here as a squared lever arm, m^2)::
+
+        (2 pi 8)^2 = 0.19 k4 / 0.2      ->  K4 = 2659.59 N/m
+        C4 = 2 * 0.5 * (2659.59 * 0.2)^(1/2) / 0.19  ->  121.4 N s/m
+
+    The damping line is not dimensionally consistent: for
+    ``J th'' + c l^2 th' + k l^2 th = 0`` the critical value gives
+    ``c = 2 zeta sqrt(k l^2 J) / l^2``, i.e. the 0.19 belongs under the root
+    too, which gives ``consistent_c4`` = 52.9 N s/m.  Its case 2 (factor
+    0.26) gives 1943.5 N/m, yet the text calls the case-1 value the "stiffer"
+    second case.
+
+    Attributes
+    ----------
+    k4 : float
+        N/m, as the seed.
+    c4 : float
+        N s/m, the seed's formula.
+    consistent_c4 : float
+        N s/m, dimensionally consistent.
+    k4_front_case : float
+        N/m, the seed's case 2.
+    """
+
+    frequency: float
+    damping_ratio: float
+    k4: float
+    c4: float
+    consistent_c4: float
+    k4_front_case: float
+
+
+def seed_rear_sizing(*, frequency: float = 8.0, damping_ratio: float = 0.5, inertia: float = 0.2,
+                     lever_squared: float = 0.19, front_lever_squared: float = 0.26) -> SeedSizing:
+    """Reproduce the seed's K4 and C4 from its own numbers (see :class:`SeedSizing`)."""
+    w = 2.0 * math.pi * frequency
+    k4 = w**2 * inertia / lever_squared
+    c4 = 2.0 * damping_ratio * math.sqrt(k4 * inertia) / lever_squared
+    c4_ok = 2.0 * damping_ratio * math.sqrt(k4 * lever_squared * inertia) / lever_squared
+    return SeedSizing(frequency, damping_ratio, k4, c4, c4_ok, w**2 * inertia / front_lever_squared)

@@ -1,0 +1,436 @@
+"""Solving the mechanism over the shock stroke.
+
+:func:`solve` places every point of a bike at each requested shock stroke,
+with exact velocities ``d(point)/ds`` and body angular velocities
+``d(angle)/ds`` from velocity analysis of the same dyads, all vectorised over
+the stroke and, with :func:`solve_batch`, over a batch of geometries that
+share one topology.
+
+Branches: each dyad keeps the side of its base line it was drawn on, so the
+solution is continuous with the drawn configuration.  A stroke where a dyad
+cannot close (its circles do not meet) or reaches a toggle (they only touch)
+is an :class:`~linkage.errors.AssemblyError` naming the bodies and the stroke.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import AssemblyError, GeometryError
+from .links import Dyad, Plan, Rigid, Rotate, plan_for
+
+__all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
+
+#: A dyad whose half-chord is below this fraction of its shorter side is at a toggle.
+TOGGLE_TOLERANCE = 1e-6
+#: Stroke samples used to check assembly between the requested samples.
+CHECK_STEPS = 1001
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Positions and velocities of every point over the stroke.
+
+    Attributes
+    ----------
+    stroke : ndarray, shape (N,)
+        Shock stroke ``s`` (mm) of each sample.
+    points : ndarray, shape (N, n, 2)
+        Point positions (mm), in ``point_names`` order.
+    velocities : ndarray, shape (N, n, 2)
+        ``d(point)/ds`` (mm/mm), exact.
+    omega : ndarray, shape (N, m)
+        ``d(body angle)/ds`` (rad/mm), counter-clockwise positive, for the
+        ``m`` bodies in ``body_names`` order (frame first, always 0).
+    point_names : tuple of str, length n
+    body_names : tuple of str, length m
+    """
+
+    stroke: np.ndarray
+    points: np.ndarray
+    velocities: np.ndarray
+    omega: np.ndarray
+    point_names: tuple[str, ...]
+    body_names: tuple[str, ...]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Positions of point ``name``, shape (N, 2)."""
+        return self.points[..., self.point_names.index(name), :]
+
+    def velocity(self, name: str) -> np.ndarray:
+        """``d(point)/ds`` of point ``name``, shape (N, 2)."""
+        return self.velocities[..., self.point_names.index(name), :]
+
+    def body_omega(self, name: str) -> np.ndarray:
+        """``d(angle)/ds`` of body ``name`` (rad/mm), shape (N,)."""
+        return self.omega[..., self.body_names.index(name)]
+
+
+@dataclass(frozen=True)
+class BatchSolution(Solution):
+    """A :class:`Solution` for G geometries at once.
+
+    ``points`` and ``velocities`` have shape (G, N, n, 2), ``omega`` (G, N, m).
+
+    Attributes
+    ----------
+    valid : ndarray of bool, shape (G,)
+        Geometries that assemble without a toggle over the whole stroke; the
+        others hold NaN and are counted by the caller, never silently used.
+    """
+
+    valid: np.ndarray = None
+
+
+def stroke_grid(bike, steps: int) -> np.ndarray:
+    """``steps`` shock strokes uniformly from 0 to the full stroke (mm), shape (steps,)."""
+    if int(steps) != steps or steps < 2:
+        raise GeometryError(f"steps must be an integer of at least 2, not {steps}")
+    return np.linspace(0.0, bike.shock.stroke, int(steps))
+
+
+# ---------------------------------------------------------------------------
+# The numeric kernel: evaluate a plan for driver values q.
+
+def _evaluate(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
+    """Evaluate ``plan`` (NaN, without warnings, where a dyad cannot close); see :func:`_evaluate_raw`."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return _evaluate_raw(plan, ref, e2e, q)
+
+
+def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
+    """Evaluate ``plan`` at driver values ``q``.
+
+    Parameters
+    ----------
+    ref : ndarray, shape (..., n, 2)
+        Drawn coordinates (one set per geometry).
+    e2e : float or ndarray, shape (...)
+        Eye-to-eye length at top-out.
+    q : ndarray, shape (..., N)
+        Driver values: shock stroke (mm) for a shock-driven plan, else the
+        driver body's rotation from its drawn angle (rad).
+
+    Returns
+    -------
+    px, py, vx, vy : list of ndarray, each (..., N), per point; v = d/dq
+    omega : list of ndarray (..., N) per body; d(angle)/dq
+    checks : list of (ndarray (..., N) relative half-chord squared, Dyad)
+    """
+    n = ref.shape[-2]
+    px = [None] * n
+    py = [None] * n
+    vx = [None] * n
+    vy = [None] * n
+    zeros = np.zeros_like(q)
+    omega = [zeros] * len(plan.body_names)
+    rx = ref[..., 0][..., None]  # (..., n, 1)
+    ry = ref[..., 1][..., None]
+    for p in _frame_points(plan, n):  # fixed points
+        px[p] = rx[..., p, :] + zeros
+        py[p] = ry[..., p, :] + zeros
+        vx[p] = zeros
+        vy[p] = zeros
+    checks = []
+    e2e = np.asarray(e2e, dtype=float)[..., None]
+    for step in plan.steps:
+        if isinstance(step, Rotate):
+            c, s = np.cos(q), np.sin(q)
+            p0 = step.pivot
+            for t in step.targets:
+                dx = rx[..., t, :] - rx[..., p0, :]
+                dy = ry[..., t, :] - ry[..., p0, :]
+                ex = c * dx - s * dy
+                ey = s * dx + c * dy
+                px[t] = px[p0] + ex
+                py[t] = py[p0] + ey
+                vx[t] = -ey
+                vy[t] = ex
+            omega[step.body] = zeros + 1.0
+        elif isinstance(step, Dyad):
+            j, a, c_ = step.joint, step.a, step.c
+            if step.a_shock:
+                ra, dra = e2e - q, -1.0
+            else:
+                ra, dra = np.hypot(rx[..., j, :] - rx[..., a, :], ry[..., j, :] - ry[..., a, :]), 0.0
+            if step.c_shock:
+                rc, drc = e2e - q, -1.0
+            else:
+                rc, drc = np.hypot(rx[..., j, :] - rx[..., c_, :], ry[..., j, :] - ry[..., c_, :]), 0.0
+            # branch: the side of a->c the joint was drawn on
+            side = ((rx[..., c_, :] - rx[..., a, :]) * (ry[..., j, :] - ry[..., a, :])
+                    - (ry[..., c_, :] - ry[..., a, :]) * (rx[..., j, :] - rx[..., a, :]))
+            sign = np.sign(side)
+            dx = px[c_] - px[a]
+            dy = py[c_] - py[a]
+            dd = dx * dx + dy * dy
+            dist = np.sqrt(dd)
+            along = (ra * ra - rc * rc + dd) / (2.0 * dist)
+            h2 = ra * ra - along * along
+            h = np.sqrt(np.maximum(h2, 0.0))
+            ux = dx / dist
+            uy = dy / dist
+            jx = px[a] + along * ux - sign * h * uy
+            jy = py[a] + along * uy + sign * h * ux
+            px[j], py[j] = jx, jy
+            # velocity: (J-A).(J'-A') = ra ra', (J-C).(J'-C') = rc rc'
+            u1x, u1y = jx - px[a], jy - py[a]
+            u2x, u2y = jx - px[c_], jy - py[c_]
+            b1 = ra * dra + u1x * vx[a] + u1y * vy[a]
+            b2 = rc * drc + u2x * vx[c_] + u2y * vy[c_]
+            det = u1x * u2y - u1y * u2x
+            with np.errstate(divide="ignore", invalid="ignore"):
+                vx[j] = (b1 * u2y - b2 * u1y) / det
+                vy[j] = (u1x * b2 - u2x * b1) / det
+            rmin = np.minimum(ra, rc)
+            checks.append((h2 / (rmin * rmin), step, np.abs(sign) > 0))
+        else:  # Rigid
+            a, b = step.a, step.b
+            d0x = rx[..., b, :] - rx[..., a, :]
+            d0y = ry[..., b, :] - ry[..., a, :]
+            dx = px[b] - px[a]
+            dy = py[b] - py[a]
+            l2 = d0x * d0x + d0y * d0y
+            cos = (d0x * dx + d0y * dy) / l2
+            sin = (d0x * dy - d0y * dx) / l2
+            w = (dx * (vy[b] - vy[a]) - dy * (vx[b] - vx[a])) / (dx * dx + dy * dy)
+            omega[step.body] = w
+            for t in step.targets:
+                ox = rx[..., t, :] - rx[..., a, :]
+                oy = ry[..., t, :] - ry[..., a, :]
+                ex = cos * ox - sin * oy
+                ey = sin * ox + cos * oy
+                px[t] = px[a] + ex
+                py[t] = py[a] + ey
+                vx[t] = vx[a] - w * ey
+                vy[t] = vy[a] + w * ex
+    return px, py, vx, vy, omega, checks
+
+
+def _frame_points(plan: Plan, n):
+    # Points the plan never computes are the frame's.
+    computed = set()
+    for step in plan.steps:
+        if isinstance(step, Dyad):
+            computed.add(step.joint)
+        else:
+            computed.update(step.targets)
+    return [p for p in range(n) if p not in computed]
+
+
+def _shock_length(px, py, vx, vy, eyes):
+    e1, e2 = eyes
+    dx = px[e1] - px[e2]
+    dy = py[e1] - py[e2]
+    length = np.hypot(dx, dy)
+    dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
+    return length, dlen
+
+
+def _stack(px, py):
+    return np.stack([np.stack(px, axis=-1), np.stack(py, axis=-1)], axis=-1)
+
+
+def _first_failure(checks, s, *, where=""):
+    """Raise AssemblyError for the first sample where a dyad fails or toggles."""
+    worst = None
+    for rel, step, drawn_ok in checks:
+        rel = np.broadcast_to(rel, s.shape)
+        bad = ~(rel > TOGGLE_TOLERANCE ** 2)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            if worst is None or s[k] < worst[0]:
+                worst = (s[k], step, rel[k])
+    if worst is not None:
+        sk, step, rel = worst
+        a, b = step.bodies
+        what = "cannot assemble" if not rel >= 0 else "pass a toggle (dead-centre) position"
+        raise AssemblyError(f"{where}bodies {a!r} and {b!r} {what} at stroke {sk:.2f} mm",
+                            bodies=step.bodies, stroke=float(sk))
+
+
+def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
+    """Solve ``bike`` at shock strokes ``stroke`` (mm).
+
+    Parameters
+    ----------
+    bike : Bike
+    stroke : array_like, shape (N,), optional
+        Shock strokes in [0, stroke]; default ``steps`` uniform samples.
+    steps : int
+        Number of samples when ``stroke`` is not given.
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    AssemblyError
+        If the mechanism cannot assemble or passes a toggle between the drawn
+        configuration and any stroke in [0, full stroke].
+    """
+    where = f"{bike.source}: " if bike.source else ""
+    plan = plan_for(bike)
+    s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
+    if s.ndim != 1 or not np.all(np.isfinite(s)):
+        raise GeometryError(f"{where}stroke samples must be a finite 1-d array")
+    full = bike.shock.stroke
+    if np.any(s < -1e-9) or np.any(s > full + 1e-9):
+        raise GeometryError(f"{where}stroke samples must lie in 0..{full:g} mm")
+    ref = np.asarray(bike.coords, dtype=float)
+    e2e = bike.shock.eye_to_eye
+    drawn_s = e2e - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
+    _check_drawn(plan, ref, where)
+    check = np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.clip([drawn_s], 0.0, full))
+    if plan.shock_driven:
+        *_, checks = _evaluate(plan, ref, e2e, check)
+        _first_failure(checks, check, where=where)
+        px, py, vx, vy, omega, _ = _evaluate(plan, ref, e2e, s)
+    else:
+        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, check, full, drawn_s, where)
+    return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
+                    bike.point_names, plan.body_names)
+
+
+def _check_drawn(plan, ref, where):
+    for step in plan.steps:
+        if isinstance(step, Dyad):
+            side = np.cross(ref[step.c] - ref[step.a], ref[step.joint] - ref[step.a])
+            scale = np.hypot(*(ref[step.c] - ref[step.a])) * np.hypot(*(ref[step.joint] - ref[step.a]))
+            if abs(side) <= TOGGLE_TOLERANCE * scale:
+                a, b = step.bodies
+                raise AssemblyError(f"{where}bodies {a!r} and {b!r} are drawn at a toggle "
+                                    "(dead-centre) position: the assembly branch is ambiguous",
+                                    bodies=step.bodies)
+
+
+def _solve_rotation(plan, ref, e2e, s, check, full, drawn_s, where):
+    """Stroke -> driver angle by bracketing on a fine scan, then Newton."""
+    theta = np.linspace(-np.pi * 0.6, np.pi * 0.6, 4321)  # 0.05 degree steps
+    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, theta)
+    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+    ok = np.ones(theta.shape, dtype=bool)
+    for rel, _, _ in checks:
+        ok &= rel > TOGGLE_TOLERANCE ** 2
+    sc = e2e - length  # stroke at each scanned angle
+    i0 = int(np.argmin(np.abs(theta)))
+    driver = plan.body_names[plan.steps[0].body]
+    if not ok[i0]:
+        raise AssemblyError(f"{where}the mechanism does not assemble as drawn", bodies=(driver,))
+    direction = 1 if -dlen[i0] >= 0 else -1  # ds/dtheta = -dL/dtheta
+
+    def walk(step_dir, target_reached):
+        i = i0
+        while True:
+            j = i + step_dir
+            if j < 0 or j >= theta.size:
+                return None, i
+            if not ok[j]:
+                return "assemble", i
+            if (sc[j] - sc[i]) * step_dir * direction <= 0:
+                return "toggle", i
+            i = j
+            if target_reached(sc[i]):
+                return "ok", i
+
+    def explain(reason, i, dyads_checks):
+        bodies = (driver, "shock")
+        if reason == "assemble":
+            for rel, step, _ in dyads_checks:
+                if i + 1 < rel.size and not rel[min(i + 1, rel.size - 1)] > TOGGLE_TOLERANCE ** 2:
+                    bodies = step.bodies
+            return AssemblyError(f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble "
+                                 f"beyond stroke {sc[i]:.2f} mm", bodies=bodies, stroke=float(sc[i]))
+        if reason == "toggle":
+            return AssemblyError(f"{where}the shock passes a toggle (dead-centre) position of {driver!r} "
+                                 f"at stroke {sc[i]:.2f} mm", bodies=bodies, stroke=float(sc[i]))
+        return AssemblyError(f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}",
+                             bodies=bodies, stroke=float(sc[i]))
+
+    lo_reason, i_lo = walk(-direction, lambda v: v <= 0.0)
+    hi_reason, i_hi = walk(direction, lambda v: v >= full)
+    if hi_reason != "ok":
+        raise explain(hi_reason, i_hi, checks)
+    if lo_reason != "ok":
+        raise explain(lo_reason, i_lo, checks)
+    a, b = sorted((i_lo, i_hi))
+    seg_t, seg_s = theta[a:b + 1], sc[a:b + 1]
+    order = np.argsort(seg_s)
+    t = np.interp(s, seg_s[order], seg_t[order])
+    t_lo, t_hi = seg_t.min(), seg_t.max()
+    for _ in range(30):
+        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
+        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+        resid = (e2e - length) - s
+        if np.max(np.abs(resid)) < 1e-11 * max(1.0, full):
+            break
+        t = np.clip(t - resid / (-dlen), t_lo, t_hi)
+    else:  # pragma: no cover - Newton on a monotone bracketed segment converges
+        raise GeometryError(f"{where}stroke iteration did not converge")
+    dsdq = -dlen
+    vx = [v / dsdq for v in vx]
+    vy = [v / dsdq for v in vy]
+    omega = [w / dsdq for w in omega]
+    return px, py, vx, vy, omega
+
+
+def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None) -> BatchSolution:
+    """Solve G geometries of one topology at once (shock-driven plans vectorised).
+
+    Parameters
+    ----------
+    bike : Bike
+        Supplies the topology, shock stroke and (by default) eye-to-eye length.
+    coords : array_like, shape (G, n, 2)
+        Drawn coordinates of each geometry, in ``bike.point_names`` order.
+    stroke : array_like, shape (N,), optional
+        Shock strokes (mm); default ``steps`` uniform samples.
+    eye_to_eye : float or array_like, shape (G,), optional
+        Top-out eye-to-eye lengths; default: the bike's, or the drawn shock
+        length of each geometry when the bike file gives none.
+
+    Returns
+    -------
+    BatchSolution
+        Invalid geometries (not assembling or toggling anywhere on the
+        stroke) hold NaN and are marked in ``valid``.
+    """
+    plan = plan_for(bike)
+    ref = np.asarray(coords, dtype=float)
+    if ref.ndim != 3 or ref.shape[1:] != bike.coords.shape:
+        raise GeometryError(f"coords must have shape (G, {bike.coords.shape[0]}, 2), not {ref.shape}")
+    s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
+    e2e = bike.shock.eye_to_eye if eye_to_eye is None else np.asarray(eye_to_eye, dtype=float)
+    e2e = np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1])
+    q = np.broadcast_to(s, ref.shape[:1] + s.shape)
+    if plan.shock_driven:
+        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
+        valid = np.all(np.isfinite(ref), axis=(1, 2))
+        for rel, _, drawn_ok in checks:
+            valid &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
+        drawn_len = np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
+        valid &= (e2e - drawn_len >= -1e-9) & (e2e - drawn_len <= bike.shock.stroke + 1e-9)
+        points, velocities = _stack(px, py), _stack(vx, vy)
+        omega = np.stack(omega, axis=-1)
+        points[~valid] = np.nan
+        velocities[~valid] = np.nan
+        omega[~valid] = np.nan
+        return BatchSolution(s, points, velocities, omega, bike.point_names, plan.body_names, valid)
+    # rotation-driven plans: one geometry at a time through the exact solver
+    G, N, n, m = ref.shape[0], s.size, ref.shape[1], len(plan.body_names)
+    points = np.full((G, N, n, 2), np.nan)
+    velocities = np.full((G, N, n, 2), np.nan)
+    omega = np.full((G, N, m), np.nan)
+    valid = np.zeros(G, dtype=bool)
+    from dataclasses import replace
+
+    for g in range(G):
+        try:
+            sol = solve(replace(bike, coords=ref[g], shock=replace(bike.shock, eye_to_eye=float(e2e[g]))), s)
+        except (AssemblyError, GeometryError):
+            continue
+        points[g], velocities[g], omega[g], valid[g] = sol.points, sol.velocities, sol.omega, True
+    return BatchSolution(s, points, velocities, omega, bike.point_names, plan.body_names, valid)
