@@ -227,19 +227,31 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level") -> An
     grid = stroke_grid(bike, int(steps))
     sag = bike.shock.sag_stroke
     sol_all = solve(bike, np.append(grid, sag))
+    curves_all = curves_from_solution(bike, sol_all, gear=gear, attitude=attitude)
     sol = _take(sol_all, slice(0, -1))
     sag_sol = _take(sol_all, slice(-1, None))
-    curves = curves_from_solution(bike, sol, gear=gear, attitude=attitude)
-    at_sag = curves_from_solution(bike, sag_sol, gear=gear, attitude=attitude, topout=sol).at(0)
-    table = []
-    rings = np.array(bike.drivetrain.chainrings)
-    cogs = np.array(bike.drivetrain.cogs)
-    for ring in rings:
-        for cog in cogs:
-            c = curves_from_solution(bike, sag_sol, gear=(int(ring), int(cog)), attitude=attitude, topout=sol)
-            table.append({"gear": [int(ring), int(cog)], "anti_squat": float(c.anti_squat[0]),
-                          "pedal_kickback": float(c.pedal_kickback[0])})
+    curves = Curves(**{k: v[:-1] for k, v in curves_all.as_dict().items()})
+    at_sag = curves_all.at(-1)
+    table = _gear_table(bike, sag_sol, sol, attitude)
     return Analysis(bike, gear, attitude, sol, curves, at_sag, table)
+
+
+def _gear_table(bike, sag_sol: Solution, top: Solution, attitude: str) -> list[dict]:
+    """Anti-squat and kickback at sag for every chainring x cog, vectorised over gears."""
+    w = bike.wheels
+    rings, cogs = np.meshgrid(bike.drivetrain.chainrings, bike.drivetrain.cogs, indexing="ij")
+    r_ring = sprocket_radius(rings.ravel(), bike.drivetrain.pitch)
+    r_cog = sprocket_radius(cogs.ravel(), bike.drivetrain.pitch)
+    axle, v = sag_sol[w.rear_axle][0], sag_sol.velocity(w.rear_axle)[0]
+    axle0 = top[w.rear_axle][0]
+    line = chain_line(axle, r_ring, r_cog)
+    growth = chain_growth(line, chain_line(axle0, r_ring, r_cog), r_ring, r_cog)
+    kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
+    gr = _as.ground(axle, bike.point(w.front_axle), w.rear_radius, w.front_radius, bike.mass_centre,
+                    attitude=attitude)
+    squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
+    return [{"gear": [int(r), int(c)], "anti_squat": float(a), "pedal_kickback": float(k)}
+            for r, c, a, k in zip(rings.ravel(), cogs.ravel(), squat, kick)]
 
 
 def _take(sol: Solution, index) -> Solution:

@@ -131,9 +131,9 @@ def plan_for(bike) -> Plan:
     # Drawn positions only break ties (coincident anchors); the plan is
     # otherwise topological, so the cache key is the topology plus which
     # anchor pairs coincide.
-    coincident = frozenset(
-        (i, j) for i in range(n) for j in range(i + 1, n)
-        if np.hypot(*(bike.coords[i] - bike.coords[j])) < 1e-9)
+    xy = np.asarray(bike.coords, dtype=float)
+    close = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < 1e-9
+    coincident = frozenset(zip(*(int_.tolist() for int_ in np.nonzero(np.triu(close, 1)))))
     plan = _plan(bodies, names, eyes, n, coincident)
     if plan is None:
         raise BikeFileError(

@@ -230,7 +230,12 @@ def _shock_length(px, py, vx, vy, eyes):
 
 
 def _stack(px, py):
-    return np.stack([np.stack(px, axis=-1), np.stack(py, axis=-1)], axis=-1)
+    shape = np.broadcast_shapes(*(a.shape for a in px))
+    out = np.empty(shape + (len(px), 2))
+    for i, (x, y) in enumerate(zip(px, py)):
+        out[..., i, 0] = x
+        out[..., i, 1] = y
+    return out
 
 
 def _first_failure(checks, s, *, where=""):
@@ -284,13 +289,21 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     e2e = bike.shock.eye_to_eye
     drawn_s = e2e - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
     _check_drawn(plan, ref, where)
-    check = np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.clip([drawn_s], 0.0, full))
+    # Assembly is checked on a grid at least CHECK_STEPS fine over [0, full]
+    # and at the drawn stroke; sparse requests are evaluated on the union.
+    grid = np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.clip([drawn_s], 0.0, full))
+    ordered = np.sort(s)
+    dense = (s.size >= CHECK_STEPS and ordered[0] <= 0.0 and ordered[-1] >= full
+             and np.max(np.diff(ordered)) <= full / (CHECK_STEPS - 1) * (1 + 1e-9))
+    q = s if dense else np.union1d(grid, s)
     if plan.shock_driven:
-        *_, checks = _evaluate(plan, ref, e2e, check)
-        _first_failure(checks, check, where=where)
-        px, py, vx, vy, omega, _ = _evaluate(plan, ref, e2e, s)
+        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
+        _first_failure(checks, q, where=where)
+        if not dense:
+            pick = np.searchsorted(q, s)
+            px, py, vx, vy, omega = ([a[..., pick] for a in arrs] for arrs in (px, py, vx, vy, omega))
     else:
-        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, check, full, drawn_s, where)
+        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, drawn_s, where)
     return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
                     bike.point_names, plan.body_names)
 
@@ -307,7 +320,7 @@ def _check_drawn(plan, ref, where):
                                     bodies=step.bodies)
 
 
-def _solve_rotation(plan, ref, e2e, s, check, full, drawn_s, where):
+def _solve_rotation(plan, ref, e2e, s, full, drawn_s, where):
     """Stroke -> driver angle by bracketing on a fine scan, then Newton."""
     theta = np.linspace(-np.pi * 0.6, np.pi * 0.6, 4321)  # 0.05 degree steps
     px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, theta)
@@ -377,7 +390,8 @@ def _solve_rotation(plan, ref, e2e, s, check, full, drawn_s, where):
     return px, py, vx, vy, omega
 
 
-def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None) -> BatchSolution:
+def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
+                chunk: int = 1 << 15) -> BatchSolution:
     """Solve G geometries of one topology at once (shock-driven plans vectorised).
 
     Parameters
@@ -389,14 +403,18 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None)
     stroke : array_like, shape (N,), optional
         Shock strokes (mm); default ``steps`` uniform samples.
     eye_to_eye : float or array_like, shape (G,), optional
-        Top-out eye-to-eye lengths; default: the bike's, or the drawn shock
-        length of each geometry when the bike file gives none.
+        Top-out eye-to-eye lengths; default: the bike's.
+    points : sequence of str, optional
+        Return only these points (default: all); saves memory on large batches.
+    chunk : int
+        Samples evaluated at once (geometries x strokes), sized to stay in cache.
 
     Returns
     -------
     BatchSolution
-        Invalid geometries (not assembling or toggling anywhere on the
-        stroke) hold NaN and are marked in ``valid``.
+        ``points``/``velocities`` have shape (G, N, k, 2) for the k requested
+        points.  Geometries that do not assemble, or reach a toggle, at any of
+        the requested strokes hold NaN and are False in ``valid``.
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)
@@ -405,32 +423,42 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None)
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     e2e = bike.shock.eye_to_eye if eye_to_eye is None else np.asarray(eye_to_eye, dtype=float)
     e2e = np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1])
-    q = np.broadcast_to(s, ref.shape[:1] + s.shape)
+    names = tuple(bike.point_names) if points is None else tuple(points)
+    keep = [bike.index(name) for name in names]
+    G, N, m = ref.shape[0], s.size, len(plan.body_names)
+    out_p = np.empty((G, N, len(keep), 2))
+    out_v = np.empty((G, N, len(keep), 2))
+    out_w = np.empty((G, N, m))
+    valid = np.all(np.isfinite(ref), axis=(1, 2))
     if plan.shock_driven:
-        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
-        valid = np.all(np.isfinite(ref), axis=(1, 2))
-        for rel, _, drawn_ok in checks:
-            valid &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
         drawn_len = np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
         valid &= (e2e - drawn_len >= -1e-9) & (e2e - drawn_len <= bike.shock.stroke + 1e-9)
-        points, velocities = _stack(px, py), _stack(vx, vy)
-        omega = np.stack(omega, axis=-1)
-        points[~valid] = np.nan
-        velocities[~valid] = np.nan
-        omega[~valid] = np.nan
-        return BatchSolution(s, points, velocities, omega, bike.point_names, plan.body_names, valid)
-    # rotation-driven plans: one geometry at a time through the exact solver
-    G, N, n, m = ref.shape[0], s.size, ref.shape[1], len(plan.body_names)
-    points = np.full((G, N, n, 2), np.nan)
-    velocities = np.full((G, N, n, 2), np.nan)
-    omega = np.full((G, N, m), np.nan)
-    valid = np.zeros(G, dtype=bool)
-    from dataclasses import replace
+        rows = max(1, chunk // max(N, 1))
+        for g0 in range(0, G, rows):
+            g = slice(g0, min(G, g0 + rows))
+            q = np.broadcast_to(s, (g.stop - g.start, N))
+            px, py, vx, vy, omega, checks = _evaluate(plan, ref[g], e2e[g], q)
+            for rel, _, drawn_ok in checks:
+                valid[g] &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
+            for k, i in enumerate(keep):
+                out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
+                out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
+            for b in range(m):
+                out_w[g, :, b] = omega[b]
+    else:
+        # rotation-driven plans: one geometry at a time through the exact solver
+        from dataclasses import replace
 
-    for g in range(G):
-        try:
-            sol = solve(replace(bike, coords=ref[g], shock=replace(bike.shock, eye_to_eye=float(e2e[g]))), s)
-        except (AssemblyError, GeometryError):
-            continue
-        points[g], velocities[g], omega[g], valid[g] = sol.points, sol.velocities, sol.omega, True
-    return BatchSolution(s, points, velocities, omega, bike.point_names, plan.body_names, valid)
+        for g in range(G):
+            if not valid[g]:
+                continue
+            try:
+                sol = solve(replace(bike, coords=ref[g], shock=replace(bike.shock, eye_to_eye=float(e2e[g]))), s)
+            except (AssemblyError, GeometryError):
+                valid[g] = False
+                continue
+            out_p[g], out_v[g], out_w[g] = sol.points[:, keep], sol.velocities[:, keep], sol.omega
+    out_p[~valid] = np.nan
+    out_v[~valid] = np.nan
+    out_w[~valid] = np.nan
+    return BatchSolution(s, out_p, out_v, out_w, names, plan.body_names, valid)

@@ -1,0 +1,43 @@
+"""``linkage plot``: one comparison figure for one or several bikes."""
+
+from __future__ import annotations
+
+from .analyze import add_bike_argument
+
+_FORMATS = ("png", "svg", "pdf")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plot", help="publication figure of one or several bikes",
+                       description="Draw the linkage with its axle path and IC trace, and the leverage ratio, "
+                                   "anti-squat and anti-rise, chain growth and pedal kickback against wheel "
+                                   "travel; several bikes overlay for comparison.")
+    add_bike_argument(p, nargs="*")
+    p.add_argument("-o", "--out", required=True, metavar="CHART.png", help="output image (.png, .svg or .pdf)")
+    p.add_argument("--gear", help="CHAINRINGxCOG for every bike (default: each bike's default gear)")
+    p.add_argument("--steps", type=int, default=201, help="stroke samples (default 201)")
+    p.add_argument("--attitude", choices=("level", "pitch"), default="level")
+    p.add_argument("--title", help="figure title")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from ..analysis import analyze
+    from ..errors import UsageError
+    from .analyze import load_bike_argument
+
+    suffix = Path(args.out).suffix.lstrip(".").lower()
+    if suffix not in _FORMATS:
+        raise UsageError(f"{args.out}: output must end in .png, .svg or .pdf")
+    bikes = [load_bike_argument(b) for b in (args.bike or [None])]
+    results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude) for b in bikes]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ..plot import plot_analyses, save_figure
+
+    save_figure(plot_analyses(results, title=args.title), args.out)
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,159 @@
+"""Matplotlib figures (imported only by the commands and methods that plot).
+
+Every function takes ``ax=None`` (or ``axes=None``) and returns what it drew on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["draw_bike", "plot_curve", "plot_analyses", "save_figure"]
+
+_CURVE_LABELS = {
+    "leverage_ratio": "leverage ratio",
+    "anti_squat": "anti-squat (%)",
+    "anti_rise": "anti-rise (%)",
+    "chain_growth": "chain growth (mm)",
+    "pedal_kickback": "pedal kickback (deg)",
+}
+
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    return ax
+
+
+def draw_bike(bike, points, *, ax=None, color="C0", alpha=1.0, label=None, wheels=True):
+    """Draw the frame, links, shock and wheels at one state.
+
+    Parameters
+    ----------
+    bike : Bike
+    points : ndarray, shape (n, 2)
+        Point positions (mm) of that state, in ``bike.point_names`` order.
+    """
+    from matplotlib.patches import Circle
+
+    ax = _axes(ax)
+    idx = {n: i for i, n in enumerate(bike.point_names)}
+    for k, body in enumerate(bike.bodies):
+        xy = points[[idx[p] for p in body.points]]
+        if len(xy) > 2:  # draw a body as the closed polygon of its points
+            xy = np.vstack([xy, xy[:1]])
+        ax.plot(xy[:, 0], xy[:, 1], "-", color=color, alpha=alpha, lw=2.5 if k == 0 else 2.0,
+                label=label if k == 0 else None, solid_capstyle="round")
+    pivots = [p for p in bike.point_names if sum(p in b.points for b in bike.bodies) > 1]
+    if pivots:
+        pv = points[[idx[p] for p in pivots]]
+        ax.plot(pv[:, 0], pv[:, 1], "o", ms=5, mfc="white", mec=color, alpha=alpha)
+    e = points[[idx[p] for p in bike.shock.eyes]]
+    ax.plot(e[:, 0], e[:, 1], "-", color="0.35", lw=5, alpha=0.6 * alpha, solid_capstyle="butt")
+    if wheels:
+        w = bike.wheels
+        for name, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
+            ax.add_patch(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1))
+    ax.set_aspect("equal", adjustable="box")
+    return ax
+
+
+def plot_curve(analysis, name, *, ax=None, color=None, label=None, **kwargs):
+    """Plot curve ``name`` against wheel travel; returns the axes."""
+    ax = _axes(ax)
+    c = analysis.curves
+    ax.plot(c.wheel_travel, getattr(c, name), color=color, label=label, **kwargs)
+    ax.set_xlabel("wheel travel (mm)")
+    ax.set_ylabel(_CURVE_LABELS.get(name, name))
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_analyses(analyses, *, axes=None, title=None):
+    """The publication figure for one or several analysed bikes, overlaid.
+
+    Panels: the linkage at top-out (faint) and at sag with the axle path and
+    the instant-centre trace; leverage ratio; anti-squat and anti-rise;
+    chain growth; pedal kickback -- each against wheel travel.
+
+    Parameters
+    ----------
+    analyses : list of Analysis
+    axes : dict of Axes, optional
+        Keys ``"bike", "leverage_ratio", "anti", "chain_growth", "pedal_kickback"``;
+        created in a new figure when not given.
+
+    Returns
+    -------
+    dict of Axes
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(16, 10), layout="constrained")
+        grid = fig.add_gridspec(2, 4, height_ratios=[1.35, 1])
+        axes = {"bike": fig.add_subplot(grid[0, :]), "leverage_ratio": fig.add_subplot(grid[1, 0]),
+                "anti": fig.add_subplot(grid[1, 1]), "chain_growth": fig.add_subplot(grid[1, 2]),
+                "pedal_kickback": fig.add_subplot(grid[1, 3])}
+        if title:
+            fig.suptitle(title)
+    bounds = []
+    for i, a in enumerate(analyses):
+        color = f"C{i}"
+        label = f"{a.bike.name} ({a.gear[0]}x{a.gear[1]})"
+        sol, c = a.solution, a.curves
+        k_sag = int(np.argmin(np.abs(c.shock_stroke - a.bike.shock.sag_stroke)))
+        ax = axes["bike"]
+        draw_bike(a.bike, sol.points[0], ax=ax, color=color, alpha=0.3)
+        draw_bike(a.bike, sol.points[k_sag], ax=ax, color=color, label=label)
+        ax.plot(c.axle_x, c.axle_y, "--", color=color, lw=1)
+        ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
+        ax.plot(c.ic_x[ok], c.ic_y[ok], ":", color=color, lw=1.5)
+        if np.isfinite(a.at_sag["ic_x"]):
+            ax.plot(a.at_sag["ic_x"], a.at_sag["ic_y"], "x", color=color, ms=7)
+        plot_curve(a, "leverage_ratio", ax=axes["leverage_ratio"], color=color, label=label)
+        plot_curve(a, "anti_squat", ax=axes["anti"], color=color, label=f"anti-squat, {label}")
+        plot_curve(a, "anti_rise", ax=axes["anti"], color=color, ls="--", label=f"anti-rise, {label}")
+        plot_curve(a, "chain_growth", ax=axes["chain_growth"], color=color, label=label)
+        plot_curve(a, "pedal_kickback", ax=axes["pedal_kickback"], color=color, label=label)
+        bounds.append(_extent(a.bike, sol.points))
+    lo = np.min([b[0] for b in bounds], axis=0)
+    hi = np.max([b[1] for b in bounds], axis=0)
+    axes["bike"].set_xlim(lo[0], hi[0])
+    axes["bike"].set_ylim(lo[1], hi[1])
+    axes["anti"].set_ylabel("anti-squat (solid), anti-rise (dashed) (%)")
+    axes["anti"].axhline(100, color="0.5", lw=0.8)
+    ax = axes["bike"]
+    ax.set_title("linkage at top-out (faint) and sag; axle path (--), IC trace (:)")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize="small")
+    axes["leverage_ratio"].legend(fontsize="small")
+    return axes
+
+
+def _extent(bike, points):
+    """Drawing limits: every point over the stroke and both wheels, with a margin (mm)."""
+    w = bike.wheels
+    r = max(w.rear_radius, w.front_radius)
+    xy = points.reshape(-1, 2)
+    lo = xy.min(axis=0) - r - 60.0
+    hi = xy.max(axis=0) + 120.0
+    hi[0] = max(hi[0], xy[:, 0].max() + r + 60.0)
+    return lo, hi
+
+
+def save_figure(axes, path) -> None:
+    """Save the figure of ``axes`` to ``path`` atomically (format from the suffix)."""
+    import io
+    from pathlib import Path
+
+    from .fileio import atomic_write_bytes
+
+    fig = next(iter(axes.values())).figure if isinstance(axes, dict) else axes.figure
+    buf = io.BytesIO()
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    fig.savefig(buf, format=fmt, dpi=130)
+    atomic_write_bytes(path, buf.getvalue())

@@ -1,0 +1,423 @@
+"""Time and frequency responses of the ride model, and ISO 2631 comfort of a ride.
+
+Linear: ``x' = A x + B [u, u']`` about sag, integrated exactly for
+piecewise-linear inputs by :func:`scipy.signal.lsim`.
+
+Nonlinear (``suspension=RearSuspension(...)``): the rear suspension force
+follows the linkage, ``F_wheel(w) = F_shock(s(w)) / LR(s(w))`` and
+``c_wheel(w) = c_shock / LR(s(w))^2`` through the travel ``w``, with stiff
+end stops at top-out and bottom-out, and optionally tyres that can leave the
+ground; integrated with :func:`scipy.integrate.solve_ivp`.  The other springs
+stay linear.  Both start from the static equilibrium at sag; gravity is in
+that equilibrium: the nonlinear spring is entered at the travel where it
+carries the given static force and only its change acts, so ``q = 0`` is an
+equilibrium of both.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import UsageError
+from .iso2631 import ComfortResult, evaluate, vibration_total_value, comfort_reaction
+from .model import RideModel
+from .roads import RoadInput
+
+__all__ = ["RearSuspension", "TimeResponse", "FrequencyResponse", "CriticalSpeeds", "PointComfort",
+           "RideComfort", "simulate", "frequency_response", "critical_speeds", "ride_comfort"]
+
+
+@dataclass(frozen=True)
+class RearSuspension:
+    """The rear suspension as seen at the wheel, along the travel.
+
+    Attributes
+    ----------
+    travel : ndarray, shape (N,)
+        Vertical wheel travel from top-out (mm), increasing.
+    force : ndarray, shape (N,)
+        Wheel force (N), ``F_shock / LR``.
+    damping : ndarray, shape (N,)
+        Wheel damping (N s/m), ``c_shock / LR^2``.
+    stop_rate : float
+        End-stop stiffness (N/m) beyond 0 and the last travel.
+    """
+
+    travel: np.ndarray
+    force: np.ndarray
+    damping: np.ndarray
+    stop_rate: float = 2.0e6
+
+    @classmethod
+    def from_curve(cls, spring, curve, *, shock_damping: float, stop_rate: float = 2.0e6) -> "RearSuspension":
+        """From a spring (``.force(stroke)``), a :class:`~linkage.ride.spring.LeverageCurve` and ``c_shock`` (N s/m)."""
+        lr = curve.leverage_ratio
+        travel = curve.wheel_travel - curve.wheel_travel[0]
+        return cls(travel, spring.force(curve.stroke) / lr, shock_damping / lr**2, stop_rate)
+
+    def travel_at_force(self, force: float) -> float:
+        """Travel (mm) where the wheel force equals ``force`` (N)."""
+        if not self.force[0] <= force <= self.force[-1]:
+            raise UsageError(f"rear suspension cannot carry {force:.0f} N within its travel "
+                             f"({self.force[0]:.0f} to {self.force[-1]:.0f} N)")
+        return float(np.interp(force, self.force, self.travel))
+
+    def wheel_force(self, w):
+        """Force (N) at travel ``w`` (mm), with end stops."""
+        w = np.asarray(w, dtype=float)
+        f = np.interp(w, self.travel, self.force)
+        f = f + np.where(w < 0, self.stop_rate * w / 1000.0, 0.0)
+        over = w - self.travel[-1]
+        return f + np.where(over > 0, self.stop_rate * over / 1000.0, 0.0)
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """A simulated ride.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        s.
+    q, qd, qdd : ndarray, shape (N, 5)
+        Coordinates (m, rad), their rates and accelerations, in
+        :data:`~linkage.ride.model.COORDINATES` order.
+    road : RoadInput
+    saddle_acceleration, handlebar_acceleration : ndarray, shape (N,)
+        Vertical acceleration (m/s^2) of the frame at the saddle and bar.
+    saddle_horizontal, handlebar_horizontal : ndarray, shape (N,)
+        Fore-aft acceleration (m/s^2) from pitch at the saddle and bar heights.
+    rider_acceleration : ndarray, shape (N,)
+        m/s^2.
+    rear_travel : ndarray, shape (N,)
+        Rear wheel travel from top-out (mm); sag travel plus compression.
+    nonlinear : bool
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    road: RoadInput
+    saddle_acceleration: np.ndarray
+    handlebar_acceleration: np.ndarray
+    saddle_horizontal: np.ndarray
+    handlebar_horizontal: np.ndarray
+    rider_acceleration: np.ndarray
+    rear_travel: np.ndarray
+    nonlinear: bool
+
+    @property
+    def fs(self) -> float:
+        return 1.0 / (self.t[1] - self.t[0])
+
+
+def _outputs(model: RideModel, t, q, qd, qdd, road, rear_travel, nonlinear):
+    g = model.geometry
+    s_row, h_row = model.point_rows(g.saddle_x), model.point_rows(g.handlebar_x)
+    hs = -(g.saddle_y - g.frame_cg_y) / 1000.0
+    hh = -(g.handlebar_y - g.frame_cg_y) / 1000.0
+    return TimeResponse(t, q, qd, qdd, road, qdd @ s_row, qdd @ h_row, hs * qdd[:, 2], hh * qdd[:, 2],
+                        qdd[:, 0].copy(), rear_travel, nonlinear)
+
+
+def _rear_row(model):
+    b = np.zeros(5)
+    b[1], b[2], b[4] = 1.0, model.geometry.arms()["a_r"], -1.0
+    return b
+
+
+def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | None = None,
+             sag_travel: float = 0.0, static: dict | None = None, tyre_liftoff: bool = True,
+             initial: str = "auto",
+             rtol: float = 1e-6, atol: float = 1e-9) -> TimeResponse:
+    """Time response to a road input.
+
+    Parameters
+    ----------
+    model : RideModel
+    road : RoadInput
+        Sampled wheel inputs; the output has the same time grid.
+    suspension : RearSuspension, optional, keyword-only
+        Given: the nonlinear simulation along the leverage curve; else linear.
+    sag_travel : float
+        Rear wheel travel at sag (mm), for ``rear_travel`` of a linear run.
+    static : dict, optional
+        Nonlinear only: static forces (N) ``rear_suspension``, ``front_tyre``,
+        ``rear_tyre`` (default :meth:`RideModel.static_forces`); the spring is
+        entered at the travel that carries ``rear_suspension``.
+    tyre_liftoff : bool
+        Nonlinear only: a tyre pushes but never pulls.
+    initial : {"auto", "steady", "static"}
+        ``steady``: the periodic steady state (sine roads, linear model
+        only); ``static``: equilibrium under the road heights at ``t = 0``;
+        ``auto``: steady for a linear run on a sine road, else static.
+    rtol, atol : float
+        Nonlinear integrator tolerances.
+    """
+    from scipy import signal
+
+    A, B = model.state_space()
+    U = road.values()
+    t = road.t
+    x0 = np.zeros(10)
+    x0[:5] = np.linalg.solve(model.K, model.Ku @ U[0, :2])
+    if initial not in ("auto", "steady", "static"):
+        raise UsageError(f"initial must be auto, steady or static, not {initial!r}")
+    if initial == "steady" or (initial == "auto" and suspension is None and road.harmonic is not None):
+        x0 = _steady_state_x0(model, road)
+    b = _rear_row(model)
+    if suspension is None:
+        sys = signal.StateSpace(A, B, np.eye(10), np.zeros((10, 4)))
+        _, _, x = signal.lsim(sys, U, t, X0=x0)
+        q, qd = x[:, :5], x[:, 5:]
+        qdd = x @ A[5:].T + U @ B[5:].T
+        travel = sag_travel - 1000.0 * (q @ b)
+        return _outputs(model, t, q, qd, qdd, road, travel, False)
+    return _simulate_nonlinear(model, road, suspension, x0, static or model.static_forces(), tyre_liftoff,
+                               rtol, atol)
+
+
+def _steady_state_x0(model: RideModel, road: RoadInput) -> np.ndarray:
+    """State at t = 0 of the periodic response to a sine road."""
+    if road.harmonic is None:
+        raise UsageError("initial='steady' needs a sine road")
+    w, uc = road.harmonic
+    Z = model.K - w**2 * model.M + 1j * w * model.C
+    qc = np.linalg.solve(Z, (model.Ku + 1j * w * model.Cu) @ uc)
+    return np.concatenate([qc.real, (1j * w * qc).real])
+
+
+def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol):
+    from scipy.integrate import solve_ivp
+
+    p = model.parameters
+    b = _rear_row(model)
+    ef = np.eye(5)[3]
+    er = np.eye(5)[4]
+    kw, cw = model.rear_wheel_rate, model.rear_wheel_damping
+    ktf, ctf, ktr, ctr = p.front_tyre_stiffness, p.front_tyre_damping, p.rear_tyre_stiffness, p.rear_tyre_damping
+    # linear part without the rear suspension and the tyres
+    K = model.K - kw * np.outer(b, b) - ktf * np.outer(ef, ef) - ktr * np.outer(er, er)
+    C = model.C - cw * np.outer(b, b) - ctf * np.outer(ef, ef) - ctr * np.outer(er, er)
+    Minv = np.linalg.inv(model.M)
+    A_rest = -np.hstack([Minv @ K, Minv @ C])  # (5, 10)
+    mb, mf, mr = Minv @ b, Minv @ ef, Minv @ er
+    F0 = static["rear_suspension"]
+    w0 = susp.travel_at_force(F0)
+    F0f, F0r = static["front_tyre"], static["rear_tyre"]
+    tr, fr, dr = susp.travel, susp.force, susp.damping
+    w_end, k_stop = float(tr[-1]), susp.stop_rate / 1000.0
+    U = road.values()
+    fs, n = road.fs, U.shape[0]
+    interp = np.interp
+
+    def rhs(t, y):
+        i = t * fs
+        i0 = min(int(i), n - 2)
+        fr_ = i - i0
+        u = U[i0] * (1.0 - fr_) + U[i0 + 1] * fr_
+        acc = A_rest @ y
+        s = y[1] + b[2] * y[2] - y[4]
+        sd = y[6] + b[2] * y[7] - y[9]
+        w = w0 - 1000.0 * s
+        P = interp(w, tr, fr) - F0 - interp(w, tr, dr) * sd
+        if w < 0.0:
+            P += k_stop * w
+        elif w > w_end:
+            P += k_stop * (w - w_end)
+        pf = -ktf * (y[3] - u[0]) - ctf * (y[8] - u[2])
+        pr = -ktr * (y[4] - u[1]) - ctr * (y[9] - u[3])
+        if liftoff:
+            if pf < -F0f:
+                pf = -F0f
+            if pr < -F0r:
+                pr = -F0r
+        acc += mb * P + mf * pf + mr * pr
+        return np.concatenate((y[5:], acc))
+
+    sol = solve_ivp(rhs, (road.t[0], road.t[-1]), x0, t_eval=road.t, method="RK45", rtol=rtol, atol=atol,
+                    max_step=0.02)
+    if not sol.success:  # pragma: no cover - integrator failure
+        raise UsageError(f"nonlinear ride simulation failed: {sol.message}")
+    x = sol.y.T
+    q, qd = x[:, :5], x[:, 5:]
+    # accelerations, vectorised
+    s = q @ b
+    sd = qd @ b
+    w = w0 - 1000.0 * s
+    P = susp.wheel_force(w) - F0 - np.interp(w, tr, dr) * sd
+    pf = -ktf * (q[:, 3] - U[:, 0]) - ctf * (qd[:, 3] - U[:, 2])
+    pr = -ktr * (q[:, 4] - U[:, 1]) - ctr * (qd[:, 4] - U[:, 3])
+    if liftoff:
+        pf, pr = np.maximum(pf, -F0f), np.maximum(pr, -F0r)
+    qdd = x @ A_rest.T + np.outer(P, mb) + np.outer(pf, mf) + np.outer(pr, mr)
+    return _outputs(model, road.t, q, qd, qdd, road, w, True)
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Steady-state response to a unit road height under the front wheel.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (F,)
+        Hz.
+    q : ndarray, shape (F, 5), complex
+        Coordinate amplitudes per m of road amplitude (rad/m for pitch).
+    saddle, handlebar, rider : ndarray, shape (F,), complex
+        Vertical displacement per m of road: their magnitudes are the
+        displacement (= acceleration) transmissibilities.
+    saddle_acceleration, handlebar_acceleration : ndarray, shape (F,), complex
+        m/s^2 per m of road amplitude (``-w^2 x``).
+    speed : float or None
+        m/s; with it the rear wheel sees the front's input delayed by
+        ``wheelbase / speed``.
+    inputs : str
+        "both", "front" or "rear".
+    """
+
+    frequency: np.ndarray
+    q: np.ndarray
+    saddle: np.ndarray
+    handlebar: np.ndarray
+    rider: np.ndarray
+    saddle_acceleration: np.ndarray
+    handlebar_acceleration: np.ndarray
+    speed: float | None
+    inputs: str
+
+    @property
+    def saddle_transmissibility(self) -> np.ndarray:
+        return np.abs(self.saddle)
+
+    @property
+    def handlebar_transmissibility(self) -> np.ndarray:
+        return np.abs(self.handlebar)
+
+
+def frequency_response(model: RideModel, frequency, *, speed: float | None = None,
+                       inputs: str = "both") -> FrequencyResponse:
+    """Road-to-body frequency response (see :class:`FrequencyResponse`).
+
+    ``inputs="both"`` needs ``speed`` (m/s) for the wheelbase delay.
+    """
+    f = np.atleast_1d(np.asarray(frequency, dtype=float))
+    if inputs not in ("both", "front", "rear"):
+        raise UsageError(f"inputs must be both, front or rear, not {inputs!r}")
+    if inputs == "both":
+        if speed is None or not speed > 0:
+            raise UsageError(f"speed must be positive for the wheelbase delay, not {speed!r} m/s")
+        tau = model.geometry.wheelbase / 1000.0 / speed
+    w = 2 * np.pi * f
+    if inputs == "both":
+        u = np.stack([np.ones_like(w), np.exp(-1j * w * tau)], axis=1).astype(complex)
+    elif inputs == "front":
+        u = np.tile([1.0 + 0j, 0j], (w.size, 1))
+    else:
+        u = np.tile([0j, 1.0 + 0j], (w.size, 1))
+    Z = model.K[None] - w[:, None, None] ** 2 * model.M[None] + 1j * w[:, None, None] * model.C[None]
+    F = np.einsum("ij,fj->fi", model.Ku, u) + 1j * w[:, None] * np.einsum("ij,fj->fi", model.Cu, u)
+    q = np.linalg.solve(Z, F[..., None])[..., 0]
+    g = model.geometry
+    sad = q @ model.point_rows(g.saddle_x)
+    bar = q @ model.point_rows(g.handlebar_x)
+    return FrequencyResponse(f, q, sad, bar, q[:, 0], -(w**2) * sad, -(w**2) * bar, speed, inputs)
+
+
+@dataclass(frozen=True)
+class CriticalSpeeds:
+    """Speeds at which a sine road's excitation ``v / wavelength`` meets a natural frequency.
+
+    Attributes
+    ----------
+    wavelength : float
+        mm.
+    frequencies : ndarray, shape (5,)
+        Natural frequencies (Hz).
+    speeds : ndarray, shape (5,)
+        m/s, ``f_n * wavelength``.
+    modes : tuple of str
+        Dominant coordinate of each mode.
+    """
+
+    wavelength: float
+    frequencies: np.ndarray
+    speeds: np.ndarray
+    modes: tuple[str, ...]
+
+    @property
+    def speeds_kmh(self) -> np.ndarray:
+        return self.speeds * 3.6
+
+
+def critical_speeds(model: RideModel, wavelength: float) -> CriticalSpeeds:
+    """Critical speeds for a sine road of ``wavelength`` mm (see :class:`CriticalSpeeds`).
+
+    The seed's own figure (0.127 m/s for 8 Hz and L = 0.1 m) divides by
+    ``2 pi`` twice: ``v = f L = 8 * 0.1 = 0.8 m/s`` (2.88 km/h).
+    """
+    if not wavelength > 0:
+        raise UsageError(f"wavelength must be positive, not {wavelength:g} mm")
+    m = model.modes()
+    return CriticalSpeeds(float(wavelength), m.frequencies, m.frequencies * wavelength / 1000.0, m.dominant)
+
+
+@dataclass(frozen=True)
+class PointComfort:
+    """ISO 2631-1 values at one contact point.
+
+    Attributes
+    ----------
+    vertical : ComfortResult
+        Wk on the vertical acceleration.
+    horizontal : ComfortResult
+        Wd on the fore-aft acceleration (from pitch).
+    total : float
+        ``sqrt(awz^2 + awx^2)`` (k = 1), m/s^2.
+    comfort : str
+        Wording for ``total``.
+    """
+
+    vertical: ComfortResult
+    horizontal: ComfortResult
+    total: float
+    comfort: str
+
+    def as_dict(self) -> dict:
+        return {"vertical": self.vertical.as_dict(), "horizontal": self.horizontal.as_dict(),
+                "total": self.total, "comfort": self.comfort}
+
+
+@dataclass(frozen=True)
+class RideComfort:
+    """Comfort at the saddle and the handlebar for one time response."""
+
+    saddle: PointComfort
+    handlebar: PointComfort
+    discard: float
+
+    def as_dict(self) -> dict:
+        return {"saddle": self.saddle.as_dict(), "handlebar": self.handlebar.as_dict(), "discard": self.discard}
+
+
+def ride_comfort(response: TimeResponse, *, discard: float | None = None) -> RideComfort:
+    """ISO 2631-1 weighted values of a ride at the saddle and bar.
+
+    ``discard`` (s, default ``min(1, duration / 5)``) skips the start.
+    """
+    fs = response.fs
+    if discard is None:
+        discard = min(1.0, 0.2 * (response.t[-1] - response.t[0]))
+
+    def point(vert, hor):
+        v = evaluate(vert, fs, weighting="Wk", discard=discard)
+        h = evaluate(hor, fs, weighting="Wd", discard=discard)
+        tot = vibration_total_value(v.av, h.av)
+        return PointComfort(v, h, tot, comfort_reaction(tot))
+
+    return RideComfort(point(response.saddle_acceleration, response.saddle_horizontal),
+                       point(response.handlebar_acceleration, response.handlebar_horizontal), float(discard))

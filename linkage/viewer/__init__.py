@@ -1,0 +1,17 @@
+"""``linkage view``: an interactive viser viewer to drag pivots and watch the curves.
+
+:mod:`.state` is the pure editing model, :mod:`.scene` pushes a solved state
+to viser scene handles, :mod:`.app` wires the GUI.  viser is imported only by
+:mod:`.scene` and :mod:`.app`.
+"""
+
+from .state import EditorState, Pose
+
+__all__ = ["EditorState", "Pose", "run"]
+
+
+def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True):
+    """Serve the viewer for ``bike``; see :func:`linkage.viewer.app.run`."""
+    from .app import run as _run
+
+    return _run(bike, host=host, port=port, block=block)

@@ -1,0 +1,331 @@
+"""The viewer's editing model: a bike being edited, with undo, reset and save.
+
+Pure Python and numpy, no viser: every kinematic number comes from the
+library (:func:`linkage.analyze`, :func:`linkage.stroke.solve`,
+:mod:`linkage.chain`, :mod:`linkage.anti_squat`); this module only decides
+which bike is current and keeps the last valid one when an edit fails.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import Analysis, Curves, analyze, curves_from_solution
+from ..anti_squat import anti_squat_construction, ground
+from ..bike import Bike
+from ..chain import ChainLine, chain_line, sprocket_radius
+from ..errors import LinkageError, UsageError
+from ..stroke import solve
+
+__all__ = ["Pose", "EditorState", "SNAP"]
+
+#: Moved coordinates are rounded to this many decimals of a mm (0.01 mm), so
+#: a saved file holds exactly the geometry that was analysed.
+SNAP = 2
+
+
+@dataclass(frozen=True)
+class Pose:
+    """The bike at one shock stroke, everything the scene draws.
+
+    Attributes
+    ----------
+    stroke : float
+        Shock stroke (mm).
+    points : ndarray, shape (n, 2)
+        Point positions (mm), in ``bike.point_names`` order.
+    values : dict
+        Every curve's value at this stroke (see :class:`~linkage.analysis.Curves`).
+    chain : ChainLine
+        Upper chain run (arrays of shape (2,) / scalars).
+    r_ring, r_cog : float
+        Sprocket pitch radii (mm).
+    rear_contact, front_contact, ground_along : ndarray, shape (2,)
+        Ground line through the contact patches (mm) and its direction.
+    ic : ndarray, shape (2,)
+        Instant centre of the axle body (NaN at infinity).
+    squat_point : ndarray, shape (2,)
+        Anti-squat construction point: chain line meets line axle-IC.
+    squat_end : ndarray, shape (2,)
+        Where the anti-squat line (from the rear contact through
+        ``squat_point``) is over the front contact patch: its height there
+        is ``anti_squat / 100 * h_cg``.
+    """
+
+    stroke: float
+    points: np.ndarray
+    values: dict
+    chain: ChainLine
+    r_ring: float
+    r_cog: float
+    rear_contact: np.ndarray
+    front_contact: np.ndarray
+    ground_along: np.ndarray
+    ground_normal: np.ndarray
+    ic: np.ndarray
+    squat_point: np.ndarray
+    squat_end: np.ndarray
+
+
+class EditorState:
+    """A bike being edited in the viewer.
+
+    Parameters
+    ----------
+    bike : Bike
+        The design as loaded (kept for reset and for the faint reference curves).
+    steps : int
+        Stroke samples of every analysis.
+    gear : str or (int, int), optional
+    attitude : {"level", "pitch"}
+
+    Attributes
+    ----------
+    original, bike : Bike
+        As loaded / as edited (always a bike that assembles over the stroke).
+    analysis, original_analysis : Analysis
+        Of ``bike`` / ``original`` with the current gear, attitude and sag.
+    error : str or None
+        Why the last edit was refused (the library's one-line message).
+    """
+
+    def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level"):
+        self.lock = threading.RLock()
+        self.steps = int(steps)
+        self.original = bike
+        self.bike = bike
+        self.gear = bike.gear(gear)
+        self.attitude = attitude
+        self.sag = float(bike.shock.sag)
+        self.stroke = float(np.clip(_drawn_stroke(bike), 0.0, bike.shock.stroke))
+        self.error: str | None = None
+        self.undo_stack: list[Bike] = []
+        self._group_open = False
+        self._group_pushed = False
+        self.analysis = self._analyze(bike)  # raises if the loaded bike does not assemble
+        self.original_analysis = self.analysis
+        self.pose = self._pose(bike, self.analysis)
+        self.revision = 0  # bumped on every accepted change
+        from .tomlsave import is_bundled
+
+        src = bike.source
+        #: Where Save writes (None for a bundled example: only Save as).
+        self.save_path: Path | None = Path(src) if src is not None and not is_bundled(src) else None
+
+    # ------------------------------------------------------------ settings
+    def _with_sag(self, bike: Bike) -> Bike:
+        return bike if math.isclose(bike.shock.sag, self.sag) else bike.with_shock(sag=self.sag)
+
+    def _analyze(self, bike: Bike) -> Analysis:
+        return analyze(self._with_sag(bike), gear=self.gear, steps=self.steps, attitude=self.attitude)
+
+    def _refresh(self) -> None:
+        self.analysis = self._analyze(self.bike)
+        self.original_analysis = self._analyze(self.original)
+        self.pose = self._pose(self.bike, self.analysis)
+        self.revision += 1
+
+    def set_gear(self, gear) -> None:
+        """Select the gear (``"32x24"`` or ``(32, 24)``)."""
+        with self.lock:
+            self.gear = self.bike.gear(gear)
+            self._refresh()
+
+    def set_attitude(self, attitude: str) -> None:
+        """Select ``"level"`` or ``"pitch"``."""
+        with self.lock:
+            if attitude not in ("level", "pitch"):
+                raise UsageError(f"unknown attitude {attitude!r} (choose from level, pitch)")
+            self.attitude = attitude
+            self._refresh()
+
+    def set_sag(self, sag: float) -> None:
+        """Sag as a fraction of the stroke (a view setting; not written on save)."""
+        with self.lock:
+            sag = float(sag)
+            if not 0.0 < sag < 1.0:
+                raise UsageError(f"sag must be a fraction between 0 and 1, not {sag:g}")
+            self.sag = sag
+            self._refresh()
+
+    def set_stroke(self, stroke: float) -> Pose:
+        """Show the bike at shock stroke ``stroke`` (mm, clipped to the stroke)."""
+        with self.lock:
+            self.stroke = float(np.clip(stroke, 0.0, self.bike.shock.stroke))
+            self.pose = self._pose(self.bike, self.analysis)
+            return self.pose
+
+    # -------------------------------------------------------------- editing
+    def begin_edit(self) -> None:
+        """Start a group of moves (one drag) that undo restores in one step."""
+        with self.lock:
+            self._group_open, self._group_pushed = True, False
+
+    def end_edit(self) -> None:
+        """Close the group opened by :meth:`begin_edit`."""
+        with self.lock:
+            self._group_open = self._group_pushed = False
+
+    def drawn_from_shown(self, name: str, xy) -> np.ndarray:
+        """Drawn coordinates (mm) for point ``name`` shown at ``xy`` at the current stroke.
+
+        A frame point is drawn where it is shown.  A moving point keeps its
+        place relative to the first body (file order) that carries it: the
+        rigid motion of that body from the drawn configuration to the shown
+        one is undone.  At the drawn stroke this is the identity; elsewhere a
+        joint shared by two moving bodies lands near, not exactly at, ``xy``
+        once the mechanism is re-solved.
+        """
+        with self.lock:
+            bike, pose = self.bike, self.pose
+            xy = np.asarray(xy, dtype=float)
+            if name in bike.frame.points:
+                return xy
+            body = next(b for b in bike.links if name in b.points)
+            i, j = (bike.index(p) for p in body.points[:2])
+            d0 = bike.coords[j] - bike.coords[i]
+            d1 = pose.points[j] - pose.points[i]
+            turn = math.atan2(d1[1], d1[0]) - math.atan2(d0[1], d0[0])
+            c, s = math.cos(-turn), math.sin(-turn)
+            rel = xy - pose.points[i]
+            return bike.coords[i] + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]])
+
+    def move_point(self, name: str, xy, *, shown: bool = False) -> str | None:
+        """Move point ``name`` to ``xy`` (mm) and re-solve.
+
+        Parameters
+        ----------
+        name : str
+        xy : (float, float)
+            Drawn coordinates, or (``shown=True``) where the point is shown at
+            the current stroke (see :meth:`drawn_from_shown`).
+
+        Returns
+        -------
+        str or None
+            None when the bike was re-solved; otherwise the reason it was
+            refused (also in :attr:`error`), and the last valid geometry stays.
+        """
+        return self.move_points({name: xy}, shown=shown)
+
+    def move_points(self, moved: dict, *, shown: bool = False) -> str | None:
+        """Move several points at once; see :meth:`move_point`."""
+        with self.lock:
+            try:
+                target = {}
+                for name, xy in moved.items():
+                    if name not in self.bike.point_names:
+                        raise UsageError(f"unknown point {name!r}")
+                    xy = np.asarray(xy, dtype=float).reshape(2)
+                    if not np.all(np.isfinite(xy)):
+                        raise UsageError(f"point {name!r}: coordinates must be finite")
+                    if shown:
+                        xy = self.drawn_from_shown(name, xy)
+                    target[name] = [round(float(v), SNAP) for v in xy]
+                moved_bike = self.bike.with_points(target)
+                # re-validate (shock eyes inside the stroke, bodies not collapsed ...)
+                candidate = Bike.from_dict(moved_bike.to_dict(), source=self.bike.source)
+                analysis = self._analyze(candidate)
+                pose = self._pose(candidate, analysis)
+            except (LinkageError, FloatingPointError, ZeroDivisionError) as exc:
+                self.error = _one_line(exc)
+                return self.error
+            if not (self._group_open and self._group_pushed):
+                self.undo_stack.append(self.bike)
+                self._group_pushed = self._group_open
+            self.bike, self.analysis, self.pose, self.error = candidate, analysis, pose, None
+            self.revision += 1
+            return None
+
+    def _set_bike(self, bike: Bike) -> None:
+        self.bike = bike
+        self.error = None
+        self.stroke = float(np.clip(self.stroke, 0.0, bike.shock.stroke))
+        self.analysis = self._analyze(bike)
+        self.pose = self._pose(bike, self.analysis)
+        self.revision += 1
+
+    def undo(self) -> bool:
+        """Go back one edit; False when there is nothing to undo."""
+        with self.lock:
+            if not self.undo_stack:
+                return False
+            self._set_bike(self.undo_stack.pop())
+            return True
+
+    def reset(self) -> None:
+        """Back to the design as loaded (undoable)."""
+        with self.lock:
+            if self.bike is not self.original:
+                self.undo_stack.append(self.bike)
+            self._set_bike(self.original)
+
+    @property
+    def moved_points(self) -> list[str]:
+        """Names of the points whose drawn coordinates differ from the loaded design."""
+        return [n for n, a, b in zip(self.bike.point_names, self.bike.coords, self.original.coords)
+                if not np.array_equal(a, b)]
+
+    # --------------------------------------------------------------- saving
+    def save(self, path: str | Path | None = None) -> Path:
+        """Write the edited bike to ``path`` (default: the file last saved or loaded).
+
+        Only the moved coordinates change; comments and layout are kept (see
+        :func:`linkage.viewer.tomlsave.save_bike`).  The write is atomic: on
+        any error the old file is intact and the error is raised.
+        """
+        from .tomlsave import save_bike
+
+        with self.lock:
+            if self.original.source is None:
+                raise UsageError("this bike was not read from a file: nothing to keep the layout of")
+            target = path if path is not None else self.save_path
+            if target is None:
+                raise UsageError("no file to save to: use Save as")
+            template = self.save_path if self.save_path is not None and Path(self.save_path).is_file() \
+                else self.original.source
+            written = save_bike(self.bike, template, target)
+            self.save_path = written
+            return written
+
+    # ----------------------------------------------------------------- pose
+    def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
+        bike = analysis.bike
+        sol = solve(bike, [self.stroke])
+        values = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
+                                      topout=analysis.solution).at(0)
+        ring, cog = self.gear
+        r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
+        r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
+        axle = sol[bike.wheels.rear_axle][0]
+        line = chain_line(axle, r_ring, r_cog)
+        gr = ground(axle, bike.point(bike.wheels.front_axle), bike.wheels.rear_radius,
+                    bike.wheels.front_radius, bike.mass_centre, attitude=self.attitude)
+        ic = np.array([values["ic_x"], values["ic_y"]])
+        _, point = anti_squat_construction(axle, ic, line.cog_point, line.direction, gr,
+                                           axle_velocity=sol.velocity(bike.wheels.rear_axle)[0])
+        height = float(values["anti_squat"]) * float(gr.cg_height) / 100.0
+        end = np.asarray(gr.front_contact) + height * np.asarray(gr.normal)
+        return Pose(self.stroke, sol.points[0].copy(), values, line, r_ring, r_cog,
+                    np.asarray(gr.rear_contact), np.asarray(gr.front_contact), np.asarray(gr.along),
+                    np.asarray(gr.normal), ic, np.asarray(point), end)
+
+
+def _drawn_stroke(bike: Bike) -> float:
+    e1, e2 = (bike.point(e) for e in bike.shock.eyes)
+    return bike.shock.eye_to_eye - float(np.hypot(*(e1 - e2)))
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def curve_table(curves: Curves) -> dict[str, np.ndarray]:
+    """Curves by name (a convenience for the plots)."""
+    return curves.as_dict()
