@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UsageError
-from .points import cross, line_intersection, perp
+from .points import cross, dot, line_intersection, perp
 
 __all__ = ["ATTITUDES", "Ground", "ground", "anti_squat", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
@@ -48,7 +48,7 @@ class Ground:
 
     def height(self, p: np.ndarray) -> np.ndarray:
         """Height of point(s) ``p`` above the ground (mm)."""
-        return np.sum((p - self.rear_contact) * self.normal, axis=-1)
+        return dot(p - self.rear_contact, self.normal)
 
 
 def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centre, *,
@@ -73,8 +73,8 @@ def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centr
         along = np.stack([normal[..., 1], -normal[..., 0]], axis=-1)
     else:
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
-    wb = np.sum((front_c - rear_c) * along, axis=-1)
-    h = np.sum((np.asarray(mass_centre, dtype=float) - rear_c) * normal, axis=-1)
+    wb = dot(front_c - rear_c, along)
+    h = dot(np.asarray(mass_centre, dtype=float) - rear_c, normal)
     return Ground(rear_c, front_c, along, normal, wb, h)
 
 
@@ -88,8 +88,8 @@ def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radiu
     where the axle moves along the ground (no load-transfer work).
     """
     f = np.asarray(r_cog) / rear_radius  # traction per unit chain tension
-    extend = -(np.sum(chain_direction * axle_velocity, axis=-1) + f * np.sum(ground.along * axle_velocity, axis=-1))
-    compress = f * ground.cg_height / ground.wheelbase * np.sum(ground.normal * axle_velocity, axis=-1)
+    extend = -(dot(chain_direction, axle_velocity) + f * dot(ground.along, axle_velocity))
+    compress = f * ground.cg_height / ground.wheelbase * dot(ground.normal, axle_velocity)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(np.abs(compress) > 1e-12, 100.0 * extend / compress, np.nan)
 
@@ -108,8 +108,8 @@ def anti_rise(axle, axle_velocity, omega_brake, ground: Ground) -> np.ndarray:
     (generalised force of the rear load transfer that extends).
     """
     v_c = axle_velocity + omega_brake[..., None] * perp(ground.rear_contact - axle)
-    compress = -np.sum(ground.along * v_c, axis=-1)
-    extend = ground.cg_height / ground.wheelbase * np.sum(ground.normal * v_c, axis=-1)
+    compress = -dot(ground.along, v_c)
+    extend = ground.cg_height / ground.wheelbase * dot(ground.normal, v_c)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(np.abs(extend) > 1e-12, 100.0 * compress / extend, np.nan)
 
@@ -117,8 +117,8 @@ def anti_rise(axle, axle_velocity, omega_brake, ground: Ground) -> np.ndarray:
 def _line_height_at_front(through, ground: Ground) -> np.ndarray:
     """Height, over the front contact patch, of the line from the rear contact through ``through``."""
     rel = through - ground.rear_contact
-    run = np.sum(rel * ground.along, axis=-1)
-    rise = np.sum(rel * ground.normal, axis=-1)
+    run = dot(rel, ground.along)
+    rise = dot(rel, ground.normal)
     with np.errstate(divide="ignore", invalid="ignore"):
         return rise / run * ground.wheelbase
 

@@ -95,7 +95,7 @@ class Drivetrain:
         return self.pitch / (2.0 * np.sin(np.pi / np.asarray(teeth, dtype=float)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Bike:
     """A validated rear-suspension description.
 
@@ -118,6 +118,8 @@ class Bike:
         Extra top-level TOML tables (for example ``[ride]``), as plain data.
     source : Path or None
         File the bike was read from.
+
+    Bikes compare by identity; derived solver data is memoised on them.
     """
 
     name: str

@@ -55,14 +55,18 @@ def chain_line(axle: np.ndarray, r_ring, r_cog) -> ChainLine:
     dist = np.hypot(dx, dy)
     if np.any(dist <= np.abs(r_ring - r_cog)):
         raise GeometryError("the cog lies inside the chainring: no chain line")
-    beta = np.arctan2(dy, dx)
-    alpha = np.arccos((r_cog - r_ring) / dist)  # normal = d rotated by +alpha
-    nx, ny = np.cos(beta + alpha), np.sin(beta + alpha)
+    # normal of the line: the unit vector d/|d| turned counter-clockwise by
+    # alpha, cos(alpha) = (r_cog - r_ring)/|d|, so that it points upwards
+    ca = (r_cog - r_ring) / dist
+    sa = np.sqrt(1.0 - ca * ca)
+    ux, uy = dx / dist, dy / dist
+    nx = ca * ux - sa * uy
+    ny = ca * uy + sa * ux
     cog_point = np.stack([axle[..., 0] + r_cog * nx, axle[..., 1] + r_cog * ny], axis=-1)
     ring_point = np.stack([r_ring * nx, r_ring * ny], axis=-1)
     direction = np.stack([ny, -nx], axis=-1)
     gamma = np.arctan2(-nx, ny)
-    span = np.sqrt(dist * dist - (r_ring - r_cog) ** 2)
+    span = dist * sa
     return ChainLine(cog_point, ring_point, direction, gamma, span)
 
 

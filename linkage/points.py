@@ -8,7 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cross", "perp", "norm", "line_intersection", "circle_intersection", "point_line_distance"]
+__all__ = ["dot", "cross", "perp", "norm", "line_intersection", "circle_intersection", "point_line_distance"]
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product of ``(..., 2)`` vectors, shape (...)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -122,17 +122,15 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
     n = ref.shape[-2]
     px = [None] * n
     py = [None] * n
-    vx = [None] * n
+    vx = [None] * n  # None: a fixed (frame) point, zero velocity
     vy = [None] * n
-    zeros = np.zeros_like(q)
+    zeros = np.zeros(np.broadcast_shapes(q.shape, ref.shape[:-2] + (1,)))
     omega = [zeros] * len(plan.body_names)
-    rx = ref[..., 0][..., None]  # (..., n, 1)
-    ry = ref[..., 1][..., None]
-    for p in _frame_points(plan, n):  # fixed points
-        px[p] = rx[..., p, :] + zeros
-        py[p] = ry[..., p, :] + zeros
-        vx[p] = zeros
-        vy[p] = zeros
+    rx = [ref[..., i, 0][..., None] for i in range(n)]  # (..., 1) each
+    ry = [ref[..., i, 1][..., None] for i in range(n)]
+    for p in _frame_points(plan, n):  # fixed points stay (..., 1) and broadcast
+        px[p] = rx[p]
+        py[p] = ry[p]
     checks = []
     e2e = np.asarray(e2e, dtype=float)[..., None]
     for step in plan.steps:
@@ -140,8 +138,8 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
             c, s = np.cos(q), np.sin(q)
             p0 = step.pivot
             for t in step.targets:
-                dx = rx[..., t, :] - rx[..., p0, :]
-                dy = ry[..., t, :] - ry[..., p0, :]
+                dx = rx[t] - rx[p0]
+                dy = ry[t] - ry[p0]
                 ex = c * dx - s * dy
                 ey = s * dx + c * dy
                 px[t] = px[p0] + ex
@@ -154,58 +152,63 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
             if step.a_shock:
                 ra, dra = e2e - q, -1.0
             else:
-                ra, dra = np.hypot(rx[..., j, :] - rx[..., a, :], ry[..., j, :] - ry[..., a, :]), 0.0
+                ra, dra = np.hypot(rx[j] - rx[a], ry[j] - ry[a]), 0.0
             if step.c_shock:
                 rc, drc = e2e - q, -1.0
             else:
-                rc, drc = np.hypot(rx[..., j, :] - rx[..., c_, :], ry[..., j, :] - ry[..., c_, :]), 0.0
+                rc, drc = np.hypot(rx[j] - rx[c_], ry[j] - ry[c_]), 0.0
             # branch: the side of a->c the joint was drawn on
-            side = ((rx[..., c_, :] - rx[..., a, :]) * (ry[..., j, :] - ry[..., a, :])
-                    - (ry[..., c_, :] - ry[..., a, :]) * (rx[..., j, :] - rx[..., a, :]))
-            sign = np.sign(side)
+            sign = np.sign((rx[c_] - rx[a]) * (ry[j] - ry[a]) - (ry[c_] - ry[a]) * (rx[j] - rx[a]))
             dx = px[c_] - px[a]
             dy = py[c_] - py[a]
             dd = dx * dx + dy * dy
-            dist = np.sqrt(dd)
-            along = (ra * ra - rc * rc + dd) / (2.0 * dist)
+            inv = 1.0 / np.sqrt(dd)
+            along = (ra * ra - rc * rc + dd) * (0.5 * inv)
             h2 = ra * ra - along * along
-            h = np.sqrt(np.maximum(h2, 0.0))
-            ux = dx / dist
-            uy = dy / dist
-            jx = px[a] + along * ux - sign * h * uy
-            jy = py[a] + along * uy + sign * h * ux
+            sh = sign * np.sqrt(np.maximum(h2, 0.0))
+            ux = dx * inv
+            uy = dy * inv
+            jx = px[a] + along * ux - sh * uy
+            jy = py[a] + along * uy + sh * ux
             px[j], py[j] = jx, jy
             # velocity: (J-A).(J'-A') = ra ra', (J-C).(J'-C') = rc rc'
             u1x, u1y = jx - px[a], jy - py[a]
             u2x, u2y = jx - px[c_], jy - py[c_]
-            b1 = ra * dra + u1x * vx[a] + u1y * vy[a]
-            b2 = rc * drc + u2x * vx[c_] + u2y * vy[c_]
+            b1 = ra * dra if step.a_shock else 0.0
+            b2 = rc * drc if step.c_shock else 0.0
+            if vx[a] is not None:
+                b1 = b1 + u1x * vx[a] + u1y * vy[a]
+            if vx[c_] is not None:
+                b2 = b2 + u2x * vx[c_] + u2y * vy[c_]
             det = u1x * u2y - u1y * u2x
-            with np.errstate(divide="ignore", invalid="ignore"):
-                vx[j] = (b1 * u2y - b2 * u1y) / det
-                vy[j] = (u1x * b2 - u2x * b1) / det
+            vx[j] = (b1 * u2y - b2 * u1y) / det
+            vy[j] = (u1x * b2 - u2x * b1) / det
             rmin = np.minimum(ra, rc)
             checks.append((h2 / (rmin * rmin), step, np.abs(sign) > 0))
         else:  # Rigid
             a, b = step.a, step.b
-            d0x = rx[..., b, :] - rx[..., a, :]
-            d0y = ry[..., b, :] - ry[..., a, :]
+            d0x = rx[b] - rx[a]
+            d0y = ry[b] - ry[a]
             dx = px[b] - px[a]
             dy = py[b] - py[a]
-            l2 = d0x * d0x + d0y * d0y
-            cos = (d0x * dx + d0y * dy) / l2
-            sin = (d0x * dy - d0y * dx) / l2
-            w = (dx * (vy[b] - vy[a]) - dy * (vx[b] - vx[a])) / (dx * dx + dy * dy)
+            il2 = 1.0 / (d0x * d0x + d0y * d0y)  # |b - a| is rigid: drawn length
+            cos = (d0x * dx + d0y * dy) * il2
+            sin = (d0x * dy - d0y * dx) * il2
+            dvx = vx[b] if vx[a] is None else (-vx[a] if vx[b] is None else vx[b] - vx[a])
+            dvy = vy[b] if vy[a] is None else (-vy[a] if vy[b] is None else vy[b] - vy[a])
+            w = (dx * dvy - dy * dvx) * il2
             omega[step.body] = w
             for t in step.targets:
-                ox = rx[..., t, :] - rx[..., a, :]
-                oy = ry[..., t, :] - ry[..., a, :]
+                ox = rx[t] - rx[a]
+                oy = ry[t] - ry[a]
                 ex = cos * ox - sin * oy
                 ey = sin * ox + cos * oy
                 px[t] = px[a] + ex
                 py[t] = py[a] + ey
-                vx[t] = vx[a] - w * ey
-                vy[t] = vy[a] + w * ex
+                vx[t] = -w * ey if vx[a] is None else vx[a] - w * ey
+                vy[t] = w * ex if vy[a] is None else vy[a] + w * ex
+    vx = [zeros if v is None else v for v in vx]
+    vy = [zeros if v is None else v for v in vy]
     return px, py, vx, vy, omega, checks
 
 
@@ -278,17 +281,14 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
         configuration and any stroke in [0, full stroke].
     """
     where = f"{bike.source}: " if bike.source else ""
-    plan = plan_for(bike)
+    plan, ref, drawn_s = _prepared(bike)
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     if s.ndim != 1 or not np.all(np.isfinite(s)):
         raise GeometryError(f"{where}stroke samples must be a finite 1-d array")
     full = bike.shock.stroke
     if np.any(s < -1e-9) or np.any(s > full + 1e-9):
         raise GeometryError(f"{where}stroke samples must lie in 0..{full:g} mm")
-    ref = np.asarray(bike.coords, dtype=float)
     e2e = bike.shock.eye_to_eye
-    drawn_s = e2e - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
-    _check_drawn(plan, ref, where)
     # Assembly is checked on a grid at least CHECK_STEPS fine over [0, full]
     # and at the drawn stroke; sparse requests are evaluated on the union.
     grid = np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.clip([drawn_s], 0.0, full))
@@ -301,18 +301,33 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
         _first_failure(checks, q, where=where)
         if not dense:
             pick = np.searchsorted(q, s)
-            px, py, vx, vy, omega = ([a[..., pick] for a in arrs] for arrs in (px, py, vx, vy, omega))
+            px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
+                                     for arrs in (px, py, vx, vy, omega))
     else:
         px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, drawn_s, where)
     return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
                     bike.point_names, plan.body_names)
 
 
+def _prepared(bike):
+    """Plan, drawn coordinates and drawn stroke of ``bike``, checked once and kept on the bike."""
+    cached = bike.__dict__.get("_solver_cache")
+    if cached is None:
+        plan = plan_for(bike)
+        ref = np.asarray(bike.coords, dtype=float)
+        _check_drawn(plan, ref, f"{bike.source}: " if bike.source else "")
+        drawn_s = bike.shock.eye_to_eye - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
+        cached = (plan, ref, drawn_s)
+        bike.__dict__["_solver_cache"] = cached  # a frozen value: derived data may be memoised
+    return cached
+
+
 def _check_drawn(plan, ref, where):
     for step in plan.steps:
         if isinstance(step, Dyad):
-            side = np.cross(ref[step.c] - ref[step.a], ref[step.joint] - ref[step.a])
-            scale = np.hypot(*(ref[step.c] - ref[step.a])) * np.hypot(*(ref[step.joint] - ref[step.a]))
+            (ax, ay), (cx, cy), (jx, jy) = ref[step.a], ref[step.c], ref[step.joint]
+            side = (cx - ax) * (jy - ay) - (cy - ay) * (jx - ax)
+            scale = np.hypot(cx - ax, cy - ay) * np.hypot(jx - ax, jy - ay)
             if abs(side) <= TOGGLE_TOLERANCE * scale:
                 a, b = step.bodies
                 raise AssemblyError(f"{where}bodies {a!r} and {b!r} are drawn at a toggle "

@@ -132,7 +132,7 @@ def _rear_row(model):
 
 def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | None = None,
              sag_travel: float = 0.0, static: dict | None = None, tyre_liftoff: bool = True,
-             initial: str = "auto",
+             initial: str = "auto", method: str = "discrete",
              rtol: float = 1e-6, atol: float = 1e-9) -> TimeResponse:
     """Time response to a road input.
 
@@ -155,8 +155,11 @@ def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | 
         ``steady``: the periodic steady state (sine roads, linear model
         only); ``static``: equilibrium under the road heights at ``t = 0``;
         ``auto``: steady for a linear run on a sine road, else static.
+    method : {"discrete", "ivp"}
+        Nonlinear only: exact-discretisation stepping at the output rate
+        (fast, default) or :func:`scipy.integrate.solve_ivp` LSODA (reference).
     rtol, atol : float
-        Nonlinear integrator tolerances.
+        Nonlinear tolerances (residual-force iteration; integrator).
     """
     from scipy import signal
 
@@ -178,7 +181,7 @@ def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | 
         travel = sag_travel - 1000.0 * (q @ b)
         return _outputs(model, t, q, qd, qdd, road, travel, False)
     return _simulate_nonlinear(model, road, suspension, x0, static or model.static_forces(), tyre_liftoff,
-                               rtol, atol)
+                               rtol, atol, method)
 
 
 def _steady_state_x0(model: RideModel, road: RoadInput) -> np.ndarray:
@@ -191,71 +194,139 @@ def _steady_state_x0(model: RideModel, road: RoadInput) -> np.ndarray:
     return np.concatenate([qc.real, (1j * w * qc).real])
 
 
-def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol):
-    from scipy.integrate import solve_ivp
+def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
+    """Exact discretisation for inputs linear between samples (first-order hold).
 
+    ``x[k+1] = Phi x[k] + G0 w[k] + G1 w[k+1]``.
+    """
+    from scipy.linalg import expm
+
+    n, m = B.shape
+    blk = np.zeros((n + 2 * m, n + 2 * m))
+    blk[:n, :n] = A * h
+    blk[:n, n:n + m] = B * h
+    blk[n:n + m, n + m:] = np.eye(m)
+    E = expm(blk)
+    Phi, Ga, Gb = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    return Phi, Ga - Gb, Gb
+
+
+class _Piecewise:
+    """Fast scalar linear interpolation on a sorted grid (clamped), for the time-stepping loop."""
+
+    def __init__(self, x, y):
+        import bisect
+
+        self.x = [float(v) for v in x]
+        self.y = [float(v) for v in y]
+        self.n = len(self.x)
+        self.bisect = bisect.bisect_right
+
+    def __call__(self, v: float) -> float:
+        x, y = self.x, self.y
+        if v <= x[0]:
+            return y[0]
+        if v >= x[-1]:
+            return y[-1]
+        i = self.bisect(x, v) - 1
+        return y[i] + (y[i + 1] - y[i]) * (v - x[i]) / (x[i + 1] - x[i])
+
+
+def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, method="discrete"):
+    """Nonlinear ride: the linear model plus residual forces (leverage curve, stops, tyre lift-off).
+
+    ``x' = A x + B v + G r(x)``: ``A, B`` the linear model, ``r`` the three
+    generalised-force residuals (rear suspension's actual force minus the
+    linear one; each tyre's lift-off correction) along ``G``.  ``discrete``:
+    exact first-order-hold discretisation of the linear part at the output
+    step, with the residual's end-of-step value found by fixed-point
+    iteration (trapezoidal in the residual, converged to ``rtol``); ``ivp``:
+    :func:`scipy.integrate.solve_ivp` (LSODA) on the same equations, the
+    slow reference.
+    """
     p = model.parameters
+    A, B = model.state_space()
     b = _rear_row(model)
-    ef = np.eye(5)[3]
-    er = np.eye(5)[4]
+    ar = b[2]
     kw, cw = model.rear_wheel_rate, model.rear_wheel_damping
     ktf, ctf, ktr, ctr = p.front_tyre_stiffness, p.front_tyre_damping, p.rear_tyre_stiffness, p.rear_tyre_damping
-    # linear part without the rear suspension and the tyres
-    K = model.K - kw * np.outer(b, b) - ktf * np.outer(ef, ef) - ktr * np.outer(er, er)
-    C = model.C - cw * np.outer(b, b) - ctf * np.outer(ef, ef) - ctr * np.outer(er, er)
     Minv = np.linalg.inv(model.M)
-    A_rest = -np.hstack([Minv @ K, Minv @ C])  # (5, 10)
-    mb, mf, mr = Minv @ b, Minv @ ef, Minv @ er
+    G = np.vstack([np.zeros((5, 3)), Minv @ np.column_stack([b, np.eye(5)[3], np.eye(5)[4]])])
     F0 = static["rear_suspension"]
     w0 = susp.travel_at_force(F0)
     F0f, F0r = static["front_tyre"], static["rear_tyre"]
-    tr, fr, dr = susp.travel, susp.force, susp.damping
-    w_end, k_stop = float(tr[-1]), susp.stop_rate / 1000.0
+    w_end, k_stop = float(susp.travel[-1]), susp.stop_rate / 1000.0
+    force, damp = _Piecewise(susp.travel, susp.force), _Piecewise(susp.travel, susp.damping)
     U = road.values()
-    fs, n = road.fs, U.shape[0]
-    interp = np.interp
+    t = road.t
 
-    def rhs(t, y):
-        i = t * fs
-        i0 = min(int(i), n - 2)
-        fr_ = i - i0
-        u = U[i0] * (1.0 - fr_) + U[i0 + 1] * fr_
-        acc = A_rest @ y
-        s = y[1] + b[2] * y[2] - y[4]
-        sd = y[6] + b[2] * y[7] - y[9]
+    def residual(x, u):
+        # rear suspension: actual minus linear generalised force
+        s = x[1] + ar * x[2] - x[4]
+        sd = x[6] + ar * x[7] - x[9]
         w = w0 - 1000.0 * s
-        P = interp(w, tr, fr) - F0 - interp(w, tr, dr) * sd
+        P = force(w) - F0 - damp(w) * sd
         if w < 0.0:
             P += k_stop * w
         elif w > w_end:
             P += k_stop * (w - w_end)
-        pf = -ktf * (y[3] - u[0]) - ctf * (y[8] - u[2])
-        pr = -ktr * (y[4] - u[1]) - ctr * (y[9] - u[3])
+        r0 = P + kw * s + cw * sd
+        r1 = r2 = 0.0
         if liftoff:
+            pf = -ktf * (x[3] - u[0]) - ctf * (x[8] - u[2])
+            pr = -ktr * (x[4] - u[1]) - ctr * (x[9] - u[3])
             if pf < -F0f:
-                pf = -F0f
+                r1 = -F0f - pf
             if pr < -F0r:
-                pr = -F0r
-        acc += mb * P + mf * pf + mr * pr
-        return np.concatenate((y[5:], acc))
+                r2 = -F0r - pr
+        return r0, r1, r2
 
-    sol = solve_ivp(rhs, (road.t[0], road.t[-1]), x0, t_eval=road.t, method="RK45", rtol=rtol, atol=atol,
-                    max_step=0.02)
-    if not sol.success:  # pragma: no cover - integrator failure
-        raise UsageError(f"nonlinear ride simulation failed: {sol.message}")
-    x = sol.y.T
-    q, qd = x[:, :5], x[:, 5:]
-    # accelerations, vectorised
-    s = q @ b
-    sd = qd @ b
-    w = w0 - 1000.0 * s
-    P = susp.wheel_force(w) - F0 - np.interp(w, tr, dr) * sd
-    pf = -ktf * (q[:, 3] - U[:, 0]) - ctf * (qd[:, 3] - U[:, 2])
-    pr = -ktr * (q[:, 4] - U[:, 1]) - ctr * (qd[:, 4] - U[:, 3])
-    if liftoff:
-        pf, pr = np.maximum(pf, -F0f), np.maximum(pr, -F0r)
-    qdd = x @ A_rest.T + np.outer(P, mb) + np.outer(pf, mf) + np.outer(pr, mr)
-    return _outputs(model, road.t, q, qd, qdd, road, w, True)
+    if method == "ivp":
+        from scipy.integrate import solve_ivp
+
+        fs, n = road.fs, U.shape[0]
+
+        def rhs(tt, y):
+            i = min(int(tt * fs), n - 2)
+            fr_ = tt * fs - i
+            u = U[i] * (1.0 - fr_) + U[i + 1] * fr_
+            return A @ y + B @ u + G @ np.array(residual(y, u))
+
+        sol = solve_ivp(rhs, (t[0], t[-1]), x0, t_eval=t, method="LSODA", rtol=rtol, atol=atol)
+        if not sol.success:  # pragma: no cover
+            raise UsageError(f"nonlinear ride simulation failed: {sol.message}")
+        X = sol.y.T
+    elif method == "discrete":
+        h = float(t[1] - t[0])
+        Phi, G0, G1 = _foh_matrices(A, np.hstack([B, G]), h)
+        G0v, G0r, G1v, G1r = G0[:, :4], G0[:, 4:], G1[:, :4], G1[:, 4:]
+        drive = U[:-1] @ G0v.T + U[1:] @ G1v.T  # (N-1, 10)
+        X = np.empty((t.size, 10))
+        X[0] = x0
+        x = x0.copy()
+        r = np.array(residual(x, U[0]))
+        tol = rtol * (1.0 + float(np.abs(G1r).sum()) * 1e3)
+        for k in range(t.size - 1):
+            base = Phi @ x + drive[k] + G0r @ r
+            r_new = r
+            uk = U[k + 1]
+            for _ in range(50):
+                xn = base + G1r @ r_new
+                r_next = np.array(residual(xn, uk))
+                if abs(r_next[0] - r_new[0]) + abs(r_next[1] - r_new[1]) + abs(r_next[2] - r_new[2]) <= tol:
+                    r_new = r_next
+                    xn = base + G1r @ r_new
+                    break
+                r_new = r_next
+            x, r = xn, r_new
+            X[k + 1] = x
+    else:
+        raise UsageError(f"unknown simulation method {method!r} (use discrete or ivp)")
+    q, qd = X[:, :5], X[:, 5:]
+    R = np.array([residual(X[k], U[k]) for k in range(t.size)])
+    qdd = X @ A[5:].T + U @ B[5:].T + R @ G[5:].T
+    travel = w0 - 1000.0 * (q @ b)
+    return _outputs(model, t, q, qd, qdd, road, travel, True)
 
 
 @dataclass(frozen=True)

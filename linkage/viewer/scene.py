@@ -1,0 +1,200 @@
+"""Pushing a solved :class:`~linkage.viewer.state.EditorState` to viser scene handles.
+
+The bike lies in the scene's x-y plane at z = 0, one scene unit = 1 m
+(:data:`SCALE` converts mm).  The camera looks along -z with y up.  Every
+shape is drawn from numbers the library computed (the pose and the curves);
+nothing here solves anything.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .state import EditorState, Pose
+
+__all__ = ["SCALE", "BikeScene", "camera_for", "circle_segments", "outline_segments"]
+
+#: Scene units per mm (the scene is in metres).
+SCALE = 1e-3
+
+BODY_COLOURS = [(60, 60, 60), (214, 39, 40), (31, 119, 180), (44, 160, 44), (148, 103, 189),
+                (255, 127, 14), (140, 86, 75), (227, 119, 194), (23, 190, 207)]
+SHOCK_COLOUR = (230, 170, 0)
+CHAIN_COLOUR = (90, 90, 90)
+WHEEL_COLOUR = (120, 120, 120)
+GROUND_COLOUR = (110, 80, 50)
+IC_COLOUR = (200, 0, 200)
+PATH_COLOUR = (31, 119, 180)
+SQUAT_COLOUR = (0, 150, 136)
+
+
+def _xyz(xy) -> np.ndarray:
+    """mm (..., 2) -> scene (..., 3) at z = 0, float32."""
+    xy = np.asarray(xy, dtype=float) * SCALE
+    return np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1).astype(np.float32)
+
+
+def polyline_segments(xy) -> np.ndarray:
+    """Segments (M, 2, 3) joining consecutive finite points of ``xy`` (N, 2) mm."""
+    xy = np.asarray(xy, dtype=float)
+    seg = np.stack([xy[:-1], xy[1:]], axis=1)
+    keep = np.all(np.isfinite(seg), axis=(1, 2))
+    seg = seg[keep]
+    if len(seg) == 0:  # viser needs at least one segment: a degenerate one at the origin
+        seg = np.zeros((1, 2, 2))
+    return _xyz(seg)
+
+
+def circle_segments(centre, radius: float, n: int = 72) -> np.ndarray:
+    """A circle (mm) as ``n`` segments, shape (n, 2, 3)."""
+    t = np.linspace(0.0, 2.0 * np.pi, n + 1)
+    xy = np.asarray(centre, dtype=float) + radius * np.stack([np.cos(t), np.sin(t)], axis=-1)
+    return polyline_segments(xy)
+
+
+def outline_segments(xy) -> np.ndarray:
+    """A body outline: its points joined in order of angle about their centroid, closed.
+
+    Two points give one segment.  Shape (M, 2, 3).
+    """
+    xy = np.asarray(xy, dtype=float)
+    if len(xy) == 2:
+        return polyline_segments(xy)
+    c = xy.mean(axis=0)
+    order = np.argsort(np.arctan2(xy[:, 1] - c[1], xy[:, 0] - c[0]))
+    loop = xy[np.append(order, order[0])]
+    return polyline_segments(loop)
+
+
+def _line_through(a, b, extend: float = 0.0) -> np.ndarray:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        return polyline_segments(np.full((2, 2), np.nan))
+    d = b - a
+    return polyline_segments(np.stack([a - extend * d, b + extend * d]))
+
+
+def camera_for(bike, *, fov_deg: float = 40.0, margin: float = 1.25) -> dict:
+    """A deterministic side-on camera framing ``bike``: position, look_at, up (scene units), fov (rad).
+
+    The camera looks along -z (from +z), y up, centred on the wheels' bounding box.
+    """
+    w = bike.wheels
+    pts = np.vstack([bike.coords, bike.point(w.rear_axle) + [[-w.rear_radius, -w.rear_radius]],
+                     bike.point(w.front_axle) + [[w.front_radius, w.front_radius]]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo[1] = min(lo[1], bike.point(w.rear_axle)[1] - w.rear_radius)
+    hi[1] = max(hi[1], bike.mass_centre[1])
+    centre = (lo + hi) / 2.0 * SCALE
+    half = (hi - lo).max() / 2.0 * SCALE * margin
+    fov = np.radians(fov_deg)
+    dist = half / np.tan(fov / 2.0)
+    return {"position": (float(centre[0]), float(centre[1]), float(dist)),
+            "look_at": (float(centre[0]), float(centre[1]), 0.0),
+            "up": (0.0, 1.0, 0.0), "fov": float(fov)}
+
+
+class BikeScene:
+    """Server-level scene handles for one bike, shared by every browser tab.
+
+    Parameters
+    ----------
+    scene : viser.SceneApi
+        ``server.scene`` (server level, so all clients see the same bike).
+    state : EditorState
+    """
+
+    def __init__(self, scene, state: EditorState):
+        self.scene = scene
+        bike = state.bike
+        scene.set_up_direction("+y")
+        self.bodies = {}
+        for k, body in enumerate(bike.bodies):
+            self.bodies[body.name] = scene.add_line_segments(
+                f"/bike/bodies/{body.name}", np.zeros((1, 2, 3), np.float32),
+                BODY_COLOURS[k % len(BODY_COLOURS)], thickness=6.0 if k else 8.0, thickness_units="screen")
+        self.shock = scene.add_line_segments("/bike/shock", np.zeros((1, 2, 3), np.float32), SHOCK_COLOUR,
+                                             thickness=12.0, thickness_units="screen")
+        self.pivots = {name: scene.add_icosphere(f"/bike/points/{name}", radius=9.0 * SCALE,
+                                                 color=(20, 20, 20), subdivisions=2, cast_shadow=False,
+                                                 receive_shadow=False)
+                       for name in bike.point_names}
+        self.bb = scene.add_icosphere("/bike/bb", radius=7.0 * SCALE, color=(20, 20, 20), subdivisions=2,
+                                      cast_shadow=False, receive_shadow=False)
+        thin = dict(thickness=2.0, thickness_units="screen")
+        z = np.zeros((1, 2, 3), np.float32)
+        self.rear_wheel = scene.add_line_segments("/bike/wheels/rear", z, WHEEL_COLOUR, **thin)
+        self.front_wheel = scene.add_line_segments("/bike/wheels/front", z, WHEEL_COLOUR, **thin)
+        self.ring = scene.add_line_segments("/bike/drivetrain/chainring", z, CHAIN_COLOUR, **thin)
+        self.cog = scene.add_line_segments("/bike/drivetrain/cog", z, CHAIN_COLOUR, **thin)
+        self.chain = scene.add_line_segments("/bike/drivetrain/chain", z, CHAIN_COLOUR,
+                                             thickness=3.0, thickness_units="screen")
+        self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
+        self.axle_path = scene.add_line_segments("/bike/axle_path", z, PATH_COLOUR, **thin)
+        self.original_axle_path = scene.add_line_segments("/bike/axle_path_loaded", z, (170, 190, 215),
+                                                          thickness=1.5, thickness_units="screen")
+        self.ic_trace = scene.add_line_segments("/bike/ic_trace", z, IC_COLOUR, **thin)
+        self.ic = scene.add_icosphere("/bike/ic", radius=8.0 * SCALE, color=IC_COLOUR, subdivisions=2,
+                                      cast_shadow=False, receive_shadow=False)
+        self.cg = scene.add_icosphere("/bike/cg", radius=12.0 * SCALE, color=(0, 0, 0), subdivisions=2,
+                                      cast_shadow=False, receive_shadow=False)
+        self.squat_lines = scene.add_line_segments("/bike/construction/anti_squat", z, SQUAT_COLOUR,
+                                                   thickness=1.5, thickness_units="screen", visible=False)
+        self.controls = {}
+        for name in bike.point_names:
+            self.controls[name] = scene.add_transform_controls(
+                f"/controls/{name}", scale=0.09, active_axes=(True, True, False), disable_rotations=True,
+                depth_test=False, line_width=2.0)
+        self.update(state)
+
+    # ----------------------------------------------------------------- push
+    def set_construction_visible(self, visible: bool) -> None:
+        self.squat_lines.visible = bool(visible)
+
+    def update(self, state: EditorState, *, dragging: str | None = None) -> None:
+        """Push ``state`` (its pose and curves) to every handle.
+
+        ``dragging``: the point whose transform control a user holds; its
+        gizmo is left where the user put it.
+        """
+        bike, pose = state.analysis.bike, state.pose
+        pts = pose.points
+        for body in bike.bodies:
+            xy = pts[[bike.index(p) for p in body.points]]
+            if body is bike.frame or body.name == bike.frame.name:
+                xy = np.vstack([[0.0, 0.0], xy])  # the BB is on the frame
+            self.bodies[body.name].points = outline_segments(xy)
+        e1, e2 = (pts[bike.index(e)] for e in bike.shock.eyes)
+        self.shock.points = _line_through(e1, e2)
+        for name, handle in self.pivots.items():
+            handle.position = tuple(map(float, _xyz(pts[bike.index(name)])))
+        w = bike.wheels
+        axle = pts[bike.index(w.rear_axle)]
+        self.rear_wheel.points = circle_segments(axle, w.rear_radius)
+        self.front_wheel.points = circle_segments(pts[bike.index(w.front_axle)], w.front_radius)
+        self.ring.points = circle_segments((0.0, 0.0), pose.r_ring, 48)
+        self.cog.points = circle_segments(axle, pose.r_cog, 32)
+        self.chain.points = _line_through(pose.chain.cog_point, pose.chain.ring_point)
+        span = max(1.0, float(np.hypot(*(pose.front_contact - pose.rear_contact))))
+        a = pose.rear_contact - 0.15 * span * pose.ground_along
+        b = pose.front_contact + 0.15 * span * pose.ground_along
+        self.ground.points = _line_through(a, b)
+        c = state.analysis.curves
+        self.axle_path.points = polyline_segments(np.stack([c.axle_x, c.axle_y], axis=-1))
+        oc = state.original_analysis.curves
+        self.original_axle_path.points = polyline_segments(np.stack([oc.axle_x, oc.axle_y], axis=-1))
+        self.ic_trace.points = polyline_segments(np.stack([c.ic_x, c.ic_y], axis=-1))
+        if np.all(np.isfinite(pose.ic)):
+            self.ic.position = tuple(map(float, _xyz(pose.ic)))
+            self.ic.visible = True
+        else:
+            self.ic.visible = False
+        self.cg.position = tuple(map(float, _xyz(bike.mass_centre)))
+        self.squat_lines.points = np.concatenate([
+            _line_through(pose.rear_contact, pose.squat_end),     # the anti-squat line
+            _line_through(axle, pose.ic) if np.all(np.isfinite(pose.ic)) else _line_through(axle, axle),
+            _line_through(pose.chain.cog_point, pose.squat_point),  # chain line to the construction point
+        ])
+        for name, handle in self.controls.items():
+            if name != dragging:
+                handle.position = tuple(map(float, _xyz(pts[bike.index(name)])))
