@@ -192,6 +192,20 @@ class Analysis:
 
         return plot_analyses([self], axes=axes, **kwargs)
 
+    def plot_curve(self, name: str, *, ax=None, **kwargs):
+        """Plot curve ``name`` against wheel travel on ``ax`` (new axes if None); returns the axes."""
+        if name not in CURVE_NAMES:
+            raise UsageError(f"unknown curve {name!r} (choose from {', '.join(CURVE_NAMES)})")
+        from .plot import plot_curve
+
+        return plot_curve(self, name, ax=ax, **kwargs)
+
+    def draw(self, *, k: int = 0, ax=None, **kwargs):
+        """Draw the linkage at stroke sample ``k`` on ``ax``; returns the axes."""
+        from .plot import draw_bike
+
+        return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
+
 
 def _nan_to_none(value):
     if isinstance(value, float):

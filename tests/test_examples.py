@@ -1,0 +1,136 @@
+"""The bundled example bikes: each loads, solves over its full stroke and is realistic.
+
+Positions are checked against an independent brute-force closure: scipy's
+least squares on every distance constraint of the mechanism (all pairwise
+point distances within each body, plus the shock length), continued along
+the stroke from the drawn configuration.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from linkage import examples
+from linkage.analysis import analyze
+from linkage.stroke import solve
+
+NAMES = examples.names()
+
+EXPECTED = ("single_pivot", "linkage_single_pivot", "horst", "short_link", "split_pivot", "floating_shock",
+            "stephenson_six_bar", "watt_six_bar")
+
+
+def _pairs(bike):
+    """(i, j, drawn distance) for every pair of points within each body."""
+    out = []
+    for body in bike.bodies:
+        idx = [bike.index(p) for p in body.points]
+        for i, j in itertools.combinations(idx, 2):
+            out.append((i, j, float(np.hypot(*(bike.coords[i] - bike.coords[j])))))
+    return out
+
+
+def _drawn_stroke(bike):
+    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
+    return bike.shock.eye_to_eye - float(np.hypot(*(bike.coords[e1] - bike.coords[e2])))
+
+
+def test_every_layout_is_bundled():
+    assert NAMES[: len(EXPECTED)] == list(EXPECTED)
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def bike(request):
+    return examples.load(request.param)
+
+
+def test_travel_and_leverage_ratio(bike):
+    a = analyze(bike)
+    lr = a.curves.leverage_ratio
+    travel = a.curves.wheel_travel[-1]
+    assert 130.0 <= travel <= 170.0
+    assert np.all(np.isfinite(lr)) and np.all(lr > 0.0)
+    # independent: wheel travel is the integral of LR over the stroke (trapezoid on a fine grid)
+    fine = analyze(bike, steps=4001).curves
+    integral = np.trapezoid(fine.leverage_ratio, fine.shock_stroke)
+    assert integral == pytest.approx(travel, abs=1e-3)
+
+
+def test_realistic_targets(bike):
+    """The brief's design targets: LR start, progression, anti-squat, anti-rise, chain growth, geometry."""
+    for attitude in ("level", "pitch"):
+        a = analyze(bike, attitude=attitude)
+        s = a.summary
+        assert 2.3 <= s["leverage_ratio_start"] <= 3.3
+        assert 5.0 <= s["progression"] <= 30.0
+        assert 80.0 <= a.at_sag["anti_squat"] <= 140.0
+        assert 40.0 <= a.at_sag["anti_rise"] <= 120.0
+        assert 5.0 <= a.at_sag["chain_growth"] <= 25.0
+    sol = solve(bike, [0.0])
+    axle = sol[bike.wheels.rear_axle][0]
+    front = bike.point(bike.wheels.front_axle)
+    assert 430.0 <= np.hypot(*axle) <= 445.0  # chainstay length at top-out
+    assert 1200.0 <= front[0] - axle[0] <= 1280.0  # wheelbase
+    assert bike.wheels.rear_radius == pytest.approx(372.0, abs=5.0)
+
+
+def test_body_lengths_and_shock_length(bike):
+    sol = solve(bike, steps=401)
+    pts = sol.points
+    for i, j, d0 in _pairs(bike):
+        d = np.hypot(*(pts[:, i] - pts[:, j]).T)
+        assert np.max(np.abs(d - d0)) < 1e-9, (bike.point_names[i], bike.point_names[j])
+    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
+    length = np.hypot(*(pts[:, e1] - pts[:, e2]).T)
+    np.testing.assert_allclose(length, bike.shock.eye_to_eye - sol.stroke, rtol=0, atol=1e-9)
+    # the frame does not move
+    for p in bike.frame.points:
+        assert np.all(pts[:, bike.index(p)] == bike.point(p))
+
+
+def test_brute_force_closure(bike):
+    """Least squares on every distance constraint, continued from the drawn configuration."""
+    pairs = _pairs(bike)
+    n = len(bike.point_names)
+    fixed = np.zeros(n, dtype=bool)
+    fixed[[bike.index(p) for p in bike.frame.points]] = True
+    free = np.flatnonzero(~fixed)
+    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
+    ii = np.array([p[0] for p in pairs])
+    jj = np.array([p[1] for p in pairs])
+    d0 = np.array([p[2] for p in pairs])
+    e2e = bike.shock.eye_to_eye
+
+    def place(x):
+        pts = np.array(bike.coords, dtype=float)
+        pts[free] = x.reshape(-1, 2)
+        return pts
+
+    def residual(x, s):
+        pts = place(x)
+        d = np.hypot(*(pts[ii] - pts[jj]).T)
+        shock = np.hypot(*(pts[e1] - pts[e2]))
+        return np.append(d - d0, shock - (e2e - s))
+
+    targets = np.linspace(0.0, bike.shock.stroke, 5)
+    s_drawn = _drawn_stroke(bike)
+    # continuation path: drawn stroke -> top-out -> full stroke, steps of at most 0.5 mm
+    down = np.linspace(s_drawn, 0.0, max(2, int(np.ceil(s_drawn / 0.5)) + 1))
+    up = np.union1d(np.linspace(0.0, bike.shock.stroke, int(np.ceil(bike.shock.stroke / 0.5)) + 1), targets)
+    x = np.array(bike.coords, dtype=float)[free].ravel()
+    found = {}
+    for s in np.concatenate([down, up]):
+        res = least_squares(residual, x, args=(s,), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
+        assert np.max(np.abs(res.fun)) < 1e-9
+        x = res.x
+        for t in targets:
+            if abs(s - t) < 1e-12 and s in up:
+                found[float(t)] = place(x)
+    assert len(found) == 5
+    sol = solve(bike, targets)
+    for k, t in enumerate(targets):
+        np.testing.assert_allclose(sol.points[k], found[float(t)], rtol=0, atol=1e-6)
