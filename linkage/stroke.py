@@ -304,7 +304,7 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
             px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
                                      for arrs in (px, py, vx, vy, omega))
     else:
-        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, drawn_s, where)
+        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, where)
     return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
                     bike.point_names, plan.body_names)
 
@@ -335,74 +335,122 @@ def _check_drawn(plan, ref, where):
                                     bodies=step.bodies)
 
 
-def _solve_rotation(plan, ref, e2e, s, full, drawn_s, where):
-    """Stroke -> driver angle by bracketing on a fine scan, then Newton."""
-    theta = np.linspace(-np.pi * 0.6, np.pi * 0.6, 4321)  # 0.05 degree steps
-    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, theta)
-    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-    ok = np.ones(theta.shape, dtype=bool)
-    for rel, _, _ in checks:
-        ok &= rel > TOGGLE_TOLERANCE ** 2
-    sc = e2e - length  # stroke at each scanned angle
-    i0 = int(np.argmin(np.abs(theta)))
+#: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
+_SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
+
+
+def _rotation_batch(plan, ref, e2e, s, full):
+    """Stroke -> driver angle for G geometries at once (rotation-driven plans).
+
+    Each geometry's angle scan is cut to the segment around the drawn angle
+    (0) where the mechanism assembles and the stroke changes monotonically;
+    the requested strokes are bracketed on it and refined by Newton
+    iteration on the exact derivative of the shock length.
+
+    Parameters
+    ----------
+    ref : ndarray, shape (G, n, 2)
+    e2e : ndarray, shape (G,)
+    s : ndarray, shape (N,)
+
+    Returns
+    -------
+    px, py, vx, vy, omega : lists of ndarray (G, N), velocities per unit stroke
+    valid : ndarray of bool, shape (G,)
+    failure : list of (str, float, tuple) or None, per geometry
+        Why and at what stroke a geometry failed: ``("assemble" | "toggle" |
+        "reach", stroke, bodies)``.
+    """
+    G = ref.shape[0]
+    T = _SCAN.size
     driver = plan.body_names[plan.steps[0].body]
-    if not ok[i0]:
-        raise AssemblyError(f"{where}the mechanism does not assemble as drawn", bodies=(driver,))
-    direction = 1 if -dlen[i0] >= 0 else -1  # ds/dtheta = -dL/dtheta
-
-    def walk(step_dir, target_reached):
-        i = i0
-        while True:
-            j = i + step_dir
-            if j < 0 or j >= theta.size:
-                return None, i
-            if not ok[j]:
-                return "assemble", i
-            if (sc[j] - sc[i]) * step_dir * direction <= 0:
-                return "toggle", i
-            i = j
-            if target_reached(sc[i]):
-                return "ok", i
-
-    def explain(reason, i, dyads_checks):
-        bodies = (driver, "shock")
-        if reason == "assemble":
-            for rel, step, _ in dyads_checks:
-                if i + 1 < rel.size and not rel[min(i + 1, rel.size - 1)] > TOGGLE_TOLERANCE ** 2:
-                    bodies = step.bodies
-            return AssemblyError(f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble "
-                                 f"beyond stroke {sc[i]:.2f} mm", bodies=bodies, stroke=float(sc[i]))
-        if reason == "toggle":
-            return AssemblyError(f"{where}the shock passes a toggle (dead-centre) position of {driver!r} "
-                                 f"at stroke {sc[i]:.2f} mm", bodies=bodies, stroke=float(sc[i]))
-        return AssemblyError(f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}",
-                             bodies=bodies, stroke=float(sc[i]))
-
-    lo_reason, i_lo = walk(-direction, lambda v: v <= 0.0)
-    hi_reason, i_hi = walk(direction, lambda v: v >= full)
-    if hi_reason != "ok":
-        raise explain(hi_reason, i_hi, checks)
-    if lo_reason != "ok":
-        raise explain(lo_reason, i_lo, checks)
-    a, b = sorted((i_lo, i_hi))
-    seg_t, seg_s = theta[a:b + 1], sc[a:b + 1]
-    order = np.argsort(seg_s)
-    t = np.interp(s, seg_s[order], seg_t[order])
-    t_lo, t_hi = seg_t.min(), seg_t.max()
+    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, np.broadcast_to(_SCAN, (G, T)))
+    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+    ok = np.ones((G, T), dtype=bool)
+    blame = np.full((G, T), -1)
+    for k, (rel, _, _) in enumerate(checks):
+        bad = ~(np.broadcast_to(rel, (G, T)) > TOGGLE_TOLERANCE ** 2)
+        blame[bad & ok] = k
+        ok &= ~bad
+    sc = np.broadcast_to(e2e[:, None] - length, (G, T))
+    i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
+    rising = -dlen[:, i0] >= 0.0  # ds/dtheta at the drawn angle
+    # normalise each row so that the stroke rises with the index around i0
+    order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
+    rows = np.arange(G)[:, None]
+    sc_n, ok_n, blame_n = sc[rows, order], ok[rows, order], blame[rows, order]
+    theta_n = _SCAN[order]
+    idx = np.arange(T)[None, :]
+    step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
+    # upwards from i0: first index that fails, and first that reaches the full stroke
+    bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
+                      idx, T).min(axis=1)
+    reach_hi = np.where((idx >= i0) & (sc_n >= full), idx, T).min(axis=1)
+    bad_lo = np.where((idx < i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
+                      idx, -1).max(axis=1)
+    reach_lo = np.where((idx <= i0) & (sc_n <= 0.0), idx, -1).max(axis=1)
+    valid = ok_n[:, i0] & (reach_hi < bad_hi) & (reach_lo > bad_lo) & (reach_hi < T) & (reach_lo >= 0)
+    failure = [None] * G
+    for g in np.flatnonzero(~valid):
+        if not ok_n[g, i0]:
+            failure[g] = ("assemble", float("nan"), (driver, "shock"))
+            continue
+        if not (reach_hi[g] < bad_hi[g] and reach_hi[g] < T):
+            k = int(bad_hi[g])
+            last = int(min(k, T) - 1)
+        else:
+            k = int(bad_lo[g])
+            last = k + 1
+        if 0 <= k < T and not ok_n[g, k]:
+            step = checks[blame_n[g, k]][1]
+            failure[g] = ("assemble", float(sc_n[g, last]), step.bodies)
+        elif 0 <= k < T:
+            failure[g] = ("toggle", float(sc_n[g, last]), (driver, "shock"))
+        else:
+            failure[g] = ("reach", float(sc_n[g, last]), (driver, "shock"))
+    N = s.size
+    t = np.zeros((G, N))
+    t_lo = np.zeros((G, 1))
+    t_hi = np.zeros((G, 1))
+    for g in np.flatnonzero(valid):
+        a, b = int(reach_lo[g]), int(reach_hi[g])
+        t[g] = np.interp(s, sc_n[g, a:b + 1], theta_n[g, a:b + 1])
+        t_lo[g], t_hi[g] = sorted((theta_n[g, a], theta_n[g, b]))
     for _ in range(30):
         px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
         length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        resid = (e2e - length) - s
-        if np.max(np.abs(resid)) < 1e-11 * max(1.0, full):
+        resid = (e2e[:, None] - length) - s[None, :]
+        if not np.any(valid) or np.max(np.abs(resid[valid])) < 1e-11 * max(1.0, full):
             break
-        t = np.clip(t - resid / (-dlen), t_lo, t_hi)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(valid[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), 0.0)
     else:  # pragma: no cover - Newton on a monotone bracketed segment converges
-        raise GeometryError(f"{where}stroke iteration did not converge")
-    dsdq = -dlen
-    vx = [v / dsdq for v in vx]
-    vy = [v / dsdq for v in vy]
-    omega = [w / dsdq for w in omega]
-    return px, py, vx, vy, omega
+        raise GeometryError("stroke iteration did not converge")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dsdq = -dlen
+        vx = [v / dsdq for v in vx]
+        vy = [v / dsdq for v in vy]
+        omega = [w / dsdq for w in omega]
+    return px, py, vx, vy, omega, valid, failure
+
+
+def _solve_rotation(plan, ref, e2e, s, full, where):
+    """Rotation-driven solve of one geometry; raises AssemblyError on failure."""
+    px, py, vx, vy, omega, valid, failure = _rotation_batch(plan, ref[None], np.array([e2e]), s, full)
+    if not valid[0]:
+        what, sk, bodies = failure[0]
+        driver = plan.body_names[plan.steps[0].body]
+        if what == "assemble" and not np.isfinite(sk):
+            msg = f"{where}the mechanism does not assemble as drawn"
+        elif what == "assemble":
+            msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.2f} mm"
+        elif what == "toggle":
+            msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.2f} mm"
+        else:
+            msg = f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}"
+        raise AssemblyError(msg, bodies=bodies, stroke=None if not np.isfinite(sk) else sk)
+    pick = (lambda arrs: [np.broadcast_to(a, (1, s.size))[0] for a in arrs])
+    return pick(px), pick(py), pick(vx), pick(vy), pick(omega)
 
 
 def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
@@ -461,18 +509,17 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
             for b in range(m):
                 out_w[g, :, b] = omega[b]
     else:
-        # rotation-driven plans: one geometry at a time through the exact solver
-        from dataclasses import replace
-
-        for g in range(G):
-            if not valid[g]:
-                continue
-            try:
-                sol = solve(replace(bike, coords=ref[g], shock=replace(bike.shock, eye_to_eye=float(e2e[g]))), s)
-            except (AssemblyError, GeometryError):
-                valid[g] = False
-                continue
-            out_p[g], out_v[g], out_w[g] = sol.points[:, keep], sol.velocities[:, keep], sol.omega
+        rows = max(1, chunk // max(_SCAN.size, N))
+        for g0 in range(0, G, rows):
+            g = slice(g0, min(G, g0 + rows))
+            px, py, vx, vy, omega, ok, _ = _rotation_batch(plan, ref[g], e2e[g], s, bike.shock.stroke)
+            valid[g] &= ok
+            for k, i in enumerate(keep):
+                out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
+                out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
+            for b in range(m):
+                out_w[g, :, b] = omega[b]
+    valid &= np.all(np.isfinite(out_p), axis=(1, 2, 3)) & np.all(np.isfinite(out_v), axis=(1, 2, 3))
     out_p[~valid] = np.nan
     out_v[~valid] = np.nan
     out_w[~valid] = np.nan
