@@ -212,6 +212,11 @@ def polygon(vertices, *, what: str = "polygon"):
         pts = pts[:-1]
     if len(pts) < 3:
         raise UsageError(f"{what} needs at least 3 vertices, not {len(pts)}")
+    rel = np.asarray(pts) - pts[0]
+    extent = float(np.max(np.abs(rel))) or 1.0
+    pair_cross = rel[:, 0, None] * rel[None, :, 1] - rel[:, 1, None] * rel[None, :, 0]
+    if np.max(np.abs(pair_cross)) <= 1e-12 * extent ** 2:
+        raise UsageError(f"{what} has no area (its vertices are collinear)")
     return _check_region(Polygon(pts), what)
 
 

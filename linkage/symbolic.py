@@ -32,6 +32,7 @@ Importing this module does not import sympy; deriving (:func:`single_pivot`,
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,16 +58,20 @@ DRIVE_PARAMETERS = ("r_ring", "r_cog", "R_w", "x_W", "y_G")
 
 #: Outputs of each kernel, in order.
 KERNEL_OUTPUTS = {
-    "single_pivot_kinematics": ("x_E", "y_E", "x_P", "y_P", "ic_x", "ic_y", "ic_w", "leverage_ratio"),
+    "single_pivot_kinematics": ("x_E", "y_E", "x_P", "y_P", "ic_x", "ic_y", "ic_w", "leverage_ratio", "disc_1"),
     "single_pivot_assembly": ("disc_1",),
     "single_pivot_anti_squat": ("anti_squat",),
     "four_bar_kinematics": ("x_E", "y_E", "x_B", "y_B", "x_C", "y_C", "x_P", "y_P", "ic_x", "ic_y", "ic_w",
-                            "leverage_ratio"),
+                            "leverage_ratio", "disc_1", "disc_2"),
     "four_bar_assembly": ("disc_1", "disc_2"),
     "four_bar_anti_squat": ("anti_squat",),
 }
 
 _GENERATED = Path(__file__).with_name("_generated_kernels.py")
+#: Elements (geometries x strokes) per block of :func:`four_bar_batch`: small enough to stay in cache.
+_BLOCK = 8192
+#: Threads of :func:`four_bar_batch` (numpy releases the GIL inside each operation).
+_THREADS = min(4, os.cpu_count() or 1)
 
 
 # ---------------------------------------------------------------------------
@@ -99,7 +104,11 @@ class Model:
         Instant centre and anti-squat construction, in stages.
     expressions : mapping of str to sympy.Expr
         Every kernel output fully substituted: functions of ``s`` and the
-        parameters only.  ``leverage_ratio`` is ``diff(y_P, s)``.
+        parameters only.  ``leverage_ratio`` is ``d y_P/ds`` by the chain
+        rule through the stages (``derivatives``, substituted).
+    leverage_ratio_direct : sympy.Expr
+        ``diff(y_P, s)`` of the fully substituted ``y_P`` (the same function,
+        a longer expression).
     """
 
     name: str
@@ -111,6 +120,7 @@ class Model:
     derivatives: tuple
     construction: tuple
     expressions: Mapping[str, Any]
+    leverage_ratio_direct: Any = None
 
     def latex(self) -> dict[str, str]:
         """LaTeX strings for ``IPython.display.Math``.
@@ -126,21 +136,24 @@ class Model:
         def block(rows):
             return r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}"
 
-        def assign(pairs):
-            return [f"{sp.latex(k)} &= {sp.latex(v)}" for k, v in pairs]
+        primes = {k: "{" + sp.latex(sp.Symbol(k.name[:-1])) + "}'" for k, _ in self.derivatives}
 
-        cons = dict(self.construction)
+        def tex(e):
+            return sp.latex(e, symbol_names=primes)
+
+        def assign(pairs):
+            return [f"{tex(k)} &= {tex(v)}" for k, v in pairs]
+
         ic_keys = [k for k in self.construction if k[0].name.startswith("ic_")]
         as_keys = [k for k in self.construction if not k[0].name.startswith("ic_")]
         ic_rows = assign(ic_keys)
         ic_rows.append(r"\mathrm{IC} &= \left(\frac{ic_{x}}{ic_{w}},\ \frac{ic_{y}}{ic_{w}}\right)")
-        yP = self.symbols["_y_P"]
-        dyP = dict(self.derivatives)[sp.Symbol("dy_P")]
-        lr_rows = [r"\mathrm{LR} &= \frac{d y_{P}}{d s} = " + sp.latex(dyP)]
-        lr_rows += [f"{sp.latex(k)} &= {sp.latex(v)}" for k, v in self.derivatives if k != sp.Symbol("dy_P")]
-        del yP, cons
+        dyP = dict(self.derivatives)[sp.Symbol("y_P'")]
+        lr_rows = [r"\mathrm{LR} &= \frac{d y_{P}}{d s} = " + tex(dyP),
+                   r"&\text{with } q' = \frac{dq}{ds}:"]
+        lr_rows += assign([(k, v) for k, v in self.derivatives if k != sp.Symbol("y_P'")])
         return {
-            "loop_closure": block([f"{sp.latex(e.lhs)} &= {sp.latex(e.rhs)}" for e in self.equations]),
+            "loop_closure": block([f"{tex(e.lhs)} &= {tex(e.rhs)}" for e in self.equations]),
             "solution": block(assign(self.solution)),
             "instant_centre": block(ic_rows),
             "leverage_ratio": block(lr_rows),
@@ -161,27 +174,59 @@ def _rot(c, s_, v):
     return (c * v[0] - s_ * v[1], s_ * v[0] + c * v[1])
 
 
-def _stage_derivatives(sp, s, solution):
-    """Forward-mode chain rule on the staged solution: (dq, dq/ds) pairs."""
+def _stage_derivatives(sp, s, solution, implicit=()):
+    """Forward-mode derivatives ``d(stage)/ds`` of the staged solution: (q', expr) pairs.
+
+    Each stage is differentiated by sympy and chained through the stages
+    before it; a group of stages listed in ``implicit`` as ``(symbols,
+    constraints)`` is differentiated implicitly instead: the total
+    derivatives of its loop-closure constraints (each ``= 0``) are solved for
+    the group's derivatives (same function, shorter expressions).
+    """
     ders = {}
     out = []
+    groups = {q: grp for grp in implicit for q in grp[0]}
     for q, expr in solution:
+        if q in groups:
+            qs, constraints = groups[q]
+            if q != qs[0]:
+                continue
+            primes = [sp.Symbol(p.name + "'") for p in qs]
+            # J q' = r: J the Jacobian of the constraints in the group, r the rest (Cramer's rule)
+            J = [[sp.diff(g, p) / 2 for p in qs] for g in constraints]
+            r = []
+            for g in constraints:
+                d = sp.diff(g, s)
+                for p, dp in ders.items():
+                    part = sp.diff(g, p)
+                    if part != 0:
+                        d += part * dp
+                r.append(-d / 2)
+            det = sp.Symbol("J_" + qs[0].name[0])
+            out.append((det, J[0][0] * J[1][1] - J[0][1] * J[1][0]))
+            sol = [(r[0] * J[1][1] - r[1] * J[0][1]) / det, (J[0][0] * r[1] - J[1][0] * r[0]) / det]
+            for p, dp, e in zip(qs, primes, sol):
+                ders[p] = dp
+                out.append((dp, e))
+            continue
         d = sp.diff(expr, s)
         for p, dp in ders.items():
             part = sp.diff(expr, p)
             if part != 0:
-                d += part * dp[0]
-        dq = sp.Symbol("d" + q.name) if d != 0 else sp.Integer(0)
-        ders[q] = (dq, d)
+                d += part * dp
+        dq = sp.Symbol(q.name + "'") if d != 0 else sp.Integer(0)
+        ders[q] = dq
         if d != 0:
             out.append((dq, d))
     return tuple(out)
 
 
-def _substitute(solution, expr):
-    for q, e in reversed(solution):
-        expr = expr.xreplace({q: e})
-    return expr
+def _unit_implicit(sp, S, s):
+    """Implicit group of the unit vector ``e`` = A->E: |e| = 1 and |A + r_AE e - F| = L."""
+    e_x, e_y = sp.symbols("e_x e_y")
+    x_A, y_A, x_F, y_F, r_AE = (S[n] for n in ("x_A", "y_A", "x_F", "y_F", "r_AE"))
+    return ((e_x, e_y), (e_x ** 2 + e_y ** 2 - 1,
+                         (x_A + r_AE * e_x - x_F) ** 2 + (y_A + r_AE * e_y - y_F) ** 2 - (S["L_0"] - s) ** 2))
 
 
 def _anti_squat_stages(sp, S, x_P, y_P, w_x, w_y):
@@ -203,31 +248,34 @@ def _anti_squat_stages(sp, S, x_P, y_P, w_x, w_y):
     ]
 
 
-def _finish(sp, name, s, S, unknowns, equations, solution, ic_stages, extra, discs):
+def _finish(sp, name, s, S, unknowns, equations, solution, ic_stages, extra, discs, implicit):
     """Build the Model: derivatives, construction and fully substituted expressions."""
-    derivatives = _stage_derivatives(sp, s, solution)
+    derivatives = _stage_derivatives(sp, s, solution, implicit)
     x_P, y_P = sp.Symbol("x_P"), sp.Symbol("y_P")
-    ic_x, ic_y, ic_w = (q for q, _ in ic_stages)
+    ic_x, ic_y, ic_w = sp.symbols("ic_x ic_y ic_w")
     w_x, w_y = sp.symbols("w_x w_y")
     as_stages = [(w_x, ic_x - ic_w * x_P), (w_y, ic_y - ic_w * y_P)] + _anti_squat_stages(sp, S, x_P, y_P, w_x, w_y)
     construction = tuple(ic_stages) + tuple(as_stages)
-    full = {}
-    for q, e in solution:
-        full[q.name] = _substitute(solution, q)
-    stages_all = list(solution) + list(construction)
-    for q, _ in construction:
-        full[q.name] = _substitute(stages_all, q)
+    done = {}
+    for q, e in list(solution) + list(construction):
+        done[q] = e.xreplace(done)
+    full = {q.name: e for q, e in done.items()}
     expressions = {k: full[k] for k in ("x_P", "y_P", "ic_x", "ic_y", "ic_w")}
     for k in extra:
         expressions[k] = full[k]
     for k, e in discs.items():  # squared half-chords of the closures: > 0 where they assemble
-        expressions[k] = _substitute(solution, e)
-    expressions["leverage_ratio"] = sp.diff(full["y_P"], s)
+        expressions[k] = e.xreplace(done)
+    # LR = d y_P / ds: the chain rule through the stages (each stage differentiated by sympy),
+    # then substituted; it shares the position sub-expressions, so the kernel stays short.
+    # ``lr_direct`` is diff() of the fully substituted y_P; the tests show both agree.
+    for dq, e in derivatives:
+        done[dq] = e.xreplace(done)
+    expressions["leverage_ratio"] = done[sp.Symbol("y_P'")]
+    expressions["axle_vx"] = done[sp.Symbol("x_P'")]
+    lr_direct = sp.diff(full["y_P"], s)
     expressions["anti_squat"] = full["AS"]
-    S = dict(S)
-    S["_y_P"] = y_P
     return Model(name, s, MappingProxyType(S), tuple(unknowns), tuple(equations), tuple(solution),
-                 derivatives, construction, MappingProxyType(expressions))
+                 derivatives, construction, MappingProxyType(expressions), lr_direct)
 
 
 def _symbols(sp, names):
@@ -239,7 +287,7 @@ def _symbols(sp, names):
 
 def _shock_triangle(sp, S, s):
     """Stages that turn the driven link about ``A`` to shock length ``L = L_0 - s``."""
-    L, d, f_x, f_y, c_a, s_a, e_x, e_y = sp.symbols("L d f_x f_y c_alpha s_alpha e_x e_y")
+    L, d, f_x, f_y, c_a, s_a, e_x, e_y = sp.symbols("L d_AF f_x f_y c_alpha s_alpha e_x e_y")
     x_A, y_A, x_F, y_F, r_AE, sigma_1 = (S[n] for n in ("x_A", "y_A", "x_F", "y_F", "r_AE", "sigma_1"))
     return [
         (L, S["L_0"] - s),
@@ -285,7 +333,7 @@ def single_pivot() -> Model:
     ]
     ic = [(ic_x, x_A), (ic_y, y_A), (ic_w, sp.Integer(1))]  # the IC is the main pivot
     return _finish(sp, "single_pivot", s, S, (x_E, y_E, x_P, y_P), equations, stages, ic, ("x_E", "y_E"),
-                   {"disc_1": 1 - sp.Symbol("c_alpha") ** 2})
+                   {"disc_1": 1 - sp.Symbol("c_alpha") ** 2}, [_unit_implicit(sp, S, s)])
 
 
 @functools.cache
@@ -339,7 +387,10 @@ def four_bar() -> Model:
     ic = [(ic_w, w), (ic_x, x_A * ic_w + t * (x_B - x_A)), (ic_y, y_A * ic_w + t * (y_B - y_A))]
     return _finish(sp, "four_bar", s, S, (x_E, y_E, x_B, y_B, x_C, y_C, x_P, y_P), equations, stages, ic,
                    ("x_E", "y_E", "x_B", "y_B", "x_C", "y_C"),
-                   {"disc_1": 1 - sp.Symbol("c_alpha") ** 2, "disc_2": r_BC ** 2 - a ** 2})
+                   {"disc_1": 1 - sp.Symbol("c_alpha") ** 2, "disc_2": r_BC ** 2 - a ** 2},
+                   [_unit_implicit(sp, S, s),
+                    ((x_C, y_C), ((x_C - x_B) ** 2 + (y_C - y_B) ** 2 - r_BC ** 2,
+                                  (x_C - x_D) ** 2 + (y_C - y_D) ** 2 - r_CD ** 2))])
 
 
 def _model(name: str) -> Model:
@@ -349,24 +400,100 @@ def _model(name: str) -> Model:
 # ---------------------------------------------------------------------------
 # Kernels: lambdify (in process) and the generated module
 
-@functools.cache
-def lambdified(name: str):
-    """Kernel ``name`` (a key of :data:`KERNEL_OUTPUTS`) by ``sympy.lambdify(..., cse=True)`` now.
-
-    The generated module holds the same code; :func:`kernels` is the fast path.
-    """
-    import sympy as sp
-
-    model_name, kind = _split(name)
-    model = _model(model_name)
-    return sp.lambdify(model.arguments(kind), model.kernel_expressions(kind), modules="numpy", cse=True)
-
-
 def _split(name):
     for model_name in PARAMETERS:
         if name.startswith(model_name + "_"):
             return model_name, name[len(model_name) + 1:]
     raise UsageError(f"unknown kernel {name!r} (choose from {', '.join(KERNEL_OUTPUTS)})")
+
+
+def _hoist(expr, s, table, memo=None):
+    """``expr`` with every maximal sub-expression free of ``s`` replaced by a symbol ``k<i>``.
+
+    The replaced parts (``table``: expression -> symbol) depend on the geometry
+    only, so a batch evaluates them once per geometry, not once per stroke.
+    """
+    import sympy as sp
+
+    memo = {} if memo is None else memo
+    if expr.is_Atom and not (expr.is_Symbol and expr != s):
+        return expr
+    if expr in memo:
+        return memo[expr]
+    if not expr.has(s):
+        if expr not in table:
+            table[expr] = sp.Symbol(f"k{len(table)}", real=True)
+        out = table[expr]
+    elif expr.is_Add or expr.is_Mul:
+        const = [a for a in expr.args if not a.has(s)]
+        parts = [_hoist(a, s, table, memo) for a in expr.args if a.has(s)]
+        if const:
+            parts.insert(0, _hoist(expr.func(*const), s, table, memo))
+        out = expr.func(*parts)
+    else:
+        out = expr.func(*[_hoist(a, s, table, memo) for a in expr.args])
+    memo[expr] = out
+    return out
+
+
+def _printer():
+    """numpy printer that writes small integer and half-integer powers as products (no ``pow``)."""
+    from sympy.printing.numpy import NumPyPrinter
+
+    class Printer(NumPyPrinter):
+        def _print_Pow(self, expr, rational=False):
+            b, e = expr.as_base_exp()
+            if e.is_Rational and e.q in (1, 2) and 1 <= abs(e.p) <= 9 and not (e.q == 1 and abs(e.p) == 1):
+                base = self.parenthesize(b, 1000)  # atoms after cse
+                n = abs(e.p) // e.q if e.q == 1 else (abs(e.p) - 1) // 2
+                factors = [base] * n + ([f"sqrt({self._print(b)})"] if e.q == 2 else [])
+                prod = "*".join(factors)
+                return f"(1/({prod}))" if e.p < 0 else f"({prod})"
+            if e == -1:
+                return f"(1/{self.parenthesize(b, 1000)})"
+            return super()._print_Pow(expr, rational=rational)
+
+    return Printer({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
+                    "user_functions": {}})
+
+
+@functools.cache
+def _stages(name):
+    """Geometry arguments, geometry expressions, their symbols and the stroke expressions of a kernel."""
+    model_name, kind = _split(name)
+    model = _model(model_name)
+    args = model.arguments(kind)
+    table = {}
+    memo = {}
+    main = [_hoist(e, model.s, table, memo) for e in model.kernel_expressions(kind)]
+    return args, list(table), list(table.values()), main
+
+
+@functools.cache
+def _lambdified_parts(name):
+    import sympy as sp
+
+    args, geo_exprs, hoisted, main = _stages(name)
+    geo = sp.lambdify(args[1:], geo_exprs, modules="numpy", cse=True, printer=_printer())
+    stroke = sp.lambdify([args[0]] + hoisted, main, modules="numpy", cse=True, printer=_printer())
+    return geo, stroke
+
+
+@functools.cache
+def lambdified(name: str):
+    """Kernel ``name`` (a key of :data:`KERNEL_OUTPUTS`), by ``sympy.lambdify(..., cse=True)`` now.
+
+    Two lambdified stages: the sub-expressions free of ``s`` (per geometry),
+    then the rest (per geometry x stroke).  The generated module holds the
+    same code; :func:`kernels` is the fast path.
+    """
+    geo, stroke = _lambdified_parts(name)
+
+    def kernel(s, *params):
+        return stroke(s, *geo(*params))
+
+    kernel.__name__ = name
+    return kernel
 
 
 _NUMPY_NAMES = ("sqrt", "sin", "cos", "arctan2", "arccos", "power", "abs")
@@ -380,10 +507,12 @@ def generate_source() -> str:
 
     parts = ['"""Generated by ``python -m linkage.symbolic --regenerate`` -- do not edit.',
              "",
-             "numpy kernels of the sympy derivations in :mod:`linkage.symbolic`", 
+             "numpy kernels of the sympy derivations in :mod:`linkage.symbolic`",
              f"(sympy {sp.__version__}, ``lambdify(..., modules='numpy', cse=True)``).",
-             "Each kernel takes the stroke ``s`` and the parameters as arrays that broadcast",
-             "together and returns the outputs listed in ``OUTPUTS``.",
+             "Each public kernel takes the stroke ``s`` and the parameters as arrays that",
+             "broadcast together and returns the list of outputs named in ``OUTPUTS``;",
+             "``_<name>_geometry`` evaluates the sub-expressions free of ``s`` once per",
+             "geometry, ``_<name>_stroke`` the rest.",
              '"""',
              "",
              "from numpy import " + ", ".join(sorted(_NUMPY_NAMES)),
@@ -392,15 +521,18 @@ def generate_source() -> str:
     parts += [f"    {k!r}: {v!r}," for k, v in KERNEL_OUTPUTS.items()]
     parts += ["}", ""]
     for name in KERNEL_OUTPUTS:
-        fn = lambdified(name)
-        unknown = set(fn.__code__.co_names) - set(_NUMPY_NAMES)
-        if unknown:  # pragma: no cover - guards against a sympy printer change
-            raise RuntimeError(f"kernel {name} uses names {sorted(unknown)} missing from the import list")
-        src = inspect.getsource(fn).replace("def _lambdifygenerated(", f"def {name}(", 1)
-        src = src.replace("return [", "return (", 1)
-        if src.rstrip().endswith("]"):
-            src = src.rstrip()[:-1] + ")\n"
-        parts += ["", src.rstrip(), ""]
+        args, *_ = _stages(name)
+        for stage, fn in zip(("geometry", "stroke"), _lambdified_parts(name)):
+            unknown = set(fn.__code__.co_names) - set(_NUMPY_NAMES)
+            if unknown:  # pragma: no cover - guards against a sympy printer change
+                raise RuntimeError(f"kernel {name} uses names {sorted(unknown)} missing from the import list")
+            src = inspect.getsource(fn).replace("def _lambdifygenerated(", f"def _{name}_{stage}(", 1)
+            parts += ["", src.rstrip(), ""]
+        names = ", ".join(a.name for a in args)
+        params = ", ".join(a.name for a in args[1:])
+        parts += ["", f"def {name}({names}):",
+                  f'    """Outputs ``OUTPUTS[{name!r}]`` at strokes ``s``."""',
+                  f"    return _{name}_stroke({args[0].name}, *_{name}_geometry({params}))", ""]
     return "\n".join(parts).rstrip() + "\n"
 
 
@@ -726,7 +858,8 @@ class FourBarBatch:
         The coupler's instant centre (NaN where at infinity).
     leverage_ratio : ndarray, shape (G, N)
     valid : ndarray of bool, shape (G,)
-        Geometries that assemble without a toggle over the requested strokes;
+        Geometries that assemble without a toggle over the requested strokes
+        and are drawn inside the stroke (as :func:`~linkage.stroke.solve_batch`);
         the others hold NaN.
     """
 
@@ -766,22 +899,54 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
         raise GeometryError(f"coords must have shape (G, {bike.coords.shape[0]}, 2), not {c.shape}")
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     e2e = bike.shock.eye_to_eye if eye_to_eye is None else eye_to_eye
-    params = {k: np.asarray(v)[:, None] for k, v in parameters(topo, c, e2e).items()}
-    out = _call("four_bar_kinematics", s[None, :], params)
-    disc = _call("four_bar_assembly", s[None, :], params)
-    rmin = np.minimum(params["r_BC"], params["r_CD"])
-    valid = (np.all(disc["disc_1"] > TOGGLE_TOLERANCE ** 2, axis=1)
-             & np.all(disc["disc_2"] / (rmin * rmin) > TOGGLE_TOLERANCE ** 2, axis=1)
-             & (params["sigma_1"][:, 0] != 0) & (params["sigma_2"][:, 0] != 0))
-    axle = np.stack([out["x_P"], out["y_P"]], axis=-1)
-    ic = _ic(out, Topology("four_bar", topo.roles, topo.bodies), c)
-    pts = {bike.point_names[topo.roles[r]]: np.stack([out["x_" + r], out["y_" + r]], axis=-1)
-           for r in ("E", "B", "C", "P")}
-    lr = np.array(out["leverage_ratio"], dtype=float)
+    params = parameters(topo, c, e2e)
+    G, N = c.shape[0], s.size
+    names = [bike.point_names[topo.roles[r]] for r in ("E", "B", "C", "P")]
+    pts = {name: np.empty((G, N, 2)) for name in names}
+    ic = np.empty((G, N, 2))
+    lr = np.empty((G, N))
+    ok = np.ones((G, N), dtype=bool)
+    kernel = kernels()["four_bar_kinematics"]
+    rows = max(1, _BLOCK // max(N, 1))
+    cols = min(N, _BLOCK)
+    blocks = [(r, k) for r in range(0, G, rows) for k in range(0, N, cols)]
+    tol = TOGGLE_TOLERANCE ** 2
+    from .instant_centre import AT_INFINITY
+
+    def work(block):
+        r0, k0 = block
+        r1, k1 = min(G, r0 + rows), min(N, k0 + cols)
+        args = [params[n][r0:r1, None] for n in PARAMETERS["four_bar"]]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = dict(zip(KERNEL_OUTPUTS["four_bar_kinematics"], kernel(s[None, k0:k1], *args)))
+            for name, r in zip(names, "EBCP"):
+                pts[name][r0:r1, k0:k1, 0] = out["x_" + r]
+                pts[name][r0:r1, k0:k1, 1] = out["y_" + r]
+            w = out["ic_w"]
+            dx, dy = out["ic_x"] - w * out["x_P"], out["ic_y"] - w * out["y_P"]
+            far = ~(np.hypot(dx, dy) <= AT_INFINITY * np.abs(w))  # |IC - axle| > AT_INFINITY
+            ic[r0:r1, k0:k1, 0] = np.where(far, np.nan, out["ic_x"] / w)
+            ic[r0:r1, k0:k1, 1] = np.where(far, np.nan, out["ic_y"] / w)
+            lr[r0:r1, k0:k1] = out["leverage_ratio"]
+            rmin = np.minimum(params["r_BC"][r0:r1], params["r_CD"][r0:r1])[:, None]
+            ok[r0:r1, k0:k1] = (out["disc_1"] > tol) & (out["disc_2"] > tol * rmin * rmin)
+
+    if len(blocks) > 1 and _THREADS > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(min(_THREADS, len(blocks))) as pool:
+            list(pool.map(work, blocks))
+    else:
+        for block in blocks:
+            work(block)
+    drawn = params["L_0"] - np.hypot(*(c[:, topo.roles["E"]] - c[:, topo.roles["F"]]).T)  # drawn stroke
+    valid = (ok.all(axis=1) & (params["sigma_1"] != 0) & (params["sigma_2"] != 0)
+             & np.all(np.isfinite(c), axis=(1, 2)) & (drawn >= -1e-9) & (drawn <= bike.shock.stroke + 1e-9))
     bad = ~valid
-    for arr in (axle, ic, lr, *pts.values()):
-        arr[bad] = np.nan
-    return FourBarBatch(s, MappingProxyType(pts), axle, ic, lr, valid)
+    if np.any(bad):
+        for arr in (ic, lr, *pts.values()):
+            arr[bad] = np.nan
+    return FourBarBatch(s, MappingProxyType(pts), pts[names[3]], ic, lr, valid)
 
 
 # ---------------------------------------------------------------------------

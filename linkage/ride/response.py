@@ -16,7 +16,6 @@ equilibrium of both.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -211,25 +210,41 @@ def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
     return Phi, Ga - Gb, Gb
 
 
-class _Piecewise:
-    """Fast scalar linear interpolation on a sorted grid (clamped), for the time-stepping loop."""
+def _piecewise_pair(x, y, z):
+    """Scalar linear interpolation of two tables on one sorted grid (clamped): ``v -> (y(v), z(v))``."""
+    import bisect
 
-    def __init__(self, x, y):
-        import bisect
+    x, y, z = ([float(v) for v in a] for a in (x, y, z))
+    right = bisect.bisect_right
+    x0, x1 = x[0], x[-1]
 
-        self.x = [float(v) for v in x]
-        self.y = [float(v) for v in y]
-        self.n = len(self.x)
-        self.bisect = bisect.bisect_right
+    def at(v: float):
+        if v <= x0:
+            return y[0], z[0]
+        if v >= x1:
+            return y[-1], z[-1]
+        i = right(x, v) - 1
+        f = (v - x[i]) / (x[i + 1] - x[i])
+        return y[i] + (y[i + 1] - y[i]) * f, z[i] + (z[i + 1] - z[i]) * f
 
-    def __call__(self, v: float) -> float:
-        x, y = self.x, self.y
-        if v <= x[0]:
-            return y[0]
-        if v >= x[-1]:
-            return y[-1]
-        i = self.bisect(x, v) - 1
-        return y[i] + (y[i + 1] - y[i]) * (v - x[i]) / (x[i + 1] - x[i])
+    return at
+
+
+def _residual_array(X, U, ar, w0, F0, F0f, F0r, w_end, k_stop, susp, kw, cw, ktf, ctf, ktr, ctr, liftoff):
+    """The residual forces of :func:`_simulate_nonlinear` for many states at once, shape (N, 3)."""
+    s = X[:, 1] + ar * X[:, 2] - X[:, 4]
+    sd = X[:, 6] + ar * X[:, 7] - X[:, 9]
+    w = w0 - 1000.0 * s
+    P = np.interp(w, susp.travel, susp.force) - F0 - np.interp(w, susp.travel, susp.damping) * sd
+    P = P + np.where(w < 0, k_stop * w, 0.0) + np.where(w > w_end, k_stop * (w - w_end), 0.0)
+    R = np.zeros((X.shape[0], 3))
+    R[:, 0] = P + kw * s + cw * sd
+    if liftoff:
+        pf = -ktf * (X[:, 3] - U[:, 0]) - ctf * (X[:, 8] - U[:, 2])
+        pr = -ktr * (X[:, 4] - U[:, 1]) - ctr * (X[:, 9] - U[:, 3])
+        R[:, 1] = np.maximum(-F0f - pf, 0.0)
+        R[:, 2] = np.maximum(-F0r - pr, 0.0)
+    return R
 
 
 def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, method="discrete"):
@@ -240,7 +255,8 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
     linear one; each tyre's lift-off correction) along ``G``.  ``discrete``:
     exact first-order-hold discretisation of the linear part at the output
     step, with the residual's end-of-step value found by fixed-point
-    iteration (trapezoidal in the residual, converged to ``rtol``); ``ivp``:
+    iteration (trapezoidal in the residual, converged to ``rtol`` times the
+    largest static force); ``ivp``:
     :func:`scipy.integrate.solve_ivp` (LSODA) on the same equations, the
     slow reference.
     """
@@ -256,7 +272,7 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
     w0 = susp.travel_at_force(F0)
     F0f, F0r = static["front_tyre"], static["rear_tyre"]
     w_end, k_stop = float(susp.travel[-1]), susp.stop_rate / 1000.0
-    force, damp = _Piecewise(susp.travel, susp.force), _Piecewise(susp.travel, susp.damping)
+    curve_at = _piecewise_pair(susp.travel, susp.force, susp.damping)
     U = road.values()
     t = road.t
 
@@ -265,7 +281,8 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
         s = x[1] + ar * x[2] - x[4]
         sd = x[6] + ar * x[7] - x[9]
         w = w0 - 1000.0 * s
-        P = force(w) - F0 - damp(w) * sd
+        fw, cwn = curve_at(w)
+        P = fw - F0 - cwn * sd
         if w < 0.0:
             P += k_stop * w
         elif w > w_end:
@@ -290,40 +307,80 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
             i = min(int(tt * fs), n - 2)
             fr_ = tt * fs - i
             u = U[i] * (1.0 - fr_) + U[i + 1] * fr_
-            return A @ y + B @ u + G @ np.array(residual(y, u))
+            return A @ y + B @ u + G @ np.array(residual(y.tolist(), u.tolist()))
 
-        sol = solve_ivp(rhs, (t[0], t[-1]), x0, t_eval=t, method="LSODA", rtol=rtol, atol=atol)
+        sol = solve_ivp(rhs, (t[0], t[-1]), x0, t_eval=t, method="LSODA", rtol=rtol, atol=atol,
+                        max_step=4.0 / fs)
         if not sol.success:  # pragma: no cover
             raise UsageError(f"nonlinear ride simulation failed: {sol.message}")
         X = sol.y.T
     elif method == "discrete":
         h = float(t[1] - t[0])
         Phi, G0, G1 = _foh_matrices(A, np.hstack([B, G]), h)
-        G0v, G0r, G1v, G1r = G0[:, :4], G0[:, 4:], G1[:, :4], G1[:, 4:]
-        drive = U[:-1] @ G0v.T + U[1:] @ G1v.T  # (N-1, 10)
+        drive = U[:-1] @ G0[:, :4].T + U[1:] @ G1[:, :4].T  # road part, (N-1, 10)
+        PhiG = np.hstack([Phi, G0[:, 4:]])  # acts on [x, r]
+        G1r = G1[:, 4:]
+        # the residual needs six combinations of the state only: y = Pm x
+        Pm = np.zeros((6, 10))
+        Pm[0, [1, 2, 4]] = 1.0, ar, -1.0
+        Pm[1, [6, 7, 9]] = 1.0, ar, -1.0
+        Pm[2, 3] = Pm[3, 4] = Pm[4, 8] = Pm[5, 9] = 1.0
+        Q = (Pm @ G1r).tolist()
+        Q0, Q1, Q2, Q3, Q4, Q5 = Q
+
+        def residual_y(y, u):
+            s, sd = y[0], y[1]
+            w = w0 - 1000.0 * s
+            fw, cwn = curve_at(w)
+            P = fw - F0 - cwn * sd
+            if w < 0.0:
+                P += k_stop * w
+            elif w > w_end:
+                P += k_stop * (w - w_end)
+            r0 = P + kw * s + cw * sd
+            r1 = r2 = 0.0
+            if liftoff:
+                pf = -ktf * (y[2] - u[0]) - ctf * (y[4] - u[2])
+                pr = -ktr * (y[3] - u[1]) - ctr * (y[5] - u[3])
+                if pf < -F0f:
+                    r1 = -F0f - pf
+                if pr < -F0r:
+                    r2 = -F0r - pr
+            return r0, r1, r2
+
+        Ul = U.tolist()
         X = np.empty((t.size, 10))
         X[0] = x0
-        x = x0.copy()
-        r = np.array(residual(x, U[0]))
-        tol = rtol * (1.0 + float(np.abs(G1r).sum()) * 1e3)
+        z = np.empty(13)
+        z[:10] = x0
+        r = list(residual(x0.tolist(), Ul[0]))
+        r_prev = r
+        tol = rtol * max(abs(F0), abs(F0f), abs(F0r), 1.0)  # N
         for k in range(t.size - 1):
-            base = Phi @ x + drive[k] + G0r @ r
-            r_new = r
-            uk = U[k + 1]
+            z[10:] = r
+            base = PhiG @ z
+            base += drive[k]
+            b0, b1, b2, b3, b4, b5 = (Pm @ base).tolist()
+            uk = Ul[k + 1]
+            # predictor: linear extrapolation of the residual; then fixed-point iteration
+            a0, a1, a2 = 2.0 * r[0] - r_prev[0], 2.0 * r[1] - r_prev[1], 2.0 * r[2] - r_prev[2]
             for _ in range(50):
-                xn = base + G1r @ r_new
-                r_next = np.array(residual(xn, uk))
-                if abs(r_next[0] - r_new[0]) + abs(r_next[1] - r_new[1]) + abs(r_next[2] - r_new[2]) <= tol:
-                    r_new = r_next
-                    xn = base + G1r @ r_new
+                y = (b0 + Q0[0] * a0 + Q0[1] * a1 + Q0[2] * a2, b1 + Q1[0] * a0 + Q1[1] * a1 + Q1[2] * a2,
+                     b2 + Q2[0] * a0 + Q2[1] * a1 + Q2[2] * a2, b3 + Q3[0] * a0 + Q3[1] * a1 + Q3[2] * a2,
+                     b4 + Q4[0] * a0 + Q4[1] * a1 + Q4[2] * a2, b5 + Q5[0] * a0 + Q5[1] * a1 + Q5[2] * a2)
+                c0, c1, c2 = residual_y(y, uk)
+                err = abs(c0 - a0) + abs(c1 - a1) + abs(c2 - a2)
+                a0, a1, a2 = c0, c1, c2
+                if err <= tol:
                     break
-                r_new = r_next
-            x, r = xn, r_new
-            X[k + 1] = x
+            r_prev, r = r, [a0, a1, a2]
+            xn = base + G1r @ r
+            X[k + 1] = xn
+            z[:10] = xn
     else:
         raise UsageError(f"unknown simulation method {method!r} (use discrete or ivp)")
     q, qd = X[:, :5], X[:, 5:]
-    R = np.array([residual(X[k], U[k]) for k in range(t.size)])
+    R = _residual_array(X, U, ar, w0, F0, F0f, F0r, w_end, k_stop, susp, kw, cw, ktf, ctf, ktr, ctr, liftoff)
     qdd = X @ A[5:].T + U @ B[5:].T + R @ G[5:].T
     travel = w0 - 1000.0 * (q @ b)
     return _outputs(model, t, q, qd, qdd, road, travel, True)
@@ -478,11 +535,12 @@ class RideComfort:
 def ride_comfort(response: TimeResponse, *, discard: float | None = None) -> RideComfort:
     """ISO 2631-1 weighted values of a ride at the saddle and bar.
 
-    ``discard`` (s, default ``min(1, duration / 5)``) skips the start.
+    ``discard`` (s) skips the start: default 0 for a single bump, else
+    ``min(1, duration / 5)`` (start-up transients of model and filter).
     """
     fs = response.fs
     if discard is None:
-        discard = min(1.0, 0.2 * (response.t[-1] - response.t[0]))
+        discard = 0.0 if response.road.kind == "bump" else min(1.0, 0.2 * (response.t[-1] - response.t[0]))
 
     def point(vert, hor):
         v = evaluate(vert, fs, weighting="Wk", discard=discard)

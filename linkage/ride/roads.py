@@ -195,6 +195,8 @@ class RoadInput:
     wheelbase : float
         mm.
     description : str
+    kind : str
+        "sine", "bump" or "iso8608".
     harmonic : tuple or None
         For a sine road ``(omega, uc)``: ``u = Re(uc e^{i omega t})`` with
         ``omega`` in rad/s and ``uc`` complex, shape (2,), in m.
@@ -207,6 +209,7 @@ class RoadInput:
     wheelbase: float
     description: str
     harmonic: tuple | None = None
+    kind: str = "sine"
 
     @property
     def fs(self) -> float:
@@ -261,7 +264,8 @@ def road_input(road, *, speed: float, wheelbase: float, duration: float, fs: flo
         k = 2 * np.pi / road.wavelength  # rad/mm
         amp = road.amplitude / 1000.0
         harmonic = (k * speed * 1000.0, np.array([-1j * amp, -1j * amp * np.exp(-1j * k * wheelbase)]))
-    return RoadInput(t, u, du, speed, wheelbase, road.describe(), harmonic)
+    kind = {SineRoad: "sine", BumpRoad: "bump", ISO8608Road: "iso8608"}[type(road)]
+    return RoadInput(t, u, du, speed, wheelbase, road.describe(), harmonic, kind)
 
 
 def parse_road(spec: str):

@@ -30,9 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UsageError
 from .model import RideGeometry, RideModel, build_model
-from .params import GRAVITY, RideParameters, parameters_from_section
+from .params import RideParameters, parameters_from_section
 from .response import RearSuspension
 from .spring import (LeverageCurve, MassSplit, SpringSizing, DamperSizing, mass_split, size_air, size_coil,
                      size_damper)
@@ -187,7 +186,7 @@ def ride_setup(*, stroke, wheel_travel, leverage_ratio, rear_axle_x: float, fron
 
 
 def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None, air: AirSpec | float | None = None,
-              analysis=None, steps: int = 201, **overrides) -> RideSetup:
+              coil: bool = False, analysis=None, steps: int = 201, **overrides) -> RideSetup:
     """:func:`ride_setup` for a :class:`linkage.Bike`.
 
     Parameters
@@ -200,7 +199,10 @@ def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None
     air : AirSpec or float, optional
         An air spring (a float is the volume in cm^3, the rest from
         ``[ride] air_piston_diameter`` (mm), ``air_spacers`` (cm^3),
-        ``polytropic_index``).
+        ``polytropic_index``).  Default: ``[ride] air_volume`` if the file
+        gives one, else a coil.
+    coil : bool
+        Size a coil even if the file gives ``air_volume``.
     analysis : linkage.Analysis, optional
         Reused if given, else ``linkage.analyze(bike, steps=steps)``.
     **overrides
@@ -212,6 +214,8 @@ def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None
     params = parameters_from_section(section, rider_mass=rider_mass, **overrides)
     if sag is None:
         sag = section.get("sag", bike.shock.sag)
+    if air is None and not coil and "air_volume" in section:
+        air = float(section["air_volume"])
     if isinstance(air, (int, float)) and not isinstance(air, bool):
         air = AirSpec(volume=float(air), piston_diameter=float(section.get("air_piston_diameter", 30.0)),
                       spacers=float(section.get("air_spacers", 0.0)),

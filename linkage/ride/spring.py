@@ -371,8 +371,8 @@ def size_air(curve: LeverageCurve, *, rear_sprung_load: float, sag: float, volum
     v0 = volume - spacers
     swept = piston_area * curve.max_stroke
     if v0 <= swept:
-        raise UsageError(f"air volume {volume / 1000:g} cm^3 (less {spacers / 1000:g} cm^3 spacers) is smaller than "
-                         f"the {swept / 1000:.1f} cm^3 the piston sweeps over the stroke")
+        raise UsageError(f"air volume {volume / 1000:g} cm^3 is too small: less {spacers / 1000:g} cm^3 spacers "
+                         f"it does not exceed the {swept / 1000:.1f} cm^3 the piston sweeps over the stroke")
     s_sag = sag * curve.max_stroke
     need = rear_sprung_load * float(curve.ratio_at(s_sag))
     ratio = (v0 / (v0 - piston_area * s_sag)) ** polytropic_index

@@ -30,6 +30,10 @@ PLOTS = (
 )
 
 _FAINT = "rgba(0, 0, 0, 0.28)"
+#: Width (CSS px) of the control panel (docked right) and the curves panel (docked left).
+PANEL_WIDTH = 400
+#: Height (CSS px) of each plot.
+PLOT_HEIGHT = 190
 
 
 def plot_data(analysis, original) -> list[tuple[np.ndarray, ...]]:
@@ -117,13 +121,16 @@ class ViewerApp:
         self._busy = False
         self._dragging: str | None = None
         self._play_stop: threading.Event | None = None
+        self.torque_map = None
         self.last_push_ms = 0.0
         cam = camera_for(bike)
         self.camera = cam
         ic = self.server.initial_camera
         ic.position, ic.look_at, ic.up, ic.fov = cam["position"], cam["look_at"], cam["up"], cam["fov"]
         ic.near, ic.far = 0.01, 100.0
-        self.server.gui.configure_theme(control_layout="fixed", control_width="large", show_share_button=False)
+        self.server.gui.configure_theme(control_width="large", show_share_button=False)
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(PANEL_WIDTH)
         self.scene = BikeScene(self.server.scene, self.state)
         self._build_gui()
         for name, handle in self.scene.controls.items():
@@ -144,31 +151,43 @@ class ViewerApp:
         with gui.add_folder("Travel"):
             self.stroke_slider = gui.add_slider("Shock stroke (mm)", 0.0, float(bike.shock.stroke), 0.1,
                                                 round(st.stroke, 1))
-            self.play_button = gui.add_button("Play", icon=None)
+            self.play_button = gui.add_button("Play")
             self.sag_slider = gui.add_slider("Sag (%)", 5.0, 60.0, 1.0, round(100 * st.sag))
+        with gui.add_folder("Values"):
+            self.readout = gui.add_markdown("")
         with gui.add_folder("Drivetrain and ground"):
             gears = [f"{r}x{c}" for r in bike.drivetrain.chainrings for c in sorted(bike.drivetrain.cogs)]
             self.gear_dropdown = gui.add_dropdown("Gear", gears, initial_value=f"{st.gear[0]}x{st.gear[1]}")
             self.attitude_dropdown = gui.add_dropdown("Attitude", ["level", "pitch"], initial_value=st.attitude)
             self.construction_box = gui.add_checkbox("Anti-squat construction", False)
+        with gui.add_folder("Pivot torque"):
+            self.torque_box = gui.add_checkbox("Torque heatmap", False,
+                                               hint="M(P) of the pedalling forces (100 N·m at the crank) about "
+                                                    "candidate pivots: red compresses, blue extends; black: M = 0 "
+                                                    "(100 % anti-squat)")
+            self.torque_point = gui.add_dropdown("Around point", list(bike.point_names),
+                                                 initial_value=bike.point_names[0])
+            self.torque_readout = gui.add_markdown("")
         with gui.add_folder("Edit"):
             self.undo_button = gui.add_button("Undo")
             self.reset_button = gui.add_button("Reset")
             self.save_button = gui.add_button("Save", disabled=st.save_path is None)
-            default = str(bike.source.with_name(bike.source.stem + "_edited.toml")) if bike.source else ""
-            self.save_as_path = gui.add_text("Save as path", default)
+            self.save_as_path = gui.add_text("Save as path", _save_as_default(bike))
             self.save_as_button = gui.add_button("Save as")
-        with gui.add_folder("Values"):
-            self.readout = gui.add_markdown("")
         self.plots = []
-        with gui.add_folder("Curves vs wheel travel (mm)"):
+        self.curves_panel = gui.add_panel()
+        with self.curves_panel.add_tab("Curves vs wheel travel (mm)"):
             for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis)):
                 cfg = [{"label": "wheel travel (mm)"}]
                 cfg += [{"label": label, "stroke": colour, "width": 2} for _, label, colour in series]
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
-                self.plots.append(gui.add_uplot(data, tuple(cfg), title=title, aspect=1.6,
-                                                legend={"show": len(series) > 1}))
+                self.plots.append(gui.add_uplot(
+                    data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": len(series) > 1},
+                    scales={"x": {"time": False, "auto": True}, "y": {"auto": True}},
+                    axes=({"label": "wheel travel (mm)", "size": 36, "labelSize": 18}, {"size": 48})))
+        self.curves_panel.dock_left()
+        self.curves_panel.set_width(PANEL_WIDTH)
 
         self.stroke_slider.on_update(lambda _e: self.set_stroke(self.stroke_slider.value))
         self.sag_slider.on_update(lambda _e: self._guard(lambda: self.state.set_sag(self.sag_slider.value / 100)))
@@ -177,6 +196,8 @@ class ViewerApp:
             lambda _e: self._guard(lambda: self.state.set_attitude(self.attitude_dropdown.value)))
         self.construction_box.on_update(
             lambda _e: self.scene.set_construction_visible(self.construction_box.value))
+        self.torque_box.on_update(lambda _e: self._guard(lambda: None))
+        self.torque_point.on_update(lambda _e: self._guard(lambda: None))
         self.play_button.on_click(lambda _e: self.toggle_play())
         self.undo_button.on_click(lambda _e: self.undo())
         self.reset_button.on_click(lambda _e: self.reset())
@@ -319,6 +340,7 @@ class ViewerApp:
         with self.lock:
             st = self.state
             self.scene.update(st, dragging=dragging or self._dragging)
+            self.push_torque_map()
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis)):
                     handle.data = data
@@ -332,11 +354,39 @@ class ViewerApp:
                 self.status.content = (f"Moved: {', '.join(moved)}." if moved
                                        else "Drag a pivot, shock eye or axle gizmo.")
 
+    def push_torque_map(self):
+        """Recompute and draw the pivot-torque heatmap when it is switched on; returns it (or None)."""
+        with self.lock:
+            if not self.torque_box.value:
+                self.scene.show_torque_map(None)
+                self.torque_readout.content = ""
+                self.torque_map = None
+                return None
+            name = self.torque_point.value
+            result = self.state.torque_map(name)
+            self.scene.show_torque_map(result)
+            here = result.torque[result.torque.shape[0] // 2, result.torque.shape[1] // 2]
+            self.torque_readout.content = (f"M at `{name}`: **{here:.1f} N·m** "
+                                           f"(range {np.nanmin(result.torque):.0f} to "
+                                           f"{np.nanmax(result.torque):.0f} N·m over ±150 mm)")
+            self.torque_map = result
+            return result
+
     def stop(self) -> None:
         """Stop the animation and the server."""
         if self._play_stop is not None:
             self._play_stop.set()
         self.server.stop()
+
+
+def _save_as_default(bike) -> str:
+    from .tomlsave import is_bundled
+
+    src = bike.source
+    if src is None:
+        return "bike_edited.toml"
+    folder = Path.cwd() if is_bundled(src) else src.parent
+    return str(folder / f"{src.stem}_edited.toml")
 
 
 def _free_port(host: str) -> int:

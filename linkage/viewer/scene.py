@@ -66,6 +66,17 @@ def outline_segments(xy) -> np.ndarray:
     return polyline_segments(loop)
 
 
+def diverging_colours(v) -> np.ndarray:
+    """RGB uint8 (N, 3) for values in [-1, 1]: blue (-1), white (0), red (+1); grey for NaN."""
+    v = np.clip(np.asarray(v, dtype=float), -1.0, 1.0)
+    pos = np.where(v > 0, v, 0.0)[:, None]
+    neg = np.where(v < 0, -v, 0.0)[:, None]
+    white = np.array([255.0, 255.0, 255.0])
+    rgb = white - pos * (white - [214.0, 39.0, 40.0]) - neg * (white - [31.0, 119.0, 180.0])
+    rgb[~np.isfinite(v)] = 200.0
+    return rgb.astype(np.uint8)
+
+
 def _line_through(a, b, extend: float = 0.0) -> np.ndarray:
     a, b = np.asarray(a, float), np.asarray(b, float)
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
@@ -74,10 +85,12 @@ def _line_through(a, b, extend: float = 0.0) -> np.ndarray:
     return polyline_segments(np.stack([a - extend * d, b + extend * d]))
 
 
-def camera_for(bike, *, fov_deg: float = 40.0, margin: float = 1.25) -> dict:
+def camera_for(bike, *, fov_deg: float = 40.0, margin: float = 1.08, aspect: float = 0.8) -> dict:
     """A deterministic side-on camera framing ``bike``: position, look_at, up (scene units), fov (rad).
 
-    The camera looks along -z (from +z), y up, centred on the wheels' bounding box.
+    The camera looks along -z (from +z), y up, centred on the box around the
+    points, the tyres and the mass centre, far enough for the box to fit a
+    view of ``aspect`` (width / height) or wider; ``fov`` is vertical.
     """
     w = bike.wheels
     pts = np.vstack([bike.coords, bike.point(w.rear_axle) + [[-w.rear_radius, -w.rear_radius]],
@@ -86,9 +99,9 @@ def camera_for(bike, *, fov_deg: float = 40.0, margin: float = 1.25) -> dict:
     lo[1] = min(lo[1], bike.point(w.rear_axle)[1] - w.rear_radius)
     hi[1] = max(hi[1], bike.mass_centre[1])
     centre = (lo + hi) / 2.0 * SCALE
-    half = (hi - lo).max() / 2.0 * SCALE * margin
+    half_w, half_h = (hi - lo) / 2.0 * SCALE * margin
     fov = np.radians(fov_deg)
-    dist = half / np.tan(fov / 2.0)
+    dist = max(half_h, half_w / aspect) / np.tan(fov / 2.0)
     return {"position": (float(centre[0]), float(centre[1]), float(dist)),
             "look_at": (float(centre[0]), float(centre[1]), 0.0),
             "up": (0.0, 1.0, 0.0), "fov": float(fov)}
@@ -140,16 +153,38 @@ class BikeScene:
                                       cast_shadow=False, receive_shadow=False)
         self.squat_lines = scene.add_line_segments("/bike/construction/anti_squat", z, SQUAT_COLOUR,
                                                    thickness=1.5, thickness_units="screen", visible=False)
+        self.torque_cloud = scene.add_point_cloud("/bike/pivot_torque", np.zeros((1, 3), np.float32),
+                                                  (255, 255, 255), point_size=8.0 * SCALE, precision="float32",
+                                                  point_shape="square", point_shading="flat", visible=False)
+        self.zero_line = scene.add_line_segments("/bike/pivot_torque_zero", z, (0, 0, 0),
+                                                 thickness=2.0, thickness_units="screen", visible=False)
         self.controls = {}
         for name in bike.point_names:
             self.controls[name] = scene.add_transform_controls(
-                f"/controls/{name}", scale=0.09, active_axes=(True, True, False), disable_rotations=True,
+                f"/controls/{name}", scale=0.05, active_axes=(True, True, False), disable_rotations=True,
                 depth_test=False, line_width=2.0)
         self.update(state)
 
     # ----------------------------------------------------------------- push
     def set_construction_visible(self, visible: bool) -> None:
         self.squat_lines.visible = bool(visible)
+
+    def show_torque_map(self, result) -> None:
+        """Draw a :class:`~linkage.pivots.PivotTorque` grid (blue < 0 < red, N·m) and its zero line; None hides it."""
+        if result is None:
+            self.torque_cloud.visible = self.zero_line.visible = False
+            return
+        pts = np.asarray(result.points, dtype=float).reshape(-1, 2)
+        m = np.asarray(result.torque, dtype=float).reshape(-1)
+        scale = np.nanmax(np.abs(m)) if np.any(np.isfinite(m)) else 1.0
+        self.torque_cloud.points = _xyz(pts) - np.array([0.0, 0.0, 0.002], np.float32)  # just behind the bike
+        self.torque_cloud.colors = diverging_colours(m / (scale or 1.0))
+        step = float(np.hypot(*(pts[1] - pts[0]))) if len(pts) > 1 else 8.0
+        self.torque_cloud.point_size = step * SCALE
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        seg = result.zero_line.segment(lo[0], hi[0], lo[1], hi[1])
+        self.zero_line.points = _line_through(*seg) if seg is not None else polyline_segments(np.full((2, 2), np.nan))
+        self.torque_cloud.visible = self.zero_line.visible = True
 
     def update(self, state: EditorState, *, dragging: str | None = None) -> None:
         """Push ``state`` (its pose and curves) to every handle.

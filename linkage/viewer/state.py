@@ -111,6 +111,10 @@ class EditorState:
         self.original_analysis = self.analysis
         self.pose = self._pose(bike, self.analysis)
         self.revision = 0  # bumped on every accepted change
+        #: True when the file gives no ``[shock] eye_to_eye``: the top-out
+        #: length is then the drawn one, and follows a moved shock eye.
+        self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
+        self._drag_ref: tuple | None = None
         from .tomlsave import is_bundled
 
         src = bike.source
@@ -162,14 +166,20 @@ class EditorState:
 
     # -------------------------------------------------------------- editing
     def begin_edit(self) -> None:
-        """Start a group of moves (one drag) that undo restores in one step."""
+        """Start a group of moves (one drag) that undo restores in one step.
+
+        Shown positions are mapped to drawn ones with the bike as it was when
+        the group began, so a drag is a steady function of the mouse.
+        """
         with self.lock:
             self._group_open, self._group_pushed = True, False
+            self._drag_ref = (self.bike, self.pose)
 
     def end_edit(self) -> None:
         """Close the group opened by :meth:`begin_edit`."""
         with self.lock:
             self._group_open = self._group_pushed = False
+            self._drag_ref = None
 
     def drawn_from_shown(self, name: str, xy) -> np.ndarray:
         """Drawn coordinates (mm) for point ``name`` shown at ``xy`` at the current stroke.
@@ -182,7 +192,7 @@ class EditorState:
         once the mechanism is re-solved.
         """
         with self.lock:
-            bike, pose = self.bike, self.pose
+            bike, pose = self._drag_ref or (self.bike, self.pose)
             xy = np.asarray(xy, dtype=float)
             if name in bike.frame.points:
                 return xy
@@ -210,6 +220,13 @@ class EditorState:
         str or None
             None when the bike was re-solved; otherwise the reason it was
             refused (also in :attr:`error`), and the last valid geometry stays.
+
+        Notes
+        -----
+        Coordinates snap to 0.01 mm.  A moved shock eye: when the file gives
+        no ``eye_to_eye`` the drawing is at top-out by definition and the
+        top-out length follows the eye; when it gives one, the shock stays
+        that shock and the bike may end up drawn part-way into the stroke.
         """
         return self.move_points({name: xy}, shown=shown)
 
@@ -227,9 +244,11 @@ class EditorState:
                     if shown:
                         xy = self.drawn_from_shown(name, xy)
                     target[name] = [round(float(v), SNAP) for v in xy]
-                moved_bike = self.bike.with_points(target)
+                data = self.bike.with_points(target).to_dict()
+                if self.eye_to_eye_from_drawing:
+                    del data["shock"]["eye_to_eye"]  # as the file says: the drawn length
                 # re-validate (shock eyes inside the stroke, bodies not collapsed ...)
-                candidate = Bike.from_dict(moved_bike.to_dict(), source=self.bike.source)
+                candidate = Bike.from_dict(data, source=self.bike.source)
                 analysis = self._analyze(candidate)
                 pose = self._pose(candidate, analysis)
             except (LinkageError, FloatingPointError, ZeroDivisionError) as exc:
@@ -270,6 +289,27 @@ class EditorState:
         """Names of the points whose drawn coordinates differ from the loaded design."""
         return [n for n, a, b in zip(self.bike.point_names, self.bike.coords, self.original.coords)
                 if not np.array_equal(a, b)]
+
+    # --------------------------------------------------------- pivot torque
+    def torque_map(self, point: str, *, half: float = 150.0, n: int = 41, crank_torque: float = 100.0):
+        """Pedalling torque ``M(P)`` over an ``n`` x ``n`` grid of candidate pivots around ``point``.
+
+        Computed by :func:`linkage.pivots.pivot_torque` for the shown stroke,
+        gear and attitude; ``half`` (mm) is the half-width of the square.
+
+        Returns
+        -------
+        PivotTorque
+            ``points`` of shape (n, n, 2), ``torque`` (n, n) in N·m.
+        """
+        from ..pivots import pivot_torque
+
+        with self.lock:
+            centre = self.pose.points[self.bike.index(point)]
+            t = np.linspace(-half, half, int(n))
+            gx, gy = np.meshgrid(centre[0] + t, centre[1] + t)
+            return pivot_torque(self.analysis.bike, np.stack([gx, gy], axis=-1), stroke=self.stroke,
+                                gear=self.gear, crank_torque=crank_torque, attitude=self.attitude)
 
     # --------------------------------------------------------------- saving
     def save(self, path: str | Path | None = None) -> Path:
@@ -314,6 +354,20 @@ class EditorState:
         return Pose(self.stroke, sol.points[0].copy(), values, line, r_ring, r_cog,
                     np.asarray(gr.rear_contact), np.asarray(gr.front_contact), np.asarray(gr.along),
                     np.asarray(gr.normal), ic, np.asarray(point), end)
+
+
+def _eye_to_eye_from_drawing(bike: Bike) -> bool:
+    """Whether ``bike``'s file leaves ``[shock] eye_to_eye`` to the drawing."""
+    import tomllib
+
+    if bike.source is None:
+        return False
+    try:
+        data = tomllib.loads(Path(bike.source).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    shock = data.get("shock")
+    return isinstance(shock, dict) and "eye_to_eye" not in shock
 
 
 def _drawn_stroke(bike: Bike) -> float:

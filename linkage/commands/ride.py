@@ -1,0 +1,70 @@
+"""``linkage ride``: the bike-rider vibration model over a road, with ISO 2631-1 comfort."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers) -> None:
+    from .spring import _spring_arguments
+
+    p = subparsers.add_parser(
+        "ride", help="ride comfort (ISO 2631-1) of the bike-rider model over a road",
+        description="Size the rear spring and damper as `linkage spring` does, build the five-coordinate "
+                    "bike-rider model at sag, ride it over a road and report the natural frequencies, the "
+                    "ISO 2631-1 weighted accelerations, VDV, crest factor and comfort wording at the saddle "
+                    "and the handlebar.")
+    _spring_arguments(p)
+    p.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="riding speed in m/s (default 5)")
+    p.add_argument("--road", default="sine:amplitude=25,wavelength=500", metavar="SPEC",
+                   help="sine:amplitude=MM,wavelength=MM | bump:height=MM,length=MM | iso8608:CLASS[,seed=N] "
+                        "(default sine:amplitude=25,wavelength=500)")
+    p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds (default 10)")
+    p.add_argument("--sample-rate", type=float, default=1000.0, metavar="HZ", help="output rate (default 1000)")
+    p.add_argument("--linear", action="store_true",
+                   help="linear model about sag (default: wheel rate along the leverage curve, end stops, "
+                        "tyre lift-off)")
+    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
+    p.add_argument("--out", metavar="FILE", help="write the report to FILE (atomically)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a figure of the time response and transmissibility")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from ..errors import UsageError
+    from ..ride.result import run_ride
+    from ..ride.roads import parse_road
+    from .analyze import emit
+    from .spring import build_setup
+
+    road = parse_road(args.road)
+    if not args.speed > 0:
+        raise UsageError(f"--speed must be positive, not {args.speed:g} m/s")
+    if not args.duration > 0:
+        raise UsageError(f"--duration must be positive, not {args.duration:g} s")
+    setup = build_setup(args)
+    result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
+                      nonlinear=not args.linear)
+    text = json.dumps(result.to_dict(), indent=2) + "\n" if args.format == "json" else result.to_table()
+    if args.plot:
+        _write_plot(result, args.plot)
+    emit(text, args.out)
+    return 0
+
+
+def _write_plot(result, path) -> None:
+    import io
+
+    from ..fileio import atomic_write_bytes
+    from ..ride.plot import ride_figure
+
+    fig = ride_figure(result.response, result.frequency, modes=result.modes)
+    buf = io.BytesIO()
+    fmt = str(path).rsplit(".", 1)[-1].lower() if "." in str(path) else "png"
+    fig.savefig(buf, format=fmt, dpi=120)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())

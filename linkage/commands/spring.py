@@ -1,0 +1,97 @@
+"""``linkage spring``: spring rate (or air pressure) and damping for a rider and a sag."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def _spring_arguments(p) -> None:
+    from .analyze import add_bike_argument
+
+    add_bike_argument(p)
+    p.add_argument("--rider-mass", type=float, default=None, metavar="KG",
+                   help="rider mass in kg (default [ride] rider_mass or 70)")
+    p.add_argument("--sag", type=float, default=None, metavar="FRACTION",
+                   help="target sag as a fraction of the shock stroke (default: the bike file's)")
+    kind = p.add_mutually_exclusive_group()
+    kind.add_argument("--coil", action="store_true", help="size a coil spring (the default unless [ride] air_volume is set)")
+    kind.add_argument("--air", type=float, default=None, metavar="VOLUME",
+                      help="size an air spring of VOLUME cm^3 (positive chamber at top-out)")
+    p.add_argument("--piston-diameter", type=float, default=None, metavar="MM",
+                   help="air piston diameter in mm (default [ride] air_piston_diameter or 30)")
+    p.add_argument("--spacers", type=float, default=None, metavar="CM3",
+                   help="volume spacers in cm^3 (default [ride] air_spacers or 0)")
+    p.add_argument("--polytropic", type=float, default=None, metavar="N",
+                   help="polytropic index: 1 isothermal (default), 1.4 adiabatic")
+    p.add_argument("--damping-ratio", type=float, default=None, metavar="ZETA",
+                   help="target rear damping ratio (default [ride] rear_damping_ratio or 0.5)")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "spring", help="spring rate or air pressure and damping for a rider and a sag",
+        description="Split the bike + rider weight between the axles from the mass centre, then size the "
+                    "rear spring (coil rate in N/mm and lb/in, or air pressure) for the target sag through the "
+                    "linkage's leverage ratio, with the wheel rate, rear natural frequency and the shock damping "
+                    "for a target damping ratio (c_shock = c_wheel LR^2).")
+    _spring_arguments(p)
+    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
+    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    p.set_defaults(func=run)
+
+
+def build_setup(args):
+    """The :class:`~linkage.ride.setup.RideSetup` the spring options describe."""
+    from ..ride.setup import AirSpec, from_bike
+    from .analyze import load_bike_argument
+
+    bike = load_bike_argument(args.bike)
+    section = dict(bike.sections.get("ride", {}) or {})
+    air = None
+    if args.air is not None:
+        air = AirSpec(volume=args.air,
+                      piston_diameter=_pick(args.piston_diameter, section, "air_piston_diameter", 30.0),
+                      spacers=_pick(args.spacers, section, "air_spacers", 0.0),
+                      polytropic_index=_pick(args.polytropic, section, "polytropic_index", 1.0))
+    return from_bike(bike, rider_mass=args.rider_mass, sag=args.sag, air=air, coil=args.coil,
+                     rear_damping_ratio=args.damping_ratio)
+
+
+def _pick(value, section, key, default):
+    return float(value if value is not None else section.get(key, default))
+
+
+def format_spring(summary: dict) -> str:
+    s = summary
+    lines = [f"{s['bike']}: rider {s['rider_mass_kg']:g} kg, total {s['total_mass_kg']:g} kg, "
+             f"{s['rear_weight_fraction'] * 100:.1f} % on the rear wheel",
+             f"  rear sprung load        {s['rear_sprung_load_N']:9.1f} N",
+             f"  sag                     {s['sag'] * 100:9.1f} % = {s['sag_stroke_mm']:.2f} mm stroke, "
+             f"{s['sag_travel_mm']:.1f} mm wheel travel",
+             f"  leverage ratio at sag   {s['leverage_ratio_at_sag']:9.3f}",
+             f"  shock force at sag      {s['shock_force_at_sag_N']:9.1f} N"]
+    if s["spring"] == "coil":
+        lines.append(f"  coil spring rate        {s['spring_rate_N_per_mm']:9.2f} N/mm = "
+                     f"{s['spring_rate_lb_per_in']:.0f} lb/in")
+    else:
+        lines.append(f"  air pressure (top-out)  {s['air_pressure_bar']:9.2f} bar = {s['air_pressure_psi']:.0f} psi "
+                     f"({s['air_volume_cm3']:g} cm³, {s['air_spacers_cm3']:g} cm³ spacers, "
+                     f"piston {s['air_piston_area_mm2']:.0f} mm², n = {s['polytropic_index']:g})")
+    lines += [f"  wheel rate at sag       {s['wheel_rate_N_per_mm']:9.2f} N/mm (k/LR²), "
+              f"{s['tangent_wheel_rate_N_per_mm']:.2f} N/mm tangent",
+              f"  rear natural frequency  {s['rear_natural_frequency_Hz']:9.2f} Hz",
+              f"  damping ratio {s['damping_ratio']:g}: wheel {s['wheel_damping_Ns_per_m']:.0f} N s/m, "
+              f"shock {s['shock_damping_Ns_per_m']:.0f} N s/m (c_shock = c_wheel LR²)"]
+    return "\n".join(lines) + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from .analyze import emit
+
+    setup = build_setup(args)
+    summary = setup.spring_summary()
+    text = json.dumps(summary, indent=2) + "\n" if args.format == "json" else format_spring(summary)
+    emit(text, args.out)
+    return 0

@@ -1,0 +1,219 @@
+"""Plots of pivot maps: heatmaps over the bike's drawing.
+
+matplotlib is imported inside the functions; every function takes ``ax=None``
+(a new figure) and returns the axes.  Colour maps are diverging and centred:
+on zero torque for torque, on 100 % for anti-squat and anti-rise, and on the
+bike's current value for the other sensitivity metrics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["draw_bike", "draw_region", "plot_torque_map", "plot_sensitivity_map", "joint_names"]
+
+_CMAP = "RdBu_r"
+
+
+def _axes(ax, limits=None):
+    """``ax``, or new axes on a figure shaped for ``limits`` ((x0, x1), (y0, y1)) at equal aspect."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        size = (10.0, 6.5)
+        if limits is not None:
+            (x0, x1), (y0, y1) = limits
+            ratio = (y1 - y0) / max(x1 - x0, 1e-9)
+            w = 10.0 if ratio < 1.0 else 8.0
+            size = (w, min(max(0.8 * w * ratio + 1.2, 4.0), 11.0))
+        _, ax = plt.subplots(figsize=size, layout="constrained")
+    return ax
+
+
+def joint_names(bike) -> list[str]:
+    """Points joining two bodies, and the shock eyes: the pivots a designer moves."""
+    count = {}
+    for body in bike.bodies:
+        for p in body.points:
+            count[p] = count.get(p, 0) + 1
+    joints = [p for p in bike.point_names if count.get(p, 0) > 1]
+    return joints + [e for e in bike.shock.eyes if e not in joints]
+
+
+def _state_points(bike, stroke):
+    if stroke is None:
+        return np.asarray(bike.coords, dtype=float)
+    from .stroke import solve
+
+    return solve(bike, [stroke]).points[0]
+
+
+def draw_bike(bike, *, stroke=None, ax=None, color="0.25", pivots=True):
+    """The bike as line art at shock stroke ``stroke`` (default: as drawn).
+
+    Frame members run from the BB to each frame point, links are drawn
+    through their points, the shock is a thick line, wheels and the
+    chainring are circles, joints are dots.
+    """
+    from matplotlib.patches import Circle
+
+    ax = _axes(ax)
+    pts = _state_points(bike, stroke)
+    idx = {n: i for i, n in enumerate(bike.point_names)}
+    for p in bike.frame.points:
+        x, y = pts[idx[p]]
+        ax.plot([0.0, x], [0.0, y], color=color, lw=2.5, solid_capstyle="round", zorder=3)
+    for body in bike.links:
+        xy = pts[[idx[p] for p in body.points]]
+        if len(xy) > 2:
+            xy = np.vstack([xy, xy[:1]])
+        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=2.0, solid_capstyle="round", zorder=3)
+    e = pts[[idx[p] for p in bike.shock.eyes]]
+    ax.plot(e[:, 0], e[:, 1], color="0.1", lw=5, alpha=0.6, solid_capstyle="round", zorder=3)
+    w = bike.wheels
+    for name, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
+        ax.add_patch(Circle(pts[idx[name]], r, fill=False, ec=color, lw=1.5, zorder=2))
+    ring = float(bike.drivetrain.radius(bike.drivetrain.chainrings[0]))
+    ax.add_patch(Circle((0.0, 0.0), ring, fill=False, ec=color, lw=1.0, ls="--", zorder=2))
+    if pivots:
+        j = pts[[idx[p] for p in joint_names(bike)]]
+        ax.plot(j[:, 0], j[:, 1], "o", ms=6, mfc="white", mec="k", zorder=6, label="current pivots")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm, forwards)")
+    ax.set_ylabel("y (mm, up)")
+    return ax
+
+
+def draw_region(region, *, ax=None, color="k"):
+    """Outline of a shapely region (polygons with holes)."""
+    ax = _axes(ax)
+    geoms = getattr(region, "geoms", [region])
+    first = True
+    for g in geoms:
+        if g.geom_type != "Polygon":
+            continue
+        for ring in [g.exterior, *g.interiors]:
+            xy = np.asarray(ring.coords)
+            ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.5, ls="-.", zorder=5,
+                    label="region" if first else None)
+            first = False
+    return ax
+
+
+def _centred_mesh(ax, x, y, values, centre, label):
+    from matplotlib.colors import Normalize
+
+    v = np.asarray(values, dtype=float)
+    # the 98th percentile of the distance from the centre: a few extreme nodes
+    # (near where anti-squat is undefined) do not wash the map out
+    span = float(np.nanpercentile(np.abs(v - centre), 98)) if np.any(np.isfinite(v)) else 1.0
+    span = span if np.isfinite(span) and span > 0 else 1.0
+    mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(v), cmap=_CMAP, shading="nearest",
+                         norm=Normalize(centre - span, centre + span), alpha=0.9, zorder=1)
+    ax.figure.colorbar(mesh, ax=ax, label=label, shrink=0.8)
+    return mesh
+
+
+def _mark_best(ax, best):
+    if best is not None:
+        ax.plot(*best.point, ls="none", marker="*", ms=16, mfc="gold", mec="k", zorder=7,
+                label=f"best: {best.metric} {best.value:.3g}")
+
+
+def _limits(bike, pts, grid, extent):
+    """View limits ((x0, x1), (y0, y1)): the map with a margin, or the whole bike and the map."""
+    x0, x1, y0, y1 = grid.bounds
+    if extent == "map":
+        m = 0.15 * max(x1 - x0, y1 - y0)
+        return (x0 - m, x1 + m), (y0 - m, y1 + m)
+    if extent != "bike":
+        from .errors import UsageError
+
+        raise UsageError(f"extent must be 'bike' or 'map', not {extent!r}")
+    w = bike.wheels
+    r = max(w.rear_radius, w.front_radius)
+    xs = np.concatenate([pts[:, 0], [0.0, x0, x1]])
+    ys = np.concatenate([pts[:, 1], [0.0, y0, y1]])
+    return ((xs.min() - r - 30, xs.max() + r + 30),
+            (min(ys.min(), pts[:, 1].min() - r) - 30, max(ys.max(), pts[:, 1].max() + r) + 60))
+
+
+def _apply(ax, limits):
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+
+
+def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, extent: str = "bike"):
+    """Heatmap of a :class:`~linkage.pivots.TorqueMap` over the bike at the map's state.
+
+    Parameters
+    ----------
+    result : TorqueMap
+    bike : Bike
+    field : str
+        ``torque`` (centred on 0 N·m) or ``anti_squat``/``anti_rise`` (centred on
+        100 %), ``chain_growth_end``/``kickback_end`` (centred on 0).
+    best : Candidate, optional
+        Marked with a star.
+    extent : {"bike", "map"}
+        Show the whole bike, or zoom on the map.
+    """
+    from .pivots import TORQUE_FIELDS
+
+    if field not in TORQUE_FIELDS:
+        from .errors import UsageError
+
+        raise UsageError(f"unknown torque-map field {field!r} (choose from {', '.join(TORQUE_FIELDS)})")
+    st = result.state
+    pts = _state_points(bike, st.stroke)
+    limits = _limits(bike, pts, result.grid, extent)
+    ax = _axes(ax, limits)
+    centre = 100.0 if field in ("anti_squat", "anti_rise") else 0.0
+    unit = TORQUE_FIELDS[field]
+    _centred_mesh(ax, result.x, result.y, getattr(result, field), centre,
+                  f"{field} ({unit})" if unit else field)
+    draw_bike(bike, stroke=st.stroke, ax=ax)
+    if result.grid.region is not None:
+        draw_region(result.grid.region, ax=ax)
+    zl = result.zero_line
+    ax.axline(tuple(zl.point), tuple(zl.point + 100.0 * zl.direction), color="k", lw=1.8, zorder=4,
+              label="zero torque (100 % anti-squat)")
+    ax.plot(*st.axle, "s", ms=6, mfc="k", mec="k", zorder=6)
+    _mark_best(ax, best)
+    _apply(ax, limits)
+    ring, cog = st.gear
+    ax.set_title(f"{bike.name}: pivot {field}\n{ring}x{cog}, {st.crank_torque:g} N·m crank torque, "
+                 f"stroke {st.stroke:.1f} mm, {st.attitude}", fontsize="medium")
+    ax.legend(loc="upper left", fontsize="small")
+    return ax
+
+
+def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map"):
+    """Heatmap of a :class:`~linkage.pivots.SensitivityMap` over the bike as drawn.
+
+    Masked candidates (the mechanism does not assemble) are left blank; the
+    colour map is centred on 100 % for anti-squat/anti-rise, else on the
+    bike's current value.
+    """
+    from .pivots import METRICS
+
+    limits = _limits(bike, np.asarray(bike.coords, dtype=float), result.grid, extent)
+    ax = _axes(ax, limits)
+    m = result.metric
+    centre = 100.0 if m in ("anti_squat", "anti_rise") else result.current[m]
+    if not np.isfinite(centre):
+        centre = float(np.nanmedian(result.values)) if np.any(np.isfinite(result.values)) else 0.0
+    unit = METRICS[m]
+    _centred_mesh(ax, result.x, result.y, result.values, centre, f"{m} ({unit})" if unit else m)
+    draw_bike(bike, ax=ax)
+    if result.grid.region is not None:
+        draw_region(result.grid.region, ax=ax)
+    p = bike.point(result.point)
+    ax.plot(*p, ls="none", marker="D", ms=8, mfc="none", mec="k", mew=2, zorder=7, label=f"{result.point} (drawn)")
+    _mark_best(ax, best)
+    _apply(ax, limits)
+    ring, cog = result.gear
+    ax.set_title(f"{bike.name}: {m} vs {result.point} location\nstroke {result.stroke:.1f} mm, {ring}x{cog}, "
+                 f"{result.failed} masked", fontsize="medium")
+    ax.legend(loc="upper left", fontsize="small")
+    return ax

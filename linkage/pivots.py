@@ -1,0 +1,592 @@
+"""Pivot placement: the torque of the rider's pedalling forces about candidate pivots, and sensitivity maps.
+
+:func:`pivot_torque` applies the seed's pivot-placement rule (definitions,
+"Pivot torque").  With the bike's drivetrain and rear wheel in their state
+at shock stroke ``s`` (default: sag) and a crank torque ``tau`` (N·m):
+
+* chain tension ``T = tau / r_ring`` acts on the cog at its tangent point,
+  along the chain line (from the cog's tangent point towards the
+  chainring's);
+* traction ``F = T r_cog / R_rear`` acts forwards along the ground at the
+  rear contact patch;
+* load transfer ``dN = F h_cg / wb`` acts upwards along the ground normal at
+  the rear contact patch.
+
+Sign convention.  ``M(P)`` (N·m) is the net moment of these three forces
+about a candidate pivot ``P``, positive when it would *compress* a swingarm
+pivoted at ``P`` that carries the axle.  For a pivot ahead of the axle (every
+practical pivot) compressing is clockwise in the drive-side view (x forward,
+y up), so ``M(P) = -(z-moment about P)``.  Written this way ``M`` is exactly
+affine in ``P`` (``M = c + g . P``), and ``M = 0`` on one straight line: the
+line of action of the resultant of the three forces.  Because the rear wheel
+is in torque balance (``F R_rear = T r_cog``), that line passes through the
+rear axle.  Every pivot on it gives 100 % anti-squat; pivots ahead of the
+axle with ``M > 0`` give less than 100 % (pedalling squats), ``M < 0`` more.
+For a pivot behind the axle the compressing direction is counter-clockwise,
+so there the physical sense of the sign flips (``M`` keeps its formula).
+
+For each candidate :func:`pivot_torque` also gives what a hypothetical single
+pivot at ``P`` would give -- a swingarm pinned at ``P`` carrying the axle in
+its state at stroke ``s``: anti-squat and anti-rise at that state (virtual
+work, exactly as :mod:`linkage.anti_squat`, with axle velocity
+``z x (axle - P)`` and the brake on the swingarm), and chain growth and pedal
+kickback over the bike's wheel travel (the axle on the circle about ``P``
+through its state, from the bike's top-out height to its full-stroke height,
+as :mod:`linkage.chain` defines them).
+
+:func:`sensitivity_map` moves one named point of any layout over a grid,
+re-solves the whole mechanism at every candidate with
+:func:`linkage.stroke.solve_batch` and maps a metric at sag.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, replace
+import numpy as np
+
+from . import anti_squat as _as
+from .chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
+from .errors import UsageError
+from .points import cross, perp
+from .stroke import solve, solve_batch, stroke_grid
+
+__all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
+           "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
+
+#: Sensitivity-map metrics and their units.
+METRICS = {"anti_squat": "%", "anti_rise": "%", "leverage_ratio": "", "progression": "%", "kickback_end": "deg",
+           "travel": "mm"}
+
+#: Units of the fields of a torque map.
+TORQUE_FIELDS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm",
+                 "kickback_end": "deg"}
+
+#: Candidates a sensitivity map solves per call of solve_batch (it chunks further inside);
+#: the progress bar advances by this much.
+CHUNK = 2048
+
+
+# ----------------------------------------------------------------- results
+@dataclass(frozen=True)
+class DriveState:
+    """The drivetrain, rear wheel and forces at one shock stroke.
+
+    Attributes
+    ----------
+    stroke : float
+        Shock stroke (mm) of the state.
+    gear : (int, int)
+    crank_torque : float
+        ``tau`` (N·m).
+    attitude : str
+    axle : ndarray, shape (2,)
+        Rear axle at the state (mm).
+    axle_topout, axle_end : ndarray, shape (2,)
+        Rear axle at top-out and at full stroke (mm).
+    r_ring, r_cog, rear_radius : float
+        Pitch radii and tyre radius (mm).
+    cog_point : ndarray, shape (2,)
+        Chain tangent point on the cog (mm), where ``T`` acts.
+    chain_direction : ndarray, shape (2,)
+        Unit vector from the cog's tangent point to the chainring's.
+    ground : Ground
+        Ground line, contact patches, wheelbase and mass-centre height.
+    chain_tension, traction, load_transfer : float
+        ``T``, ``F``, ``dN`` (N).
+    resultant : ndarray, shape (2,)
+        Sum of the three forces (N).
+    """
+
+    stroke: float
+    gear: tuple[int, int]
+    crank_torque: float
+    attitude: str
+    axle: np.ndarray
+    axle_topout: np.ndarray
+    axle_end: np.ndarray
+    r_ring: float
+    r_cog: float
+    rear_radius: float
+    cog_point: np.ndarray
+    chain_direction: np.ndarray
+    ground: _as.Ground
+    chain_tension: float
+    traction: float
+    load_transfer: float
+    resultant: np.ndarray
+
+    def forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Application points (mm) and force vectors (N) of T, F, dN, each shape (3, 2)."""
+        g = self.ground
+        points = np.array([self.cog_point, g.rear_contact, g.rear_contact])
+        forces = np.array([self.chain_tension * self.chain_direction, self.traction * g.along,
+                           self.load_transfer * g.normal])
+        return points, forces
+
+
+@dataclass(frozen=True)
+class ZeroLine:
+    """The line ``M(P) = 0``: the line of action of the resultant force.
+
+    Attributes
+    ----------
+    point : ndarray, shape (2,)
+        The point of the line nearest the BB (mm).
+    direction : ndarray, shape (2,)
+        Unit direction of the resultant force.
+    """
+
+    point: np.ndarray
+    direction: np.ndarray
+
+    def distance(self, p) -> np.ndarray:
+        """Signed distance (mm) of ``p`` (..., 2) from the line, positive to its left."""
+        return cross(self.direction, np.asarray(p, dtype=float) - self.point)
+
+    def segment(self, xmin: float, xmax: float, ymin: float, ymax: float) -> np.ndarray | None:
+        """Where the line crosses the rectangle: shape (2, 2) ``[[x0, y0], [x1, y1]]``, or None if it misses."""
+        p, d = self.point, self.direction
+        t0, t1 = -np.inf, np.inf
+        for k, (lo, hi) in enumerate(((xmin, xmax), (ymin, ymax))):
+            if abs(d[k]) < 1e-15:
+                if not lo <= p[k] <= hi:
+                    return None
+                continue
+            a, b = (lo - p[k]) / d[k], (hi - p[k]) / d[k]
+            t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+        if t0 > t1:
+            return None
+        return np.array([p + t0 * d, p + t1 * d])
+
+
+@dataclass(frozen=True)
+class PivotTorque:
+    """Torque about candidate pivots, and what a single pivot there would give.
+
+    Attributes
+    ----------
+    points : ndarray, shape (..., 2)
+        Candidate pivots ``P`` (mm).
+    torque : ndarray, shape (...)
+        ``M(P)`` (N·m), positive when it would compress a swingarm pivoted
+        at ``P`` ahead of the axle (``M = -(z-moment)``; see module docstring).
+    anti_squat, anti_rise : ndarray, shape (...)
+        Of a single pivot at ``P`` at the state (%); NaN where the axle would
+        move along the ground.
+    chain_growth_end : ndarray, shape (...)
+        Chain growth (mm) of a single pivot at ``P`` from the bike's top-out
+        axle height to its full-stroke axle height; NaN where the swingarm
+        cannot reach those heights.
+    kickback_end : ndarray, shape (...)
+        Pedal kickback (degrees) over the same travel.
+    state : DriveState
+    zero_line : ZeroLine
+    """
+
+    points: np.ndarray
+    torque: np.ndarray
+    anti_squat: np.ndarray
+    anti_rise: np.ndarray
+    chain_growth_end: np.ndarray
+    kickback_end: np.ndarray
+    state: DriveState
+    zero_line: ZeroLine
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Every map field by name (see :data:`TORQUE_FIELDS`)."""
+        return {k: getattr(self, k) for k in TORQUE_FIELDS}
+
+
+@dataclass(frozen=True)
+class TorqueMap(PivotTorque):
+    """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
+
+    Attributes
+    ----------
+    grid : Grid
+        Nodes outside ``grid.region`` hold NaN.
+    """
+
+    grid: object = None
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.grid.x
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.grid.y
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Nodes inside the region, shape (NY, NX)."""
+        return self.grid.inside
+
+
+@dataclass(frozen=True)
+class SensitivityMap:
+    """A metric at sag as one point of the bike moves over a grid.
+
+    Attributes
+    ----------
+    point : str
+        The moved point.
+    metric : str
+        The mapped metric (see :data:`METRICS`).
+    grid : Grid
+    values : ndarray, shape (NY, NX)
+        ``metric`` at each node; NaN where masked.
+    metrics : dict of str -> ndarray, shape (NY, NX)
+        Every metric of :data:`METRICS`.
+    valid : ndarray of bool, shape (NY, NX)
+        Nodes inside the region where the mechanism assembles over the
+        whole stroke.
+    failed : int
+        Nodes inside the region where it does not (masked).
+    outside : int
+        Nodes outside the region (not evaluated).
+    current : dict
+        Every metric with the point where the bike file draws it.
+    stroke : float
+        Shock stroke (mm) of the state the metrics are taken at.
+    steps : int
+        Stroke samples on which assembly was checked.
+    gear : (int, int)
+    attitude : str
+    """
+
+    point: str
+    metric: str
+    grid: object
+    values: np.ndarray
+    metrics: dict
+    valid: np.ndarray
+    failed: int
+    outside: int
+    current: dict
+    stroke: float
+    steps: int
+    gear: tuple[int, int]
+    attitude: str
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.grid.x
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.grid.y
+
+    @property
+    def points(self) -> np.ndarray:
+        """Node coordinates, shape (NY, NX, 2)."""
+        return self.grid.points
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Every metric map by name."""
+        return dict(self.metrics)
+
+
+# ------------------------------------------------------------ the torque
+def _state_stroke(bike, stroke) -> float:
+    if stroke is None:
+        return float(bike.shock.sag_stroke)
+    try:
+        s = float(stroke)
+    except (TypeError, ValueError):
+        raise UsageError(f"stroke must be a number of mm, not {stroke!r}") from None
+    full = bike.shock.stroke
+    if not (math.isfinite(s) and -1e-9 <= s <= full + 1e-9):
+        raise UsageError(f"stroke {stroke} mm is outside the shock's stroke 0..{full:g} mm")
+    return min(max(s, 0.0), full)
+
+
+def _check_attitude(attitude):
+    if attitude not in _as.ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(_as.ATTITUDES)})")
+
+
+def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level") -> DriveState:
+    """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag)."""
+    _check_attitude(attitude)
+    try:
+        tau = float(crank_torque)
+    except (TypeError, ValueError):
+        raise UsageError(f"crank torque must be a number of N*m, not {crank_torque!r}") from None
+    if not (math.isfinite(tau) and tau > 0):
+        raise UsageError(f"crank torque must be a positive number of N*m, not {crank_torque}")
+    s = _state_stroke(bike, stroke)
+    ring, cog = bike.gear(gear)
+    w = bike.wheels
+    sol = solve(bike, [0.0, s, bike.shock.stroke])
+    axle0, axle, axle1 = sol[w.rear_axle]
+    r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
+    r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
+    line = chain_line(axle, r_ring, r_cog)
+    gr = _as.ground(axle, sol[w.front_axle][1], w.rear_radius, w.front_radius, bike.mass_centre,
+                    attitude=attitude)
+    tension = tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
+    traction = tension * r_cog / w.rear_radius
+    transfer = traction * float(gr.cg_height) / float(gr.wheelbase)
+    resultant = tension * line.direction + traction * gr.along + transfer * gr.normal
+    return DriveState(s, (ring, cog), tau, attitude, axle.copy(), axle0.copy(), axle1.copy(), r_ring, r_cog,
+                      float(w.rear_radius), line.cog_point.copy(), line.direction.copy(), gr, float(tension),
+                      float(traction), float(transfer), resultant)
+
+
+def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
+    """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
+    pts, forces = state.forces()
+    mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
+    return -mz / 1000.0
+
+
+def _zero_line(state: DriveState) -> ZeroLine:
+    # M(P) = -(sum q_i x f_i - P x R) / 1000 = c + g.P with g = (R_y, -R_x)/1000
+    pts, forces = state.forces()
+    c = -float(sum(cross(q, f) for q, f in zip(pts, forces))) / 1000.0
+    g = np.array([state.resultant[1], -state.resultant[0]]) / 1000.0
+    point = -c * g / float(g @ g)
+    return ZeroLine(point, state.resultant / np.hypot(*state.resultant))
+
+
+def single_pivot_axle(P, axle, height) -> np.ndarray:
+    """Axle of a swingarm pinned at ``P`` through ``axle``, moved to height ``height`` (mm).
+
+    Parameters
+    ----------
+    P : ndarray, shape (..., 2)
+    axle : ndarray, shape (2,) or (..., 2)
+        The axle at the state; the swingarm keeps the side of ``P`` it is on.
+    height : float or ndarray, shape (...)
+        Axle y (mm).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        NaN where the swingarm cannot reach that height (or is vertical at the state).
+    """
+    P = np.asarray(P, dtype=float)
+    axle = np.asarray(axle, dtype=float)
+    rel = axle - P
+    L2 = rel[..., 0] ** 2 + rel[..., 1] ** 2
+    dy = np.asarray(height, dtype=float) - P[..., 1]
+    side = np.sign(rel[..., 0])
+    with np.errstate(invalid="ignore"):
+        dx = np.where((L2 >= dy * dy) & (side != 0), side * np.sqrt(np.maximum(L2 - dy * dy, 0.0)), np.nan)
+    x = P[..., 0] + dx
+    return np.stack([x, np.where(np.isfinite(x), P[..., 1] + dy, np.nan)], axis=-1)
+
+
+def _chain_line_or_nan(axle, r_ring, r_cog):
+    axle = np.where((np.hypot(axle[..., 0], axle[..., 1]) > abs(r_ring - r_cog))[..., None], axle, np.nan)
+    with np.errstate(invalid="ignore"):
+        return chain_line(axle, r_ring, r_cog)
+
+
+def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
+                 state: DriveState | None = None) -> PivotTorque:
+    """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
+
+    Parameters
+    ----------
+    bike : Bike
+    P : array_like, shape (..., 2)
+        Candidate pivot locations (mm).
+    stroke : float, optional
+        Shock stroke (mm) of the state; default: sag.
+    gear : str or (int, int), optional
+        Default: the bike's default gear.
+    crank_torque : float
+        ``tau`` (N·m), positive.
+    attitude : {"level", "pitch"}
+    state : DriveState, optional
+        A precomputed :func:`drive_state` (then the other options are ignored).
+
+    Returns
+    -------
+    PivotTorque
+        ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
+        ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
+        ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+    """
+    P = np.asarray(P, dtype=float)
+    if P.ndim < 1 or P.shape[-1] != 2:
+        raise UsageError(f"candidate pivots must have shape (..., 2), not {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise UsageError("candidate pivots must be finite")
+    st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
+                                                     attitude=attitude)
+    torque = _moment(st, P)
+    v = perp(st.axle - P)  # axle velocity of a swingarm about P turning at unit rate
+    squat = _as.anti_squat(v, st.chain_direction, st.ground, st.r_cog, st.rear_radius)
+    rise = _as.anti_rise(st.axle, v, np.ones(P.shape[:-1]), st.ground)
+    top = single_pivot_axle(P, st.axle, st.axle_topout[1])
+    end = single_pivot_axle(P, st.axle, st.axle_end[1])
+    growth = chain_growth(_chain_line_or_nan(end, st.r_ring, st.r_cog), _chain_line_or_nan(top, st.r_ring, st.r_cog),
+                          st.r_ring, st.r_cog)
+    kick = pedal_kickback(growth, top[..., 0] - end[..., 0], st.r_ring, st.r_cog, st.rear_radius)
+    return PivotTorque(P, torque, squat, rise, growth, kick, st, _zero_line(st))
+
+
+def torque_map(bike, grid, **options) -> TorqueMap:
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.regions.Grid`); NaN outside its region."""
+    res = pivot_torque(bike, grid.points, **options)
+    masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
+    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
+
+
+# ------------------------------------------------------- sensitivity maps
+def moved_bike(bike, point: str, xy):
+    """``bike`` with ``point`` drawn at ``xy``, as :func:`sensitivity_map` models it.
+
+    Every other point stays where it is drawn, so the links through
+    ``point`` change length.  The drawing keeps its shock stroke: when
+    ``point`` is a shock eye, the top-out eye-to-eye length changes with the
+    drawn shock length.
+    """
+    moved = bike.with_points({point: xy})
+    e2e = _eye_to_eye(bike, point, moved.coords[None])[0]
+    if e2e != bike.shock.eye_to_eye:
+        moved = replace(moved, shock=replace(moved.shock, eye_to_eye=float(e2e)))
+    return moved
+
+
+def _eye_to_eye(bike, point, coords):
+    """Top-out eye-to-eye of each geometry (G,), keeping the drawing's shock stroke."""
+    if point not in bike.shock.eyes:
+        return np.full(coords.shape[0], bike.shock.eye_to_eye)
+    i, j = bike.index(bike.shock.eyes[0]), bike.index(bike.shock.eyes[1])
+    drawn = np.hypot(*(bike.coords[i] - bike.coords[j]))
+    drawn_s = bike.shock.eye_to_eye - drawn
+    return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
+
+
+def _metrics(bike, sol, ks: int, *, gear, attitude, front) -> dict[str, np.ndarray]:
+    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at ``ks``."""
+    w = bike.wheels
+    ia = sol.point_names.index(w.rear_axle)
+    r_ring = float(sprocket_radius(gear[0], bike.drivetrain.pitch))
+    r_cog = float(sprocket_radius(gear[1], bike.drivetrain.pitch))
+    pts, vel = sol.points, sol.velocities
+    axle0, axle1, axle = pts[:, 0, ia], pts[:, -2, ia], pts[:, ks, ia]
+    lr0, lr1, v = vel[:, 0, ia, 1], vel[:, -2, ia, 1], vel[:, ks, ia]
+    growth = chain_growth(_chain_line_or_nan(axle1, r_ring, r_cog), _chain_line_or_nan(axle0, r_ring, r_cog),
+                          r_ring, r_cog)
+    kick = pedal_kickback(growth, axle0[:, 0] - axle1[:, 0], r_ring, r_cog, w.rear_radius)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gr = _as.ground(axle, front, w.rear_radius, w.front_radius, bike.mass_centre, attitude=attitude)
+        line = _chain_line_or_nan(axle, r_ring, r_cog)
+        squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
+        omega_b = sol.omega[:, ks, sol.body_names.index(bike.brake_link)]
+        rise = _as.anti_rise(axle, v, omega_b, gr)
+        prog = 100.0 * (lr0 - lr1) / lr0
+    return {"anti_squat": squat, "anti_rise": rise, "leverage_ratio": v[:, 1].copy(), "progression": prog,
+            "kickback_end": kick, "travel": axle1[:, 1] - axle0[:, 1]}
+
+
+def _progress_bar(total, progress, desc):
+    if progress is False:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None
+    tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return tqdm(total=total, desc=desc, unit="pivot", delay=1.0, leave=False, disable=not (tty or progress),
+                file=sys.stderr)
+
+
+def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, stroke=None, gear=None,
+                    attitude: str = "level", steps: int = 101, shape: tuple[int, int] = (41, 41),
+                    chunk: int | None = None, progress: bool | None = None) -> SensitivityMap:
+    """Move ``point`` over ``grid``, re-solve the whole mechanism at every node and map a metric.
+
+    Parameters
+    ----------
+    bike : Bike
+    point : str
+        Any point of the bike file (a pivot, a shock eye, ...).
+    grid : Grid or shapely geometry
+        Candidate locations; a geometry is sampled by :func:`~linkage.regions.grid_over`
+        with ``shape = (NX, NY)`` nodes.
+    metric : str
+        One of :data:`METRICS`: ``anti_squat``, ``anti_rise``, ``leverage_ratio``
+        (at the state), ``progression``, ``kickback_end`` (pedal kickback at full
+        stroke), ``travel`` (total wheel travel).  All are computed; this one is
+        ``values``.
+    stroke : float, optional
+        Shock stroke (mm) of the state; default: sag.
+    gear : str or (int, int), optional
+    attitude : {"level", "pitch"}
+    steps : int
+        Stroke samples (0 to full stroke) on which each candidate is solved
+        and checked for assembly.
+    chunk : int, optional
+        Candidates per call of :func:`~linkage.stroke.solve_batch` (default
+        :data:`CHUNK`); only the rear axle is kept, so memory stays bounded.
+    progress : bool, optional
+        Progress bar: None (default) shows one on a terminal for maps taking
+        more than a second; False never; True always.
+
+    Returns
+    -------
+    SensitivityMap
+        Candidates where the mechanism does not assemble (or toggles) at any
+        sample are masked (NaN) and counted in ``failed``, never an error.
+    """
+    from .regions import Grid, grid_over
+
+    if point not in bike.point_names:
+        where = f"{bike.source}: " if bike.source else ""
+        raise UsageError(f"{where}unknown point {point!r} (the bike has {', '.join(bike.point_names)})")
+    if metric not in METRICS:
+        raise UsageError(f"unknown metric {metric!r} (choose from {', '.join(METRICS)})")
+    _check_attitude(attitude)
+    if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 100_000:
+        raise UsageError(f"steps must be an integer from 2 to 100000, not {steps}")
+    if not isinstance(grid, Grid):
+        grid = grid_over(grid, *shape)
+    gear = bike.gear(gear)
+    s = _state_stroke(bike, stroke)
+    strokes = np.append(stroke_grid(bike, int(steps)), s)  # [0 .. full, state]
+    k = bike.index(point)
+    nodes = grid.points[grid.inside]  # (G, 2)
+    G = nodes.shape[0]
+    coords = np.broadcast_to(bike.coords, (G + 1,) + bike.coords.shape).copy()
+    coords[1:, k] = nodes  # candidate 0: the bike as drawn
+    e2e = _eye_to_eye(bike, point, coords)
+    if chunk is None:
+        chunk = CHUNK
+    elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
+        raise UsageError(f"chunk must be a positive integer, not {chunk}")
+    out = {m: np.full(G + 1, np.nan) for m in METRICS}
+    valid = np.zeros(G + 1, dtype=bool)
+    bar = _progress_bar(G + 1, progress, f"{point} map")
+    try:
+        for a in range(0, G + 1, int(chunk)):
+            b = min(a + int(chunk), G + 1)
+            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=(bike.wheels.rear_axle,))
+            ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
+            front = coords[a:b, bike.index(bike.wheels.front_axle)]
+            vals = _metrics(bike, sol, strokes.size - 1, gear=gear, attitude=attitude, front=front)
+            for m, v in vals.items():
+                out[m][a:b] = np.where(ok, v, np.nan)
+            valid[a:b] = ok
+            if bar is not None:
+                bar.update(b - a)
+    finally:
+        if bar is not None:
+            bar.close()
+    current = {m: float(v[0]) for m, v in out.items()}
+    maps = {}
+    for m, v in out.items():
+        full = np.full(grid.shape, np.nan)
+        full[grid.inside] = v[1:]
+        maps[m] = full
+    vmask = np.zeros(grid.shape, dtype=bool)
+    vmask[grid.inside] = valid[1:]
+    return SensitivityMap(point, metric, grid, maps[metric], maps, vmask, int(G - valid[1:].sum()),
+                          int(grid.inside.size - G), current, s, int(steps), gear, attitude)

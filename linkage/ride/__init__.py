@@ -1,0 +1,62 @@
+"""Ride: spring and damper sizing through the linkage, the seeds' bike-rider
+vibration model, road inputs, ISO 2631-1 comfort and response surfaces.
+
+Modules
+-------
+:mod:`~linkage.ride.spring`
+    Wheel rate, coil/air sizing for a sag, mass split, damping, the first
+    seed's K4/C4 reproduction.
+:mod:`~linkage.ride.model`
+    The five-coordinate Lagrange model (sympy, derived once per process).
+:mod:`~linkage.ride.roads`
+    Sine, bump and ISO 8608 roads.
+:mod:`~linkage.ride.response`
+    Linear and nonlinear time response, frequency response, critical speeds,
+    comfort of a ride.
+:mod:`~linkage.ride.iso2631`
+    Wk/Wd weightings, a_w, VDV, crest factor, comfort wording.
+:mod:`~linkage.ride.response_surface`
+    Quadratic response surfaces and constrained optima (the second seed).
+:mod:`~linkage.ride.setup`
+    From a bike to a sized suspension and a model (:func:`from_bike`).
+
+sympy and matplotlib are imported only when a model is derived or a figure
+drawn.
+"""
+
+from __future__ import annotations
+
+from .iso2631 import ComfortResult, comfort_reaction, evaluate, weight, weighting_magnitude
+from .model import COORDINATES, Modes, RideGeometry, RideModel, build_model
+from .params import DEFAULTS, RideParameters, parameters_from_section
+from .response import (CriticalSpeeds, FrequencyResponse, RearSuspension, RideComfort, TimeResponse,
+                       critical_speeds, frequency_response, ride_comfort, simulate)
+from .response_surface import (ResponseSurface, fit_response_surface, minimise_direct, minimise_surface,
+                               seed_equation_5, seed_equation_6, study)
+from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input
+from .setup import AirSpec, RideSetup, from_bike, ride_setup
+from .spring import (AirSpring, CoilSpring, LeverageCurve, mass_split, seed_rear_sizing, size_air, size_coil,
+                     size_damper, wheel_rate)
+
+__all__ = [
+    "ComfortResult", "comfort_reaction", "evaluate", "weight", "weighting_magnitude",
+    "COORDINATES", "Modes", "RideGeometry", "RideModel", "build_model",
+    "DEFAULTS", "RideParameters", "parameters_from_section",
+    "CriticalSpeeds", "FrequencyResponse", "RearSuspension", "RideComfort", "TimeResponse", "critical_speeds",
+    "frequency_response", "ride_comfort", "simulate",
+    "ResponseSurface", "fit_response_surface", "minimise_direct", "minimise_surface", "seed_equation_5",
+    "seed_equation_6", "study",
+    "BumpRoad", "ISO8608Road", "RoadInput", "SineRoad", "parse_road", "road_input",
+    "AirSpec", "RideSetup", "from_bike", "ride_setup",
+    "AirSpring", "CoilSpring", "LeverageCurve", "mass_split", "seed_rear_sizing", "size_air", "size_coil",
+    "size_damper", "wheel_rate", "ride",
+]
+
+
+def ride(setup: RideSetup, road, *, speed: float, duration: float = 10.0, fs: float = 1000.0,
+         nonlinear: bool = True, discard: float | None = None, frequencies=None):
+    """Simulate a ride of a :class:`RideSetup` and evaluate it (see :class:`RideResult`)."""
+    from .result import run_ride
+
+    return run_ride(setup, road, speed=speed, duration=duration, fs=fs, nonlinear=nonlinear, discard=discard,
+                    frequencies=frequencies)

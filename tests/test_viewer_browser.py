@@ -1,0 +1,169 @@
+"""The viewer in a real browser: Debian's chromium driven by playwright.
+
+Needs ``/usr/bin/chromium`` (``apt-get install chromium``; never
+``playwright install``).  Drags a pivot gizmo with the mouse, moves the
+stroke slider, and keeps a screenshot (tests/artifacts/viewer.png, and
+docs/viewer.png for the README).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tomllib
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+if not CHROMIUM.exists():
+    pytest.skip("Debian chromium is not installed at /usr/bin/chromium (apt-get install chromium)",
+                allow_module_level=True)
+playwright = pytest.importorskip("playwright.sync_api")
+pytest.importorskip("viser")
+
+from linkage import Bike, examples, load_bike  # noqa: E402
+from linkage.analysis import analyze  # noqa: E402
+from linkage.viewer.app import ViewerApp  # noqa: E402
+from linkage.viewer.scene import SCALE  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--disable-gpu-sandbox",
+        "--headless=new", "--disable-dev-shm-usage", "--hide-scrollbars", "--force-device-scale-factor=1"]
+VIEWPORT = {"width": 1600, "height": 1000}
+
+
+def wait_for(predicate, timeout=30.0, what="condition"):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+class Projector:
+    """World (scene units) -> page pixels for the camera a client reports."""
+
+    def __init__(self, camera, box):
+        self.pos = np.asarray(camera.position, dtype=float)
+        self.look = np.asarray(camera.look_at, dtype=float)
+        self.fov = float(camera.fov)  # vertical, radians
+        self.box = box
+
+    def __call__(self, xy_mm):
+        x0, y0, w, h = self.box["x"], self.box["y"], self.box["width"], self.box["height"]
+        d = self.pos[2]
+        half_h = d * math.tan(self.fov / 2.0)
+        half_w = half_h * w / h
+        X, Y = xy_mm[0] * SCALE, xy_mm[1] * SCALE
+        return (x0 + (1.0 + (X - self.pos[0]) / half_w) / 2.0 * w,
+                y0 + (1.0 - (Y - self.pos[1]) / half_h) / 2.0 * h)
+
+    @property
+    def px_per_m(self):
+        return self.box["height"] / 2.0 / (self.pos[2] * math.tan(self.fov / 2.0))
+
+
+@pytest.fixture
+def bike_file(tmp_path):
+    path = tmp_path / "horst.toml"
+    shutil.copy(examples.path("horst"), path)
+    return path
+
+
+def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
+    from PIL import Image
+
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = browser.new_page(viewport=VIEWPORT)
+            page.goto(app.url)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+            wait_for(lambda: len(app.server.get_clients()) == 1, what="the client")
+            client = next(iter(app.server.get_clients().values()))
+            # the camera the page really uses is the deterministic one the app set
+            wait_for(lambda: client.camera.image_height > 0
+                     and np.allclose(client.camera.position, app.camera["position"], atol=1e-6),
+                     what="the client's camera to be the one the app set")
+            assert client.camera.fov == pytest.approx(app.camera["fov"])
+            canvas = page.locator("canvas").first
+            box = canvas.bounding_box()
+            assert box["width"] == pytest.approx(client.camera.image_width, abs=1)
+            project = Projector(client.camera, box)
+            for close in page.locator("button.mantine-Notification-closeButton").all():
+                close.click()  # the "software WebGL" notice
+            page.wait_for_timeout(1500)
+
+            # --- drag the shock eye on the rocker by its x arrow, with the mouse
+            name = "shock_rocker"
+            start_xy = app.state.bike.point(name)
+            lr_before = np.array(app.plots[0].data[1])
+            cx, cy = project(start_xy)
+            grab = (cx + 0.75 * 0.05 * project.px_per_m, cy)  # on the red arrow (gizmo scale 0.05 m)
+            page.mouse.move(*grab)
+            page.mouse.down()
+            for k in range(1, 9):
+                page.mouse.move(grab[0] + 1.0 * k, grab[1], steps=2)
+                page.wait_for_timeout(30)
+            page.mouse.up()
+            wait_for(lambda: not np.array_equal(app.state.bike.point(name), start_xy), what="the drag callback")
+            wait_for(lambda: app._dragging is None, what="the end of the drag")
+            moved = app.state.bike.point(name)
+            assert moved[0] > start_xy[0] + 5.0  # to the right, as dragged (8 px, about 20 mm)
+            assert moved[1] == pytest.approx(start_xy[1], abs=0.5)  # x arrow: y unchanged
+            lr_after = np.array(app.plots[0].data[1])
+            assert not np.allclose(lr_after, lr_before)
+            data = tomllib.loads(bike_file.read_text())  # what the file means with that point moved
+            data["points"][name] = [float(v) for v in moved]
+            ref = analyze(Bike.from_dict(data))
+            np.testing.assert_allclose(lr_after, ref.curves.leverage_ratio, atol=1e-9)
+
+            # --- the stroke slider: End key on its thumb -> full stroke
+            axle_before = np.array(app.scene.pivots["rear_axle"].position)
+            thumb = page.get_by_role("slider").first
+            thumb.focus()
+            page.keyboard.press("End")
+            full = app.state.bike.shock.stroke
+            wait_for(lambda: app.state.stroke == pytest.approx(full), what="the stroke slider")
+            axle_after = np.array(app.scene.pivots["rear_axle"].position)
+            travel = (axle_after[1] - axle_before[1]) / SCALE
+            assert travel == pytest.approx(app.state.analysis.curves.wheel_travel[-1], abs=0.05)
+
+            # --- the construction lines checkbox, and the bike at sag for the picture
+            page.get_by_label("Anti-squat construction").check()
+            wait_for(lambda: app.scene.squat_lines.visible, what="the construction toggle")
+            app.set_stroke(app.state.bike.shock.sag_stroke)
+            page.mouse.move(box["x"] + 5, box["y"] + box["height"] - 5)
+            page.wait_for_timeout(2500)
+
+            # --- the screenshot: the linkage is drawn where the camera puts it
+            shot = ROOT / "tests" / "artifacts" / "viewer.png"
+            shot.parent.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(shot))
+            (ROOT / "docs").mkdir(exist_ok=True)
+            shutil.copy(shot, ROOT / "docs" / "viewer.png")
+            img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+            pts = {n: app.state.pose.points[i] for i, n in enumerate(app.state.bike.point_names)}
+            background = img[int(box["y"]) + 5, int(box["x"] + box["width"]) - 5]
+
+            def drawn_near(xy, radius=3):
+                u, v = (int(round(c)) for c in project(xy))
+                patch = img[v - radius:v + radius + 1, u - radius:u + radius + 1]
+                return np.abs(patch - background).sum(axis=-1).max() > 120
+
+            frame = np.asarray(app.scene.bodies[app.state.bike.frame.name].points) / SCALE  # (M, 2, 3)
+            assert len(frame) >= 4
+            for seg in frame:  # the middle of every frame tube, every pivot, the axle
+                assert drawn_near(seg[:, :2].mean(axis=0)), f"no frame drawn at {seg[:, :2].mean(axis=0)}"
+            for xy in pts.values():
+                assert drawn_near(xy), f"no pivot drawn at {xy}"
+            empty = (pts["front_axle"][0], pts["front_axle"][1] + 1.5 * app.state.bike.wheels.front_radius)
+            assert not drawn_near(empty, radius=1)
+            browser.close()
+    finally:
+        app.stop()
