@@ -1,0 +1,407 @@
+"""Canonical test bikes, built in code in the bike-file schema.
+
+Every fixture is a function returning a fresh ``dict`` (parsed-TOML shape),
+so a test can change any table before validation::
+
+    data = single_pivot(shock={"stroke": 80.0})
+    b = bike("horst")                       # validated Bike
+    b = bike("horst", points={"horst_pivot": [-395.0, 10.0]})
+
+Overrides merge one level deep: a mapping replaces keys inside the table of
+that name (``points={...}`` moves or adds points), anything else replaces the
+table.  ``drop=("shock.eye_to_eye", ...)`` deletes keys.
+
+The good bikes cover the layouts of issue 2 point 3 that the tests need:
+single pivot, Horst four-bar, a four-bar whose frame links are exactly
+parallel at top-out (IC at infinity there), a split pivot (the axle is the
+joint of chainstay and seatstay) and a floating shock (shock between two
+moving links: rotation-driven solving plan).  The bad ones feed the error
+tests.  :func:`random_single_pivot` and :func:`random_four_bar` are
+hypothesis strategies of valid bikes.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from hypothesis import assume
+from hypothesis import strategies as st
+
+from linkage.bike import Bike
+from linkage.errors import AssemblyError
+
+CASSETTE = [10, 12, 14, 16, 18, 21, 24, 28, 33, 39, 45, 51]
+
+
+def _common(name, points, frame, links, eyes, stroke, *, brake=None, eye_to_eye=None, sag=0.30):
+    data = {
+        "bike": {"name": name},
+        "points": {k: [float(x), float(y)] for k, (x, y) in points.items()},
+        "frame": {"points": list(frame)},
+        "links": [{"name": n, "points": list(p)} for n, p in links],
+        "shock": {"eyes": list(eyes), "stroke": float(stroke), "sag": sag},
+        "wheels": {"rear_axle": "rear_axle", "front_axle": "front_axle",
+                   "rear_radius": 372.0, "front_radius": 372.0},
+        "drivetrain": {"chainrings": [32, 34], "cogs": list(CASSETTE)},
+        "mass": {"centre": [330.0, 1080.0]},
+    }
+    if eye_to_eye is not None:
+        data["shock"]["eye_to_eye"] = float(eye_to_eye)
+    if brake is not None:
+        data["brake"] = {"link": brake}
+    return data
+
+
+def merge(data: dict, overrides: dict, drop=()) -> dict:
+    """``data`` with tables updated from ``overrides`` (one level deep) and ``drop`` keys removed."""
+    data = copy.deepcopy(data)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key].update(copy.deepcopy(value))
+        else:
+            data[key] = copy.deepcopy(value)
+    for dotted in drop:
+        table, _, key = dotted.partition(".")
+        if key:
+            data[table].pop(key, None)
+        else:
+            data.pop(table, None)
+    return data
+
+
+# ---------------------------------------------------------------- good bikes
+def single_pivot(drop=(), **overrides) -> dict:
+    """Single pivot: the swingarm carries the axle and drives the shock. ~160 mm travel."""
+    points = {"main_pivot": (40.0, 160.0), "rear_axle": (-432.0, 8.0), "shock_swingarm": (-15.0, 330.0),
+              "shock_frame": (205.0, 255.0), "front_axle": (808.0, 30.0)}
+    data = _common("test single pivot", points, ["main_pivot", "shock_frame", "front_axle"],
+                   [("swingarm", ["main_pivot", "rear_axle", "shock_swingarm"])],
+                   ["shock_frame", "shock_swingarm"], 50.0)
+    return merge(data, overrides, drop)
+
+
+def horst(drop=(), **overrides) -> dict:
+    """Horst four-bar: chainstay and rocker pinned to the frame, the seatstay carries the axle.
+
+    ~150 mm travel, leverage ratio 2.6 -> 2.5 -> 3.3, IC ahead of the BB.
+    """
+    points = {"main_pivot": (-20.0, 70.0), "horst_pivot": (-400.0, 15.0), "rear_axle": (-435.0, 30.0),
+              "rocker_stay": (-165.0, 465.0), "rocker_pivot": (-40.0, 420.0), "shock_rocker": (-5.0, 475.0),
+              "shock_frame": (170.0, 320.0), "front_axle": (800.0, 30.0)}
+    data = _common("test horst", points, ["main_pivot", "rocker_pivot", "shock_frame", "front_axle"],
+                   [("seatstay", ["horst_pivot", "rear_axle", "rocker_stay"]),
+                    ("chainstay", ["main_pivot", "horst_pivot"]),
+                    ("rocker", ["rocker_pivot", "rocker_stay", "shock_rocker"])],
+                   ["shock_frame", "shock_rocker"], 57.5, brake="seatstay")
+    return merge(data, overrides, drop)
+
+
+def parallel_four_bar(drop=(), **overrides) -> dict:
+    """A Horst-type four-bar whose chainstay and rocker are exactly parallel at top-out.
+
+    Chainstay vector (-380, -55), rocker vector (-190, -27.5) = half of it
+    (cross product exactly 0 in floating point): the IC is at infinity at
+    s = 0 and finite after.
+    """
+    points = {"main_pivot": (-20.0, 70.0), "horst_pivot": (-400.0, 15.0), "rear_axle": (-435.0, 30.0),
+              "rocker_stay": (-230.0, 392.5), "rocker_pivot": (-40.0, 420.0), "shock_rocker": (12.0, 472.0),
+              "shock_frame": (175.0, 309.0), "front_axle": (800.0, 30.0)}
+    data = _common("test parallel four-bar", points, ["main_pivot", "rocker_pivot", "shock_frame", "front_axle"],
+                   [("seatstay", ["horst_pivot", "rear_axle", "rocker_stay"]),
+                    ("chainstay", ["main_pivot", "horst_pivot"]),
+                    ("rocker", ["rocker_pivot", "rocker_stay", "shock_rocker"])],
+                   ["shock_frame", "shock_rocker"], 45.0)
+    return merge(data, overrides, drop)
+
+
+def split_pivot(drop=(), **overrides) -> dict:
+    """Split pivot: the rear axle is the joint of chainstay and seatstay; caliper on the seatstay."""
+    points = {"main_pivot": (-20.0, 70.0), "rear_axle": (-435.0, 30.0), "rocker_stay": (-165.0, 465.0),
+              "rocker_pivot": (-40.0, 420.0), "shock_rocker": (7.0, 467.0), "shock_frame": (170.0, 304.0),
+              "front_axle": (800.0, 30.0)}
+    data = _common("test split pivot", points, ["main_pivot", "rocker_pivot", "shock_frame", "front_axle"],
+                   [("chainstay", ["main_pivot", "rear_axle"]),
+                    ("seatstay", ["rear_axle", "rocker_stay"]),
+                    ("rocker", ["rocker_pivot", "rocker_stay", "shock_rocker"])],
+                   ["shock_frame", "shock_rocker"], 50.0, brake="seatstay")
+    return merge(data, overrides, drop)
+
+
+def floating_shock(drop=(), **overrides) -> dict:
+    """Horst four-bar with the shock between the rocker and a chainstay yoke (both moving).
+
+    No dyad can be driven by the shock: the plan turns the chainstay and
+    finds the stroke by iteration.  ~150 mm travel, LR 2.8 -> 2.5 -> 2.7.
+    """
+    points = {"main_pivot": (-20.0, 70.0), "horst_pivot": (-400.0, 15.0), "rear_axle": (-435.0, 30.0),
+              "rocker_stay": (-165.0, 465.0), "rocker_pivot": (-40.0, 420.0), "shock_rocker": (13.0, 458.0),
+              "shock_yoke": (-27.0, 213.0), "front_axle": (800.0, 30.0)}
+    data = _common("test floating shock", points, ["main_pivot", "rocker_pivot", "front_axle"],
+                   [("seatstay", ["horst_pivot", "rear_axle", "rocker_stay"]),
+                    ("chainstay", ["main_pivot", "horst_pivot", "shock_yoke"]),
+                    ("rocker", ["rocker_pivot", "rocker_stay", "shock_rocker"])],
+                   ["shock_yoke", "shock_rocker"], 57.5, brake="seatstay")
+    return merge(data, overrides, drop)
+
+
+# ----------------------------------------------------------------- bad bikes
+def cannot_assemble(drop=(), **overrides) -> dict:
+    """The Horst bike with a 75 mm stroke: rocker and shock stop closing near 66 mm."""
+    return horst(drop, **merge({"shock": {"stroke": 75.0}, "bike": {"name": "test cannot assemble"}}, overrides))
+
+
+def toggle(drop=(), **overrides) -> dict:
+    """Floating shock whose length passes a minimum (dead centre) near 23 mm of its 57.5 mm stroke."""
+    base = floating_shock(points={"shock_rocker": [20.0, 420.0], "shock_yoke": [20.0, 160.0]},
+                          bike={"name": "test toggle"})
+    return merge(base, overrides, drop)
+
+
+def two_dof(drop=(), **overrides) -> dict:
+    """A single pivot whose swingarm is two links pinned together: 2 degrees of freedom."""
+    base = single_pivot(points={"arm_joint": [-200.0, 90.0]}, bike={"name": "test two dof"},
+                        links=[{"name": "front_arm", "points": ["main_pivot", "arm_joint"]},
+                               {"name": "rear_arm", "points": ["arm_joint", "rear_axle", "shock_swingarm"]}])
+    return merge(base, overrides, drop)
+
+
+def zero_dof(drop=(), **overrides) -> dict:
+    """A swingarm braced to the frame by a strut: a triangle, 0 degrees of freedom."""
+    base = single_pivot(points={"strut_frame": [150.0, 50.0]}, bike={"name": "test zero dof"},
+                        frame={"points": ["main_pivot", "shock_frame", "front_axle", "strut_frame"]},
+                        links=[{"name": "swingarm", "points": ["main_pivot", "rear_axle", "shock_swingarm"]},
+                               {"name": "strut", "points": ["strut_frame", "rear_axle"]}])
+    return merge(base, overrides, drop)
+
+
+def non_dyad(drop=(), **overrides) -> dict:
+    """One degree of freedom, but no RRR-dyad solving order from any driver.
+
+    Two ternary links T1 (pinned to the frame) and T2 joined by two binary
+    links form a closed four-link loop (a class IV Assur group) whose other
+    outer pin is on a crank pinned to the frame; the shock drives the crank.
+    Grübler: 3*5 - 2*7 = 1.  Driving the shock, the crank or T1, every
+    remaining joint has only one located neighbour.
+    """
+    points = {"t1_frame": (-20.0, 70.0), "t1_upper": (-200.0, 100.0), "t1_lower": (-200.0, 20.0),
+              "t2_upper": (-400.0, 120.0), "t2_lower": (-400.0, 0.0), "rear_axle": (-435.0, 30.0),
+              "crank_joint": (-300.0, 350.0), "crank_pivot": (-40.0, 420.0), "shock_crank": (0.0, 440.0),
+              "shock_frame": (160.0, 280.0), "front_axle": (800.0, 30.0)}
+    data = _common("test non-dyad", points, ["t1_frame", "crank_pivot", "shock_frame", "front_axle"],
+                   [("t2", ["t2_upper", "t2_lower", "rear_axle", "crank_joint"]),
+                    ("t1", ["t1_frame", "t1_upper", "t1_lower"]),
+                    ("upper_link", ["t1_upper", "t2_upper"]),
+                    ("lower_link", ["t1_lower", "t2_lower"]),
+                    ("crank", ["crank_pivot", "crank_joint", "shock_crank"])],
+                   ["shock_frame", "shock_crank"], 50.0)
+    return merge(data, overrides, drop)
+
+
+def eyes_on_one_body(drop=(), **overrides) -> dict:
+    """Both shock eyes on the swingarm."""
+    base = single_pivot(points={"shock_swingarm_2": [-100.0, 200.0]},
+                        links=[{"name": "swingarm",
+                                "points": ["main_pivot", "rear_axle", "shock_swingarm", "shock_swingarm_2"]}],
+                        shock={"eyes": ["shock_swingarm_2", "shock_swingarm"], "stroke": 20.0})
+    return merge(base, overrides, drop)
+
+
+def point_in_no_body(drop=(), **overrides) -> dict:
+    """A point ``bottle_boss`` that no body lists."""
+    return single_pivot(drop, **merge({"points": {"bottle_boss": [100.0, 300.0]}}, overrides))
+
+
+def one_point_body(drop=(), **overrides) -> dict:
+    """A link ``fender`` with one point."""
+    base = single_pivot(links=[{"name": "swingarm", "points": ["main_pivot", "rear_axle", "shock_swingarm"]},
+                               {"name": "fender", "points": ["rear_axle"]}])
+    return merge(base, overrides, drop)
+
+
+GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock")
+BAD = ("cannot_assemble", "toggle", "two_dof", "zero_dof", "non_dyad", "eyes_on_one_body",
+       "point_in_no_body", "one_point_body")
+FIXTURES = {name: globals()[name] for name in GOOD + BAD}
+
+
+def data(name: str, drop=(), **overrides) -> dict:
+    """The dict of fixture ``name`` with overrides."""
+    return FIXTURES[name](drop, **overrides)
+
+
+def bike(name: str, drop=(), **overrides) -> Bike:
+    """The validated :class:`Bike` of fixture ``name`` (with overrides)."""
+    return Bike.from_dict(data(name, drop, **overrides))
+
+
+# ------------------------------------------------------------------ writing
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def to_toml(data: dict) -> str:
+    """TOML text of bike ``data`` (tables, arrays of tables, scalars and arrays only)."""
+    lines = []
+    for table, body in data.items():
+        if isinstance(body, list) and body and all(isinstance(x, dict) for x in body):
+            for entry in body:
+                lines.append(f"[[{table}]]")
+                lines += [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
+                lines.append("")
+        elif isinstance(body, dict):
+            lines.append(f"[{table}]")
+            lines += [f"{k} = {_toml_value(v)}" for k, v in body.items()]
+            lines.append("")
+        else:
+            raise TypeError(f"top-level {table!r} must be a table")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------- independent references
+class ClosureFailed(AssertionError):
+    """The brute-force closure found no configuration with every constraint met."""
+
+
+def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
+    """Positions by brute-force numeric closure, shape (N, n, 2).
+
+    Every pairwise distance inside every body and the shock length
+    ``eye_to_eye - s`` are imposed by :func:`scipy.optimize.least_squares`
+    (Levenberg-Marquardt, analytic Jacobian) on the coordinates of every
+    point not fixed to the frame.  Continuation from the drawn
+    configuration in steps of at most ``step`` mm keeps the assembly branch.
+    Knows nothing of dyads, plans or velocities.
+    """
+    from scipy.optimize import least_squares
+
+    ref = np.asarray(bike.coords, dtype=float)
+    frame = set(bike.frame.points)
+    free = np.array([i for i, nm in enumerate(bike.point_names) if nm not in frame])
+    slot = {int(p): k for k, p in enumerate(free)}
+    pairs = []
+    for body in bike.bodies:
+        idx = [bike.index(p) for p in body.points]
+        for a in range(len(idx)):
+            for b in range(a + 1, len(idx)):
+                i, j = idx[a], idx[b]
+                pairs.append((i, j, float(np.hypot(*(ref[i] - ref[j])))))
+    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
+    pairs.append((e1, e2, None))
+    ii = np.array([p[0] for p in pairs])
+    jj = np.array([p[1] for p in pairs])
+    d0 = np.array([p[2] if p[2] is not None else np.nan for p in pairs])
+
+    def full(x):
+        pts = ref.copy()
+        pts[free] = x.reshape(-1, 2)
+        return pts
+
+    def residual(x, length):
+        pts = full(x)
+        d = np.hypot(*(pts[ii] - pts[jj]).T)
+        target = np.where(np.isnan(d0), length, d0)
+        return d - target
+
+    def jacobian(x, length):
+        pts = full(x)
+        diff = pts[ii] - pts[jj]
+        u = diff / np.hypot(*diff.T)[:, None]
+        jac = np.zeros((len(pairs), 2 * len(free)))
+        for r, (i, j) in enumerate(zip(ii, jj)):
+            if int(i) in slot:
+                jac[r, 2 * slot[int(i)]:2 * slot[int(i)] + 2] += u[r]
+            if int(j) in slot:
+                jac[r, 2 * slot[int(j)]:2 * slot[int(j)] + 2] -= u[r]
+        return jac
+
+    e2e = bike.shock.eye_to_eye
+    drawn_s = e2e - float(np.hypot(*(ref[e1] - ref[e2])))
+    strokes = np.asarray(strokes, dtype=float)
+    out = np.empty(strokes.shape + ref.shape)
+
+    def close(x, s):
+        res = least_squares(residual, x, jac=jacobian, args=(e2e - s,), method="lm",
+                            xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if not np.max(np.abs(res.fun)) < 1e-9:
+            raise ClosureFailed(f"brute force does not close at stroke {s} mm (residual {np.max(np.abs(res.fun)):.3g})")
+        return res.x
+
+    for direction in (1, -1):
+        sel = np.flatnonzero((strokes - drawn_s) * direction >= 0)
+        sel = sel[np.argsort(strokes[sel] * direction)]
+        x, s = ref[free].ravel(), drawn_s
+        for k in sel:
+            n = max(1, int(np.ceil(abs(strokes[k] - s) / step)))
+            for t in np.linspace(s, strokes[k], n + 1)[1:]:
+                x = close(x, t)
+            s = strokes[k]
+            out[k] = full(x)
+    return out
+
+
+# -------------------------------------------------------- hypothesis bikes
+def _largest_stroke(data: dict, wanted: float) -> float:
+    """A stroke up to ``wanted`` with margin: the bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke."""
+    from linkage.stroke import solve
+
+    try:
+        solve(Bike.from_dict(merge(data, {"shock": {"stroke": wanted / 0.7}})), [0.0])
+        return wanted
+    except AssemblyError as exc:
+        if exc.stroke is None:
+            return 0.0
+        return min(wanted, 0.7 * exc.stroke)
+
+
+@st.composite
+def random_single_pivot(draw) -> Bike:
+    """A valid random single pivot drawn at top-out (hypothesis strategy)."""
+    c = st.floats
+    pivot = (draw(c(-60.0, 80.0)), draw(c(50.0, 260.0)))
+    axle = (draw(c(-460.0, -410.0)), draw(c(-20.0, 60.0)))
+    eye_arm = draw(c(120.0, 260.0))
+    eye_angle = draw(c(math.radians(60.0), math.radians(150.0)))  # from the pivot, up and back
+    eye = (pivot[0] + eye_arm * math.cos(eye_angle), pivot[1] + eye_arm * math.sin(eye_angle))
+    # frame eye: ahead of the swingarm eye, at shock length along a direction
+    # roughly against the eye's motion
+    length = draw(c(190.0, 260.0))
+    shock_angle = draw(c(math.radians(-60.0), math.radians(10.0)))
+    frame_eye = (eye[0] + length * math.cos(shock_angle), eye[1] + length * math.sin(shock_angle))
+    d = math.dist(pivot, frame_eye)
+    assume(abs(d - eye_arm) + 15.0 < length < d + eye_arm - 15.0)  # not drawn near a toggle
+    # compressing the shock by s turns the arm until the toggle at |d - r|
+    stroke = min(draw(c(30.0, 70.0)), 0.7 * (length - abs(d - eye_arm)))
+    assume(stroke > 10.0)
+    points = {"main_pivot": pivot, "rear_axle": axle, "shock_swingarm": eye, "shock_frame": frame_eye,
+              "front_axle": (800.0, 30.0)}
+    data = single_pivot(points={k: list(v) for k, v in points.items()}, shock={"stroke": stroke},
+                        bike={"name": "random single pivot"})
+    return Bike.from_dict(data)
+
+
+@st.composite
+def random_four_bar(draw) -> Bike:
+    """A valid random Horst four-bar near the :func:`horst` fixture (hypothesis strategy)."""
+    base = horst()
+    moved = {}
+    for name in ("main_pivot", "horst_pivot", "rear_axle", "rocker_stay", "rocker_pivot", "shock_rocker",
+                 "shock_frame"):
+        x, y = base["points"][name]
+        moved[name] = [x + draw(st.floats(-25.0, 25.0)), y + draw(st.floats(-25.0, 25.0))]
+    data = merge(base, {"points": moved, "bike": {"name": "random four-bar"}})
+    stroke = _largest_stroke(data, draw(st.floats(30.0, 60.0)))
+    assume(stroke > 10.0)
+    return Bike.from_dict(merge(data, {"shock": {"stroke": stroke}}))
