@@ -313,25 +313,27 @@ class _Validator:
         self.lines = text.splitlines() if text else None
 
     # -- error helpers
-    def where(self, table: str | None = None, key: str | None = None) -> str:
+    def where(self, table: str | None = None, key: str | None = None, index: int | None = None) -> str:
         prefix = f"{self.source}" if self.source else ""
-        line = self.line_of(table, key)
+        line = self.line_of(table, key, index)
         if prefix and line:
             return f"{prefix}:{line}: "
         return f"{prefix}: " if prefix else ""
 
-    def line_of(self, table: str | None, key: str | None) -> int | None:
-        """Line of ``key`` inside ``[table]`` (or of the table header), if it can be found."""
+    def line_of(self, table: str | None, key: str | None, index: int | None = None) -> int | None:
+        """Line of ``key`` inside ``[table]`` (entry ``index`` of ``[[table]]``), or of its header."""
         if not self.lines or table is None:
             return None
         header = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
         any_header = re.compile(r"^\s*\[")
-        inside, found = False, None
+        inside, found, seen = False, None, -1
         keyre = re.compile(r"^\s*[\"']?" + re.escape(key) + r"[\"']?\s*=") if key else None
         for i, line in enumerate(self.lines, 1):
             if header.match(line):
-                inside = True
-                found = found or i
+                seen += 1
+                inside = index is None or seen == index
+                if inside:
+                    found = found or i
                 continue
             if inside and any_header.match(line):
                 inside = False
@@ -344,8 +346,8 @@ class _Validator:
                     return i
         return found
 
-    def fail(self, message: str, table: str | None = None, key: str | None = None):
-        raise BikeFileError(f"{self.where(table, key)}{message}")
+    def fail(self, message: str, table: str | None = None, key: str | None = None, index: int | None = None):
+        raise BikeFileError(f"{self.where(table, key, index)}{message}")
 
     def table(self, name: str, *, required: bool = True) -> Mapping:
         value = self.data.get(name)
@@ -370,15 +372,17 @@ class _Validator:
             self.fail(f"[{table}] {key} must be positive, not {value:g}", table, key)
         return value
 
-    def name_list(self, table: str, mapping: Mapping, key: str, points: Mapping) -> tuple[str, ...]:
+    def name_list(self, table: str, mapping: Mapping, key: str, points: Mapping, *,
+                  index: int | None = None, what: str | None = None) -> tuple[str, ...]:
+        what = what or f"[{table}]"
         value = mapping.get(key)
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            self.fail(f"[{table}] {key} must be a list of point names", table, key)
+            self.fail(f"{what} {key} must be a list of point names", table, key, index)
         for v in value:
             if v not in points:
-                self.fail(f"[{table}] names unknown point {v!r}", table, key)
+                self.fail(f"{what} names unknown point {v!r}", table, key, index)
         if len(set(value)) != len(value):
-            self.fail(f"[{table}] lists a point twice", table, key)
+            self.fail(f"{what} lists a point twice", table, key, index)
         return tuple(value)
 
     def point_name(self, table: str, mapping: Mapping, key: str, points: Mapping) -> str:
@@ -423,22 +427,23 @@ class _Validator:
         seen = {"frame"}
         for i, link in enumerate(links_v):
             if not isinstance(link, Mapping):
-                self.fail(f"[[links]] entry {i + 1} must be a table", "links")
+                self.fail(f"[[links]] entry {i + 1} must be a table", "links", None, i)
             lname = link.get("name")
             if not isinstance(lname, str) or not lname:
-                self.fail(f"[[links]] entry {i + 1} needs a name", "links")
+                self.fail(f"[[links]] entry {i + 1} needs a name", "links", None, i)
             if lname in seen:
-                self.fail(f"body name {lname!r} is used twice", "links")
+                self.fail(f"body name {lname!r} is used twice", "links", "name", i)
             seen.add(lname)
-            pts = self.name_list("links", link, "points", points_t)
+            pts = self.name_list("links", link, "points", points_t, index=i, what=f"[[links]] body {lname!r}")
             if len(pts) < 2:
-                self.fail(f"body {lname!r} has fewer than two points", "links")
+                self.fail(f"body {lname!r} has fewer than two points", "links", "points", i)
             links.append(Body(lname, pts))
         bodies = [frame, *links]
-        for body in bodies:
+        for i, body in enumerate(bodies):
             xy = coords[[names.index(p) for p in body.points]]
             if len(body.points) >= 2 and np.ptp(xy, axis=0).max() < 1e-9:
-                self.fail(f"body {body.name!r} has all its points at one place", "links")
+                self.fail(f"body {body.name!r} has all its points at one place",
+                          "links" if i else "frame", "points", i - 1 if i else None)
         carried = {p for b in bodies for p in b.points}
         for pname in names:
             if pname not in carried:

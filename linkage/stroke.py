@@ -241,22 +241,42 @@ def _stack(px, py):
     return out
 
 
-def _first_failure(checks, s, *, where=""):
-    """Raise AssemblyError for the first sample where a dyad fails or toggles."""
+def _first_bad(checks, s):
+    """Index of the first sample where a dyad fails or toggles, the step, and its value there."""
     worst = None
-    for rel, step, drawn_ok in checks:
+    for rel, step, _ in checks:
         rel = np.broadcast_to(rel, s.shape)
         bad = ~(rel > TOGGLE_TOLERANCE ** 2)
         if np.any(bad):
             k = int(np.argmax(bad))
-            if worst is None or s[k] < worst[0]:
-                worst = (s[k], step, rel[k])
-    if worst is not None:
-        sk, step, rel = worst
-        a, b = step.bodies
-        what = "cannot assemble" if not rel >= 0 else "pass a toggle (dead-centre) position"
-        raise AssemblyError(f"{where}bodies {a!r} and {b!r} {what} at stroke {sk:.2f} mm",
-                            bodies=step.bodies, stroke=float(sk))
+            if worst is None or k < worst[0]:
+                worst = (k, step, rel[k])
+    return worst
+
+
+def _first_failure(plan, ref, e2e, checks, s, *, where=""):
+    """Raise AssemblyError at the first stroke where a dyad fails or toggles.
+
+    The failing stroke is refined between the last good and the first bad
+    sample (three rounds of 32 samples, about 1e-5 of the sample spacing).
+    """
+    worst = _first_bad(checks, s)
+    if worst is None:
+        return
+    k, step, rel = worst
+    lo, hi = (s[k - 1], s[k]) if k > 0 else (s[k], s[k])
+    for _ in range(3 if hi > lo else 0):
+        xs = np.linspace(lo, hi, 32)
+        *_, sub = _evaluate(plan, ref, e2e, xs)
+        found = _first_bad(sub, xs)
+        if found is None:  # pragma: no cover - the bad sample is re-evaluated bit for bit
+            break
+        j, step, rel = found
+        lo, hi = xs[max(j - 1, 0)], xs[j]
+    a, b = step.bodies
+    what = "cannot assemble" if not rel >= 0 else "pass a toggle (dead-centre) position"
+    raise AssemblyError(f"{where}bodies {a!r} and {b!r} {what} at stroke {hi:.2f} mm",
+                        bodies=step.bodies, stroke=float(hi))
 
 
 def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
@@ -298,7 +318,7 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     q = s if dense else np.union1d(grid, s)
     if plan.shock_driven:
         px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
-        _first_failure(checks, q, where=where)
+        _first_failure(plan, ref, e2e, checks, q, where=where)
         if not dense:
             pick = np.searchsorted(q, s)
             px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
