@@ -14,6 +14,7 @@ is an :class:`~linkage.errors.AssemblyError` naming the bodies and the stroke.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -473,6 +474,27 @@ def _solve_rotation(plan, ref, e2e, s, full, where):
     return pick(px), pick(py), pick(vx), pick(vy), pick(omega)
 
 
+def _threads() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _map_chunks(work, starts) -> None:
+    """Run ``work`` over chunk starts, on the machine's cores (numpy releases the GIL)."""
+    starts = list(starts)
+    threads = min(_threads(), len(starts), 8)
+    if threads <= 1:
+        for g0 in starts:
+            work(g0)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(work, starts))
+
+
 def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
                 chunk: int = 1 << 15) -> BatchSolution:
     """Solve G geometries of one topology at once (shock-driven plans vectorised).
@@ -517,7 +539,8 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         drawn_len = np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
         valid &= (e2e - drawn_len >= -1e-9) & (e2e - drawn_len <= bike.shock.stroke + 1e-9)
         rows = max(1, chunk // max(N, 1))
-        for g0 in range(0, G, rows):
+
+        def work(g0):
             g = slice(g0, min(G, g0 + rows))
             q = np.broadcast_to(s, (g.stop - g.start, N))
             px, py, vx, vy, omega, checks = _evaluate(plan, ref[g], e2e[g], q)
@@ -528,6 +551,8 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
                 out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
             for b in range(m):
                 out_w[g, :, b] = omega[b]
+
+        _map_chunks(work, range(0, G, rows))
     else:
         rows = max(1, chunk // max(_SCAN.size, N))
         for g0 in range(0, G, rows):
