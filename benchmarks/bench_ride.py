@@ -2,7 +2,7 @@
 
     python benchmarks/bench_ride.py [--repeat 5]
 
-The one-off costs (sympy derivation of the model, kinematic analysis) are
+The one-off costs (building the model from generated code, kinematic analysis) are
 timed separately; the figure that counts is the best of ``--repeat`` runs of
 the nonlinear simulation itself (leverage-curve wheel rate, end stops, tyre
 lift-off) over a sine and an ISO 8608 class C road.
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     model = setup.model
     t2 = time.perf_counter()
     print(f"analysis + sizing        {t1 - t0:8.3f} s (once)")
-    print(f"model derivation (sympy) {t2 - t1:8.3f} s (once per process)")
+    print(f"model build (generated code) {t2 - t1:8.3f} s (once per process)")
     worst = 0.0
     for road in (SineRoad(25, 500), ISO8608Road("C", seed=1)):
         ri = road_input(road, speed=5.0, wheelbase=setup.geometry.wheelbase, duration=10.0, fs=1000.0)

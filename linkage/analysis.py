@@ -21,6 +21,7 @@ from . import anti_squat as _as
 from .axle import leverage_ratio, rearward_travel, wheel_travel
 from .chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
 from .errors import UsageError
+from .fileio import json_safe
 from .instant_centre import instant_centre
 from .stroke import Solution, solve, stroke_grid
 
@@ -156,7 +157,7 @@ class Analysis:
     # -- outputs (edges)
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
-        return _nan_to_none({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
+        return json_safe({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
                              "summary": self.summary,
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
@@ -205,16 +206,6 @@ class Analysis:
         from .plot import draw_bike
 
         return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
-
-
-def _nan_to_none(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _nan_to_none(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_nan_to_none(v) for v in value]
-    return value
 
 
 def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level") -> Analysis:

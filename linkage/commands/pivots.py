@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..fileio import json_safe
+
 from .analyze import add_bike_argument, emit, load_bike_argument
 
 #: Default torque-map grid: a 500 mm square around the BB (XMIN XMAX YMIN YMAX NX NY).
@@ -125,18 +127,6 @@ def _grid(args, bike, default, nodes):
     return make_grid(*default)
 
 
-def _nan_to_none(value):
-    import math
-
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _nan_to_none(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_nan_to_none(v) for v in value]
-    return value
-
-
 def _best(args, result, metric):
     from ..errors import UsageError
     from ..regions import best_candidate
@@ -257,7 +247,7 @@ def _run_torque(args, bike, metric):
             doc["inside"] = grid.inside.tolist()
         if wanted:
             doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(_nan_to_none(doc), allow_nan=False) + "\n"
+        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
     else:
         text = _csv(res.x, res.y, {k: getattr(res, k) for k in TORQUE_FIELDS}, TORQUE_FIELDS)
     emit(text, args.out)
@@ -302,7 +292,7 @@ def _run_move(args, bike):
         doc["current"] = {"x": float(px), "y": float(py), **res.current}
         if wanted:
             doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(_nan_to_none(doc), allow_nan=False) + "\n"
+        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
     else:
         text = _csv(res.x, res.y, {"valid": res.valid, **res.metrics}, METRICS)
     emit(text, args.out)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from ..fileio import json_safe
+
 
 def register(subparsers) -> None:
     from .spring import _spring_arguments
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     setup = build_setup(args)
     result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
                       nonlinear=not args.linear)
-    text = json.dumps(result.to_dict(), indent=2) + "\n" if args.format == "json" else result.to_table()
+    text = json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False) + "\n" if args.format == "json" else result.to_table()
     if args.plot:
         _write_plot(result, args.plot)
     emit(text, args.out)

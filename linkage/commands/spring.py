@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from ..fileio import json_safe
+
 
 def _spring_arguments(p) -> None:
     from .analyze import add_bike_argument
@@ -92,6 +94,6 @@ def run(args: argparse.Namespace) -> int:
 
     setup = build_setup(args)
     summary = setup.spring_summary()
-    text = json.dumps(summary, indent=2) + "\n" if args.format == "json" else format_spring(summary)
+    text = json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n" if args.format == "json" else format_spring(summary)
     emit(text, args.out)
     return 0

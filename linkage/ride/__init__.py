@@ -7,7 +7,8 @@ Modules
     Wheel rate, coil/air sizing for a sag, mass split, damping, the first
     seed's K4/C4 reproduction.
 :mod:`~linkage.ride.model`
-    The five-coordinate Lagrange model (sympy, derived once per process).
+    The five-coordinate Lagrange model (derived with sympy; run time uses the
+    generated numpy code in :mod:`~linkage.ride._generated_model`).
 :mod:`~linkage.ride.roads`
     Sine, bump and ISO 8608 roads.
 :mod:`~linkage.ride.response`

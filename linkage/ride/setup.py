@@ -84,7 +84,7 @@ class RideSetup:
 
     @functools.cached_property
     def model(self) -> RideModel:
-        """The linear model at sag (derives the equations on first use)."""
+        """The linear model at sag (from the generated numpy code; no sympy)."""
         return build_model(self.parameters, self.geometry, rear_wheel_rate=self.sizing.tangent_wheel_rate * 1000.0,
                            rear_wheel_damping=self.damper.wheel_damping)
 

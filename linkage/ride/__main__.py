@@ -1,0 +1,7 @@
+"""``python -m linkage.ride [--regenerate | --check | --print MATRIX]``: the model's generated code."""
+
+import sys
+
+from .model import main
+
+sys.exit(main())
