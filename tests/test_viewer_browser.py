@@ -2,13 +2,16 @@
 
 Needs ``/usr/bin/chromium`` (``apt-get install chromium``; never
 ``playwright install``).  Drags a pivot gizmo with the mouse, moves the
-stroke slider, and keeps a screenshot (tests/artifacts/viewer.png, and
-docs/viewer.png for the README).
+stroke slider, and keeps a screenshot as a test artifact
+(tests/artifacts/viewer.png).  ``LINKAGE_UPDATE_SCREENSHOT=1 pytest
+tests/test_viewer_browser.py`` also copies it to docs/viewer.png, the
+README's picture.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import tomllib
 import time
@@ -145,8 +148,9 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             shot = ROOT / "tests" / "artifacts" / "viewer.png"
             shot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(shot))
-            (ROOT / "docs").mkdir(exist_ok=True)
-            shutil.copy(shot, ROOT / "docs" / "viewer.png")
+            if os.environ.get("LINKAGE_UPDATE_SCREENSHOT") == "1":
+                (ROOT / "docs").mkdir(exist_ok=True)
+                shutil.copy(shot, ROOT / "docs" / "viewer.png")
             img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
             pts = {n: app.state.pose.points[i] for i, n in enumerate(app.state.bike.point_names)}
             background = img[int(box["y"]) + 5, int(box["x"] + box["width"]) - 5]
