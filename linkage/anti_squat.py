@@ -58,9 +58,11 @@ def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centr
     front = np.broadcast_to(np.asarray(front_axle, dtype=float), axle.shape)
     if attitude == "level":
         normal = np.broadcast_to(np.array([0.0, 1.0]), axle.shape)
-        rear_c = axle - rear_radius * normal
         along = np.broadcast_to(np.array([1.0, 0.0]), axle.shape)
-        front_c = np.stack([front[..., 0], rear_c[..., 1]], axis=-1)
+        rear_c = axle - np.array([0.0, rear_radius])
+        front_c = np.empty_like(rear_c)
+        front_c[..., 0] = front[..., 0]
+        front_c[..., 1] = rear_c[..., 1]
     elif attitude == "pitch":
         d = front - axle
         dist = np.hypot(d[..., 0], d[..., 1])

@@ -27,23 +27,39 @@ class ChainLine:
 
     Attributes
     ----------
-    cog_point : ndarray, shape (..., 2)
-        Tangent point on the cog (mm); chain tension acts on the cog here.
-    ring_point : ndarray, shape (..., 2)
-        Tangent point on the chainring (mm).
-    direction : ndarray, shape (..., 2)
-        Unit vector from the cog's tangent point to the chainring's.
+    axle : ndarray, shape (..., 2)
+        Cog centre (mm); the chainring's is the origin.
+    r_ring, r_cog : ndarray, shape (...)
+        Pitch radii (mm).
+    normal : ndarray, shape (..., 2)
+        Unit normal of the line, pointing up (away from both centres).
     gamma : ndarray, shape (...)
-        Direction angle of ``direction`` (rad, counter-clockwise from +x).
+        Direction angle of :attr:`direction` (rad, counter-clockwise from +x).
     span : ndarray, shape (...)
         Free length of the upper run between the tangent points (mm).
     """
 
-    cog_point: np.ndarray
-    ring_point: np.ndarray
-    direction: np.ndarray
+    axle: np.ndarray
+    r_ring: np.ndarray
+    r_cog: np.ndarray
+    normal: np.ndarray
     gamma: np.ndarray
     span: np.ndarray
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector from the cog's tangent point to the chainring's, shape (..., 2)."""
+        return np.stack([self.normal[..., 1], -self.normal[..., 0]], axis=-1)
+
+    @property
+    def cog_point(self) -> np.ndarray:
+        """Tangent point on the cog (mm), where chain tension acts, shape (..., 2)."""
+        return self.axle + self.r_cog[..., None] * self.normal
+
+    @property
+    def ring_point(self) -> np.ndarray:
+        """Tangent point on the chainring (mm), shape (..., 2)."""
+        return self.r_ring[..., None] * self.normal
 
 
 def chain_line(axle: np.ndarray, r_ring, r_cog) -> ChainLine:
@@ -62,12 +78,9 @@ def chain_line(axle: np.ndarray, r_ring, r_cog) -> ChainLine:
     ux, uy = dx / dist, dy / dist
     nx = ca * ux - sa * uy
     ny = ca * uy + sa * ux
-    cog_point = np.stack([axle[..., 0] + r_cog * nx, axle[..., 1] + r_cog * ny], axis=-1)
-    ring_point = np.stack([r_ring * nx, r_ring * ny], axis=-1)
-    direction = np.stack([ny, -nx], axis=-1)
-    gamma = np.arctan2(-nx, ny)
-    span = dist * sa
-    return ChainLine(cog_point, ring_point, direction, gamma, span)
+    shape = nx.shape
+    return ChainLine(np.broadcast_to(axle, shape + (2,)), np.broadcast_to(r_ring, shape),
+                     np.broadcast_to(r_cog, shape), np.stack([nx, ny], axis=-1), np.arctan2(-nx, ny), dist * sa)
 
 
 def chain_growth(line: ChainLine, topout: ChainLine, r_ring, r_cog) -> np.ndarray:

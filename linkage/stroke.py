@@ -312,11 +312,10 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     e2e = bike.shock.eye_to_eye
     # Assembly is checked on a grid at least CHECK_STEPS fine over [0, full]
     # and at the drawn stroke; sparse requests are evaluated on the union.
-    grid = np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.clip([drawn_s], 0.0, full))
     ordered = np.sort(s)
     dense = (s.size >= CHECK_STEPS and ordered[0] <= 0.0 and ordered[-1] >= full
              and np.max(np.diff(ordered)) <= full / (CHECK_STEPS - 1) * (1 + 1e-9))
-    q = s if dense else np.union1d(grid, s)
+    q = s if dense else np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.append(s, np.clip(drawn_s, 0.0, full)))
     if plan.shock_driven:
         px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
         _first_failure(plan, ref, e2e, checks, q, where=where)
