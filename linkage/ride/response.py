@@ -276,10 +276,10 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
     U = road.values()
     t = road.t
 
-    def residual(x, u):
-        # rear suspension: actual minus linear generalised force
-        s = x[1] + ar * x[2] - x[4]
-        sd = x[6] + ar * x[7] - x[9]
+    def residual_y(y, u):
+        # rear suspension: actual minus linear generalised force, from the six
+        # state combinations y = (s, s', front and rear unsprung heave and rates)
+        s, sd = y[0], y[1]
         w = w0 - 1000.0 * s
         fw, cwn = curve_at(w)
         P = fw - F0 - cwn * sd
@@ -290,13 +290,16 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
         r0 = P + kw * s + cw * sd
         r1 = r2 = 0.0
         if liftoff:
-            pf = -ktf * (x[3] - u[0]) - ctf * (x[8] - u[2])
-            pr = -ktr * (x[4] - u[1]) - ctr * (x[9] - u[3])
+            pf = -ktf * (y[2] - u[0]) - ctf * (y[4] - u[2])
+            pr = -ktr * (y[3] - u[1]) - ctr * (y[5] - u[3])
             if pf < -F0f:
                 r1 = -F0f - pf
             if pr < -F0r:
                 r2 = -F0r - pr
         return r0, r1, r2
+
+    def residual(x, u):
+        return residual_y((x[1] + ar * x[2] - x[4], x[6] + ar * x[7] - x[9], x[3], x[4], x[8], x[9]), u)
 
     if method == "ivp":
         from scipy.integrate import solve_ivp
@@ -327,26 +330,6 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
         Pm[2, 3] = Pm[3, 4] = Pm[4, 8] = Pm[5, 9] = 1.0
         Q = (Pm @ G1r).tolist()
         Q0, Q1, Q2, Q3, Q4, Q5 = Q
-
-        def residual_y(y, u):
-            s, sd = y[0], y[1]
-            w = w0 - 1000.0 * s
-            fw, cwn = curve_at(w)
-            P = fw - F0 - cwn * sd
-            if w < 0.0:
-                P += k_stop * w
-            elif w > w_end:
-                P += k_stop * (w - w_end)
-            r0 = P + kw * s + cw * sd
-            r1 = r2 = 0.0
-            if liftoff:
-                pf = -ktf * (y[2] - u[0]) - ctf * (y[4] - u[2])
-                pr = -ktr * (y[3] - u[1]) - ctr * (y[5] - u[3])
-                if pf < -F0f:
-                    r1 = -F0f - pf
-                if pr < -F0r:
-                    r2 = -F0r - pr
-            return r0, r1, r2
 
         Ul = U.tolist()
         X = np.empty((t.size, 10))
