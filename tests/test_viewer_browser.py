@@ -171,3 +171,47 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             browser.close()
     finally:
         app.stop()
+
+
+def test_two_tabs_show_the_same_bike(bike_file):
+    """Two tabs on one server: an edit made through the drag code path reaches both."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            pages = [browser.new_page(viewport=VIEWPORT) for _ in range(2)]
+            for page in pages:
+                page.goto(app.url)
+                page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+            wait_for(lambda: len(app.server.get_clients()) == 2, what="two clients")
+            for page in pages:
+                for close in page.locator("button.mantine-Notification-closeButton").all():
+                    close.click()
+                page.mouse.move(1, 1)
+
+            def views():
+                for page in pages:
+                    page.wait_for_timeout(1500)
+                return [np.asarray(Image.open(BytesIO(page.locator("canvas").first.screenshot())).convert("L"),
+                                   dtype=float) for page in pages]
+
+            before = views()
+            name = "rocker_pivot"
+            xy = app.state.bike.point(name) + np.array([0.0, 12.0])
+            target = np.array([xy[0], xy[1], 0.0]) * SCALE
+            for phase in ("start", "update", "end"):
+                app.drag(name, target, phase)
+            assert np.allclose(app.state.bike.point(name), xy, atol=0.01)
+            after = views()
+            # each tab shows the edit ...
+            for b, a in zip(before, after):
+                assert np.mean(np.abs(a - b) > 40) > 1e-4
+            # ... and both tabs show the same picture
+            assert np.mean(np.abs(after[0] - after[1]) > 40) < 1e-3
+            browser.close()
+    finally:
+        app.stop()
