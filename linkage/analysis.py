@@ -85,17 +85,14 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     if topout is None:
         if sol.stroke[0] != 0.0:
             raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
-        k0 = 0
-        top = sol
-    else:
-        k0, top = 0, topout
+        topout = sol
     w = bike.wheels
     ring, cog = gear
     r_ring = sprocket_radius(ring, bike.drivetrain.pitch)
     r_cog = sprocket_radius(cog, bike.drivetrain.pitch)
     axle = sol[w.rear_axle]
     v = sol.velocity(w.rear_axle)
-    axle0 = top[w.rear_axle][k0]
+    axle0 = topout[w.rear_axle][0]
     ic = instant_centre(axle, v, sol.body_omega(bike.axle_body.name))
     line = chain_line(axle, r_ring, r_cog)
     line0 = chain_line(axle0, r_ring, r_cog)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UsageError
-from .points import cross, dot, line_intersection, perp
+from .points import dot, line_intersection, perp
 
 __all__ = ["ATTITUDES", "Ground", "ground", "anti_squat", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
@@ -148,8 +148,3 @@ def anti_squat_construction(axle, ic, chain_point, chain_direction, ground: Grou
 def anti_rise_construction(brake_point, ground: Ground):
     """Anti-rise (%) by the line from the rear contact patch through the brake centre."""
     return 100.0 * _line_height_at_front(brake_point, ground) / ground.cg_height
-
-
-def moment(points, forces, about) -> np.ndarray:
-    """z-moment (N mm) about ``about`` of forces ``forces`` applied at ``points``."""
-    return cross(points - about, forces)

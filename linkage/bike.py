@@ -92,7 +92,9 @@ class Drivetrain:
 
     def radius(self, teeth: int | np.ndarray) -> np.ndarray:
         """Pitch radius ``p / (2 sin(pi / N))`` (mm) of a sprocket of ``teeth`` teeth."""
-        return self.pitch / (2.0 * np.sin(np.pi / np.asarray(teeth, dtype=float)))
+        from .chain import sprocket_radius
+
+        return sprocket_radius(teeth, self.pitch)
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dot", "cross", "perp", "norm", "line_intersection", "circle_intersection", "point_line_distance"]
+__all__ = ["dot", "cross", "perp", "norm", "line_intersection"]
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -42,26 +42,3 @@ def line_intersection(p1, d1, p2, d2):
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(np.abs(den) > 1e-12 * scale, cross(p2 - p1, d2) / den, np.nan)
     return p1 + t[..., None] * d1
-
-
-def circle_intersection(a, ra, c, rc, sign):
-    """Intersections of circles (a, ra) and (c, rc) on the side ``sign`` of a->c.
-
-    Returns the point ``j`` with ``sign(cross(c - a, j - a)) == sign`` and
-    ``h2``, the squared half-chord (negative where the circles do not meet).
-    """
-    d = c - a
-    dd = d[..., 0] ** 2 + d[..., 1] ** 2
-    dist = np.sqrt(dd)
-    along = (ra * ra - rc * rc + dd) / (2.0 * dist)
-    h2 = ra * ra - along * along
-    h = np.sqrt(np.maximum(h2, 0.0))
-    ux, uy = d[..., 0] / dist, d[..., 1] / dist
-    jx = a[..., 0] + along * ux - sign * h * uy
-    jy = a[..., 1] + along * uy + sign * h * ux
-    return np.stack([jx, jy], axis=-1), h2
-
-
-def point_line_distance(p, a, d):
-    """Signed distance of ``p`` from the line ``a + t d`` (positive to the left of d)."""
-    return cross(d, p - a) / norm(d)
