@@ -164,8 +164,9 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
             dy = py[c_] - py[a]
             dd = dx * dx + dy * dy
             inv = 1.0 / np.sqrt(dd)
-            along = (ra * ra - rc * rc + dd) * (0.5 * inv)
-            h2 = ra * ra - along * along
+            ra2 = ra * ra
+            along = (ra2 - rc * rc + dd) * (0.5 * inv)
+            h2 = ra2 - along * along
             sh = sign * np.sqrt(np.maximum(h2, 0.0))
             ux = dx * inv
             uy = dy * inv
@@ -193,8 +194,9 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
             dx = px[b] - px[a]
             dy = py[b] - py[a]
             il2 = 1.0 / (d0x * d0x + d0y * d0y)  # |b - a| is rigid: drawn length
-            cos = (d0x * dx + d0y * dy) * il2
-            sin = (d0x * dy - d0y * dx) * il2
+            if step.targets:
+                cos = (d0x * dx + d0y * dy) * il2
+                sin = (d0x * dy - d0y * dx) * il2
             dvx = vx[b] if vx[a] is None else (-vx[a] if vx[b] is None else vx[b] - vx[a])
             dvy = vy[b] if vy[a] is None else (-vy[a] if vy[b] is None else vy[b] - vy[a])
             w = (dx * dvy - dy * dvx) * il2
