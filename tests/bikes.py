@@ -275,6 +275,18 @@ class ClosureFailed(AssertionError):
     """The brute-force closure found no configuration with every constraint met."""
 
 
+def body_pairs(bike: Bike) -> list[tuple[int, int, float]]:
+    """(i, j, drawn distance) for every pair of points within every body."""
+    out = []
+    for body in bike.bodies:
+        idx = [bike.index(p) for p in body.points]
+        for a in range(len(idx)):
+            for b in range(a + 1, len(idx)):
+                i, j = idx[a], idx[b]
+                out.append((i, j, float(np.hypot(*(bike.coords[i] - bike.coords[j])))))
+    return out
+
+
 def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
     """Positions by brute-force numeric closure, shape (N, n, 2).
 
@@ -291,13 +303,7 @@ def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
     frame = set(bike.frame.points)
     free = np.array([i for i, nm in enumerate(bike.point_names) if nm not in frame])
     slot = {int(p): k for k, p in enumerate(free)}
-    pairs = []
-    for body in bike.bodies:
-        idx = [bike.index(p) for p in body.points]
-        for a in range(len(idx)):
-            for b in range(a + 1, len(idx)):
-                i, j = idx[a], idx[b]
-                pairs.append((i, j, float(np.hypot(*(ref[i] - ref[j])))))
+    pairs = body_pairs(bike)
     e1, e2 = (bike.index(e) for e in bike.shock.eyes)
     pairs.append((e1, e2, None))
     ii = np.array([p[0] for p in pairs])

@@ -8,12 +8,10 @@ the stroke from the drawn configuration.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
-from scipy.optimize import least_squares
 
+import bikes
 from linkage import examples
 from linkage.analysis import analyze
 from linkage.stroke import solve
@@ -22,21 +20,6 @@ NAMES = examples.names()
 
 EXPECTED = ("single_pivot", "linkage_single_pivot", "horst", "short_link", "split_pivot", "floating_shock",
             "stephenson_six_bar", "watt_six_bar")
-
-
-def _pairs(bike):
-    """(i, j, drawn distance) for every pair of points within each body."""
-    out = []
-    for body in bike.bodies:
-        idx = [bike.index(p) for p in body.points]
-        for i, j in itertools.combinations(idx, 2):
-            out.append((i, j, float(np.hypot(*(bike.coords[i] - bike.coords[j])))))
-    return out
-
-
-def _drawn_stroke(bike):
-    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
-    return bike.shock.eye_to_eye - float(np.hypot(*(bike.coords[e1] - bike.coords[e2])))
 
 
 def test_every_layout_is_bundled():
@@ -81,7 +64,7 @@ def test_realistic_targets(bike):
 def test_body_lengths_and_shock_length(bike):
     sol = solve(bike, steps=401)
     pts = sol.points
-    for i, j, d0 in _pairs(bike):
+    for i, j, d0 in bikes.body_pairs(bike):
         d = np.hypot(*(pts[:, i] - pts[:, j]).T)
         assert np.max(np.abs(d - d0)) < 1e-9, (bike.point_names[i], bike.point_names[j])
     e1, e2 = (bike.index(e) for e in bike.shock.eyes)
@@ -94,43 +77,7 @@ def test_body_lengths_and_shock_length(bike):
 
 def test_brute_force_closure(bike):
     """Least squares on every distance constraint, continued from the drawn configuration."""
-    pairs = _pairs(bike)
-    n = len(bike.point_names)
-    fixed = np.zeros(n, dtype=bool)
-    fixed[[bike.index(p) for p in bike.frame.points]] = True
-    free = np.flatnonzero(~fixed)
-    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
-    ii = np.array([p[0] for p in pairs])
-    jj = np.array([p[1] for p in pairs])
-    d0 = np.array([p[2] for p in pairs])
-    e2e = bike.shock.eye_to_eye
-
-    def place(x):
-        pts = np.array(bike.coords, dtype=float)
-        pts[free] = x.reshape(-1, 2)
-        return pts
-
-    def residual(x, s):
-        pts = place(x)
-        d = np.hypot(*(pts[ii] - pts[jj]).T)
-        shock = np.hypot(*(pts[e1] - pts[e2]))
-        return np.append(d - d0, shock - (e2e - s))
-
     targets = np.linspace(0.0, bike.shock.stroke, 5)
-    s_drawn = _drawn_stroke(bike)
-    # continuation path: drawn stroke -> top-out -> full stroke, steps of at most 0.5 mm
-    down = np.linspace(s_drawn, 0.0, max(2, int(np.ceil(s_drawn / 0.5)) + 1))
-    up = np.union1d(np.linspace(0.0, bike.shock.stroke, int(np.ceil(bike.shock.stroke / 0.5)) + 1), targets)
-    x = np.array(bike.coords, dtype=float)[free].ravel()
-    found = {}
-    for s in np.concatenate([down, up]):
-        res = least_squares(residual, x, args=(s,), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
-        assert np.max(np.abs(res.fun)) < 1e-9
-        x = res.x
-        for t in targets:
-            if abs(s - t) < 1e-12 and s in up:
-                found[float(t)] = place(x)
-    assert len(found) == 5
+    found = bikes.brute_force(bike, targets, step=0.5)
     sol = solve(bike, targets)
-    for k, t in enumerate(targets):
-        np.testing.assert_allclose(sol.points[k], found[float(t)], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(sol.points, found, rtol=0, atol=1e-6)

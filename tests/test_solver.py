@@ -9,8 +9,6 @@ frame-pinned links' lines; the batch solver against the single solver.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -53,16 +51,6 @@ def fd_points(bike, s, *, h=H, solver=None):
     return out
 
 
-def body_pairs(bike):
-    """(i, j, drawn distance) for every pair of points within every body."""
-    out = []
-    for body in bike.bodies:
-        idx = [bike.index(p) for p in body.points]
-        for i, j in itertools.combinations(idx, 2):
-            out.append((i, j, float(np.hypot(*(bike.coords[i] - bike.coords[j])))))
-    return out
-
-
 def line_intersection(p1, p2, q1, q2):
     """Intersection of lines p1p2 and q1q2, shape (N, 2), by Cramer's rule (NaN where parallel)."""
     d1, d2 = p2 - p1, q2 - q1
@@ -91,7 +79,7 @@ def test_positions_match_brute_force_closure(name):
 def test_body_lengths_and_shock_length(name):
     bike = bikes.bike(name)
     sol = solve(bike, steps=401)
-    for i, j, d in body_pairs(bike):
+    for i, j, d in bikes.body_pairs(bike):
         lengths = np.hypot(*(sol.points[:, i] - sol.points[:, j]).T)
         assert np.max(np.abs(lengths - d)) < 1e-9, (bike.point_names[i], bike.point_names[j])
     e1, e2 = (bike.index(e) for e in bike.shock.eyes)
@@ -311,7 +299,7 @@ PROPS = settings(max_examples=50, deadline=None)
 
 
 def _lengths_preserved(bike, sol):
-    for i, j, d in body_pairs(bike):
+    for i, j, d in bikes.body_pairs(bike):
         assert np.max(np.abs(np.hypot(*(sol.points[:, i] - sol.points[:, j]).T) - d)) < 1e-9
 
 
