@@ -245,13 +245,10 @@ def load_bike(path: str | Path) -> Bike:
     BikeFileError
         With the file name (and line, where known) for any malformed input.
     """
+    from .fileio import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise BikeFileError(f"{path}: no such bike file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BikeFileError(f"{path}: cannot read bike file ({exc})") from None
+    text = read_text(path, what="bike file", error=BikeFileError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

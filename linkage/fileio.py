@@ -9,7 +9,18 @@ from pathlib import Path
 
 from .errors import UsageError
 
-__all__ = ["atomic_write_text", "atomic_write_bytes", "json_safe"]
+__all__ = ["read_text", "atomic_write_text", "atomic_write_bytes", "json_safe"]
+
+
+def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageError) -> str:
+    """The UTF-8 text of ``path``; a missing or unreadable file raises ``error`` naming it as ``what``."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read {what} ({exc})") from None
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:

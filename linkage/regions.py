@@ -328,13 +328,10 @@ def load_region(path: str | Path):
     ``.toml`` (``polygon = [[x, y], ...]``), ``.csv`` (two columns x, y; an
     optional header row).
     """
+    from .fileio import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such region file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{path}: cannot read region file ({exc})") from None
+    text = read_text(path, what="region file")
     ext = path.suffix.lower()
     try:
         if ext == ".json":

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..bike import Bike
 from ..errors import BikeFileError, UsageError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, read_text
 
 __all__ = ["edited_text", "save_bike", "is_bundled"]
 
@@ -116,10 +116,7 @@ def save_bike(bike: Bike, template: str | Path, path: str | Path | None = None) 
     path = Path(path) if path is not None else template
     if is_bundled(path):
         raise UsageError(f"{path.name} is a bundled example: use Save as to write a copy")
-    try:
-        text = template.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise UsageError(f"{template}: cannot read ({exc.strerror or exc})") from None
+    text = read_text(template, what="bike file")
     new = edited_text(text, bike, source=str(template))
     # check the round trip before touching the file
     check = Bike.from_dict(tomllib.loads(new), source=path)
