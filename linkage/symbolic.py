@@ -966,9 +966,9 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        fresh = generate_source() == _GENERATED.read_text(encoding="utf-8")
-        print(f"{_GENERATED.name} is {'up to date' if fresh else 'stale'}")
-        return 0 if fresh else 1
+        from .fileio import report_freshness
+
+        return report_freshness(_GENERATED, generate_source())
     for key, text in _model(args.latex).latex().items():
         print(f"% {key}\n{text}\n")
     return 0

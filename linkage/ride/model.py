@@ -475,12 +475,9 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        try:
-            fresh = generate_source() == _GENERATED.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            fresh = False
-        print(f"{_GENERATED.name} is {'up to date' if fresh else 'stale'}")
-        return 0 if fresh else 1
+        from ..fileio import report_freshness
+
+        return report_freshness(_GENERATED, generate_source())
     import sympy as sp
 
     print(sp.pretty(symbolic()[args.matrix], use_unicode=False, wrap_line=False))
