@@ -51,3 +51,22 @@ def test_readme_command_runs(command, tmp_path):
                          timeout=300)
     assert run.returncode == 0, f"{command}\n{run.stderr}"
     assert "Traceback" not in run.stderr
+
+
+def test_example_table_matches_the_analysis():
+    """The README's table of example bikes quotes what `linkage analyze` computes."""
+    import linkage
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `linkage/examples/(\w+)\.toml` \| [^|]+ \| ([\d.]+) \| ([\d.]+) → ([\d.]+) \((-?\d+) %\) "
+                      r"\| (-?\d+) % / (-?\d+) % \((\d+)x(\d+)\) \| ([\d.]+) mm \|$", text, flags=re.M)
+    assert sorted(r[0] for r in rows) == sorted(linkage.examples.names())
+    for name, travel, lr0, lr1, prog, squat, rise, ring, cog, growth in rows:
+        a = linkage.analyze(linkage.examples.load(name))
+        s, z = a.summary, a.at_sag
+        assert f"{s['wheel_travel']:.1f}" == travel, name
+        assert (f"{s['leverage_ratio_start']:.2f}", f"{s['leverage_ratio_end']:.2f}") == (lr0, lr1), name
+        assert f"{s['progression']:.0f}" == prog, name
+        assert (f"{z['anti_squat']:.0f}", f"{z['anti_rise']:.0f}") == (squat, rise), name
+        assert a.gear == (int(ring), int(cog)), name
+        assert f"{z['chain_growth']:.1f}" == growth, name
