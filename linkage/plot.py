@@ -122,6 +122,14 @@ def plot_analyses(analyses, *, axes=None, title=None):
     hi = np.max([b[1] for b in bounds], axis=0)
     axes["bike"].set_xlim(lo[0], hi[0])
     axes["bike"].set_ylim(lo[1], hi[1])
+    # anti-squat runs off to infinity where the axle moves along the ground:
+    # keep the readable range (-100 % .. 300 %) and clip beyond it
+    values = np.concatenate([np.concatenate([a.curves.anti_squat, a.curves.anti_rise]) for a in analyses])
+    values = values[np.isfinite(values)]
+    if values.size:
+        lo, hi = max(values.min(), -100.0), min(values.max(), 300.0)
+        pad = 0.05 * max(hi - lo, 10.0)
+        axes["anti"].set_ylim(lo - pad, hi + pad)
     axes["anti"].set_ylabel("anti-squat (solid), anti-rise (dashed) (%)")
     axes["anti"].axhline(100, color="0.5", lw=0.8)
     ax = axes["bike"]
