@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UsageError
-from .points import dot, line_intersection, perp
+from .points import dot, line_intersection, norm, perp
 
 __all__ = ["ATTITUDES", "Ground", "ground", "anti_squat", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
@@ -65,7 +65,7 @@ def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centr
         front_c[..., 1] = rear_c[..., 1]
     elif attitude == "pitch":
         d = front - axle
-        dist = np.hypot(d[..., 0], d[..., 1])
+        dist = norm(d)
         beta = np.arctan2(d[..., 1], d[..., 0])
         alpha = np.arccos((front_radius - rear_radius) / dist)
         normal = np.stack([np.cos(beta + alpha), np.sin(beta + alpha)], axis=-1)

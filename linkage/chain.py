@@ -68,7 +68,7 @@ def chain_line(axle: np.ndarray, r_ring, r_cog) -> ChainLine:
     r_ring = np.asarray(r_ring, dtype=float)
     r_cog = np.asarray(r_cog, dtype=float)
     dx, dy = -axle[..., 0], -axle[..., 1]  # cog centre -> ring centre
-    dist = np.hypot(dx, dy)
+    dist = np.sqrt(dx * dx + dy * dy)
     if np.any(dist <= np.abs(r_ring - r_cog)):
         raise GeometryError("the cog lies inside the chainring: no chain line")
     # normal of the line: the unit vector d/|d| turned counter-clockwise by

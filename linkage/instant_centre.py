@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .points import perp
+from .points import norm, perp
 
 __all__ = ["instant_centre", "AT_INFINITY"]
 
@@ -31,7 +31,7 @@ def instant_centre(point: np.ndarray, velocity: np.ndarray, omega: np.ndarray) -
         (instant centre at infinity, farther than :data:`AT_INFINITY`).
     """
     omega = np.asarray(omega, dtype=float)
-    speed = np.hypot(velocity[..., 0], velocity[..., 1])
+    speed = norm(velocity)
     finite = np.abs(omega) * AT_INFINITY > speed
     with np.errstate(divide="ignore", invalid="ignore"):
         ic = point + perp(velocity) / omega[..., None]

@@ -27,8 +27,13 @@ def perp(a: np.ndarray) -> np.ndarray:
 
 
 def norm(a: np.ndarray) -> np.ndarray:
-    """Euclidean length of ``(..., 2)`` vectors, shape (...)."""
-    return np.hypot(a[..., 0], a[..., 1])
+    """Euclidean length of ``(..., 2)`` vectors, shape (...).
+
+    ``sqrt(x*x + y*y)``: several times faster than ``np.hypot`` here, and
+    exact enough for lengths in mm (no overflow below 1e150 mm).
+    """
+    x, y = a[..., 0], a[..., 1]
+    return np.sqrt(x * x + y * y)
 
 
 def line_intersection(p1, d1, p2, d2):

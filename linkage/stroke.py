@@ -230,7 +230,7 @@ def _shock_length(px, py, vx, vy, eyes):
     e1, e2 = eyes
     dx = px[e1] - px[e2]
     dy = py[e1] - py[e2]
-    length = np.hypot(dx, dy)
+    length = np.sqrt(dx * dx + dy * dy)
     dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
     return length, dlen
 
