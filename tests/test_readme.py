@@ -70,3 +70,18 @@ def test_example_table_matches_the_analysis():
         assert (f"{z['anti_squat']:.0f}", f"{z['anti_rise']:.0f}") == (squat, rise), name
         assert a.gear == (int(ring), int(cog)), name
         assert f"{z['chain_growth']:.1f}" == growth, name
+
+
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
+    """The README's Python examples run as written (from a folder that sees the examples)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(encoding="utf-8"), flags=re.S)
+    assert blocks
+    (tmp_path / "linkage").mkdir()
+    (tmp_path / "linkage" / "examples").symlink_to(ROOT / "linkage" / "examples")
+    monkeypatch.chdir(tmp_path)
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
+    assert (tmp_path / "horst.json").is_file()
