@@ -540,31 +540,25 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         drawn_len = np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
         valid &= (e2e - drawn_len >= -1e-9) & (e2e - drawn_len <= bike.shock.stroke + 1e-9)
         rows = max(1, chunk // max(N, 1))
-
-        def work(g0):
-            g = slice(g0, min(G, g0 + rows))
-            q = np.broadcast_to(s, (g.stop - g.start, N))
-            px, py, vx, vy, omega, checks = _evaluate(plan, ref[g], e2e[g], q)
-            for rel, _, drawn_ok in checks:
-                valid[g] &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
-            for k, i in enumerate(keep):
-                out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
-                out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
-            for b in range(m):
-                out_w[g, :, b] = omega[b]
-
-        _map_chunks(work, range(0, G, rows))
     else:
         rows = max(1, chunk // max(_SCAN.size, N))
-        for g0 in range(0, G, rows):
-            g = slice(g0, min(G, g0 + rows))
+
+    def work(g0):
+        g = slice(g0, min(G, g0 + rows))
+        if plan.shock_driven:
+            px, py, vx, vy, omega, checks = _evaluate(plan, ref[g], e2e[g], np.broadcast_to(s, (g.stop - g0, N)))
+            for rel, _, drawn_ok in checks:
+                valid[g] &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
+        else:
             px, py, vx, vy, omega, ok, _ = _rotation_batch(plan, ref[g], e2e[g], s, bike.shock.stroke)
             valid[g] &= ok
-            for k, i in enumerate(keep):
-                out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
-                out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
-            for b in range(m):
-                out_w[g, :, b] = omega[b]
+        for k, i in enumerate(keep):
+            out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
+            out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
+        for b in range(m):
+            out_w[g, :, b] = omega[b]
+
+    _map_chunks(work, range(0, G, rows))
     valid &= np.all(np.isfinite(out_p), axis=(1, 2, 3)) & np.all(np.isfinite(out_v), axis=(1, 2, 3))
     out_p[~valid] = np.nan
     out_v[~valid] = np.nan
