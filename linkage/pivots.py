@@ -199,8 +199,20 @@ class PivotTorque:
         return {k: getattr(self, k) for k in TORQUE_FIELDS}
 
 
+class _OnGrid:
+    """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.grid.x
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.grid.y
+
+
 @dataclass(frozen=True)
-class TorqueMap(PivotTorque):
+class TorqueMap(_OnGrid, PivotTorque):
     """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
 
     Attributes
@@ -212,21 +224,13 @@ class TorqueMap(PivotTorque):
     grid: object = None
 
     @property
-    def x(self) -> np.ndarray:
-        return self.grid.x
-
-    @property
-    def y(self) -> np.ndarray:
-        return self.grid.y
-
-    @property
     def valid(self) -> np.ndarray:
         """Nodes inside the region, shape (NY, NX)."""
         return self.grid.inside
 
 
 @dataclass(frozen=True)
-class SensitivityMap:
+class SensitivityMap(_OnGrid):
     """A metric at sag as one point of the bike moves over a grid.
 
     Attributes
@@ -270,14 +274,6 @@ class SensitivityMap:
     steps: int
     gear: tuple[int, int]
     attitude: str
-
-    @property
-    def x(self) -> np.ndarray:
-        return self.grid.x
-
-    @property
-    def y(self) -> np.ndarray:
-        return self.grid.y
 
     @property
     def points(self) -> np.ndarray:
