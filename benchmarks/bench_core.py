@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import linkage
-from linkage.instant_centre import instant_centre
+from linkage.kinematics.instant_centre import instant_centre
 
 
 def best_of(fn, repeat):

@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 from linkage import examples
-from linkage.pivots import sensitivity_map, torque_map
-from linkage.regions import make_grid
+from linkage.pivots.maps import sensitivity_map, torque_map
+from linkage.pivots.regions import make_grid
 
 
 def best_of(fn, repeat):
@@ -43,12 +43,12 @@ def main() -> None:
           f"{smap.failed} masked)")
 
     # where the time goes: solve_batch alone on the same candidates
-    from linkage.stroke import solve_batch, stroke_grid
+    from linkage.kinematics.solver import solve_batch, stroke_grid
 
     coords = np.broadcast_to(bike.coords, (sgrid.points.reshape(-1, 2).shape[0],) + bike.coords.shape).copy()
     coords[:, bike.index("horst_pivot")] = sgrid.points.reshape(-1, 2)
     strokes = np.append(stroke_grid(bike, 101), bike.shock.sag_stroke)
-    from linkage.pivots import CHUNK as chunk
+    from linkage.pivots.maps import CHUNK as chunk
 
     t, _ = best_of(lambda: [solve_batch(bike, coords[a:a + chunk], strokes, points=("rear_axle",))
                             for a in range(0, len(coords), chunk)], 3)

@@ -1,7 +1,7 @@
 """Benchmark: positions, IC and leverage ratio for 10^6 four-bar configurations.
 
 Compares the symbolic kernels (:func:`linkage.symbolic.four_bar_batch`) with
-the generic dyad solver (:func:`linkage.stroke.solve_batch`, whose result
+the generic dyad solver (:func:`linkage.kinematics.solver.solve_batch`, whose result
 also holds every velocity; IC and leverage ratio are then derived from it)
 on the same batch: G geometries (the bundled Horst four-bar with every point
 jittered by 2 mm) x N stroke steps, G x N = 10^6.  Prints the best of
@@ -39,8 +39,8 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
 
     from linkage import examples
-    from linkage.instant_centre import instant_centre
-    from linkage.stroke import solve_batch
+    from linkage.kinematics.instant_centre import instant_centre
+    from linkage.kinematics.solver import solve_batch
     from linkage.symbolic import four_bar_batch
 
     bike = examples.load("horst")

@@ -14,7 +14,7 @@ from . import examples
 from .analysis import CURVE_NAMES, Analysis, Curves, analyze
 from .bike import Bike, Body, Drivetrain, Shock, Wheels, load_bike
 from .errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
-from .stroke import BatchSolution, Solution, solve, solve_batch
+from .kinematics.solver import BatchSolution, Solution, solve, solve_batch
 
 __all__ = [
     "__version__", "examples", "Analysis", "Curves", "CURVE_NAMES", "analyze", "Bike", "Body", "Drivetrain",

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from . import anti_squat as _as
-from .axle import leverage_ratio, rearward_travel, wheel_travel
+from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
 from .chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
 from .errors import UsageError
 from .fileio import json_safe
-from .instant_centre import instant_centre
-from .stroke import Solution, solve, stroke_grid
+from .kinematics.instant_centre import instant_centre
+from .kinematics.solver import Solution, solve, stroke_grid
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution"]
 

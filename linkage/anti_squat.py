@@ -1,7 +1,7 @@
 """Force metrics: the ground, anti-squat, anti-rise and pivot torque.
 
 Every metric is computed by virtual work on the mechanism (exact velocities
-from :mod:`linkage.stroke`); :func:`anti_squat_construction` and
+from :mod:`linkage.kinematics.solver`); :func:`anti_squat_construction` and
 :func:`anti_rise_construction` give the classical line constructions, which
 the tests show agree.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UsageError
-from .points import dot, line_intersection, norm, perp
+from .vector2d import dot, line_intersection, norm, perp
 
 __all__ = ["ATTITUDES", "Ground", "ground", "anti_squat", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
@@ -98,7 +98,7 @@ def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radiu
 
 def brake_centre(axle, axle_velocity, omega) -> np.ndarray:
     """Instant centre of the caliper body: ``axle + (w x v_axle)/|w|^2``; NaN if it translates."""
-    from .instant_centre import instant_centre
+    from .kinematics.instant_centre import instant_centre
 
     return instant_centre(axle, axle_velocity, omega)
 

@@ -6,7 +6,7 @@ wheels, the drivetrain, the brake and the mass centre.  :func:`load_bike`
 reads one from a TOML file; :meth:`Bike.from_dict` builds one in code; both
 run the same validation, so every bike that exists is well formed.
 Kinematic consistency (one degree of freedom, assembly over the stroke) is
-checked by the solver in :mod:`linkage.stroke`.
+checked by the solver in :mod:`linkage.kinematics.solver`.
 """
 
 from __future__ import annotations

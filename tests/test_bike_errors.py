@@ -19,7 +19,7 @@ from linkage.analysis import analyze
 from linkage.bike import Bike, load_bike
 from linkage.cli import main
 from linkage.errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
-from linkage.stroke import solve
+from linkage.kinematics.solver import solve
 
 
 def run_cli(capsys, *argv):

@@ -14,7 +14,7 @@ import pytest
 import bikes
 from linkage import examples
 from linkage.analysis import analyze
-from linkage.stroke import solve
+from linkage.kinematics.solver import solve
 
 NAMES = examples.names()
 

@@ -26,7 +26,7 @@ CELL_TIMEOUT = 120
 #: Seconds a whole notebook may take (the issue asks for under a minute).
 NOTEBOOK_BUDGET = 60.0
 #: The public modules a notebook may import from linkage.
-PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.regions", "linkage.plot",
+PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.pivots.regions", "linkage.plot",
           "linkage.viewer"}
 
 

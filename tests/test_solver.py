@@ -17,8 +17,8 @@ import bikes
 from linkage.bike import Bike
 from linkage.analysis import analyze
 from linkage.errors import AssemblyError, BikeFileError
-from linkage.links import plan_for
-from linkage.stroke import solve, solve_batch
+from linkage.kinematics.topology import plan_for
+from linkage.kinematics.solver import solve, solve_batch
 
 H = 1e-3  # finite-difference step in shock stroke (mm)
 FD_TOL = 1e-7  # Richardson: truncation ~ h^4 |f'''''|, round-off ~ 1e-13 / h

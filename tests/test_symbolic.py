@@ -26,7 +26,7 @@ from linkage import symbolic as sym
 from linkage.analysis import analyze
 from linkage.bike import Bike
 from linkage.errors import AssemblyError, UsageError
-from linkage.stroke import solve, solve_batch
+from linkage.kinematics.solver import solve, solve_batch
 
 REFERENCE = Path(__file__).parent / "data" / "symbolic_reference.json"
 TOL = 1e-9
@@ -120,7 +120,7 @@ def test_four_bar_batch_agrees_with_solve_batch():
     for name, xy in res.points.items():
         np.testing.assert_allclose(xy[v], ref[name][v], rtol=0, atol=TOL, err_msg=name)
     np.testing.assert_allclose(res.leverage_ratio[v], ref.velocity(bike.wheels.rear_axle)[v][..., 1], rtol=TOL)
-    from linkage.instant_centre import instant_centre
+    from linkage.kinematics.instant_centre import instant_centre
 
     ic = instant_centre(ref[bike.wheels.rear_axle], ref.velocity(bike.wheels.rear_axle),
                         ref.body_omega(bike.axle_body.name))

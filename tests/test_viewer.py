@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from linkage import examples, load_bike
 from linkage.analysis import analyze
 from linkage.errors import LinkageError
-from linkage.stroke import solve
+from linkage.kinematics.solver import solve
 
 pytest.importorskip("viser")
 

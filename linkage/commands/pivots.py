@@ -68,7 +68,7 @@ def _region(args, bike, grid_rect):
     from pathlib import Path
 
     from ..errors import UsageError
-    from ..regions import feasible_region, load_region, rectangle, region_from_bike, region_names
+    from ..pivots.regions import feasible_region, load_region, rectangle, region_from_bike, region_names
 
     within = None
 
@@ -115,7 +115,7 @@ def _num(text, what):
 
 
 def _grid(args, bike, default, nodes):
-    from ..regions import grid_over, make_grid
+    from ..pivots.regions import grid_over, make_grid
 
     rect = tuple(args.grid[:4]) if args.grid else default[:4]
     region = _region(args, bike, tuple(_num(v, w) for v, w in zip(rect, ("grid XMIN", "grid XMAX",
@@ -129,7 +129,7 @@ def _grid(args, bike, default, nodes):
 
 def _best(args, result, metric):
     from ..errors import UsageError
-    from ..regions import best_candidate
+    from ..pivots.regions import best_candidate
 
     if args.target is None and args.max_kickback is None:
         return None, False
@@ -218,7 +218,7 @@ def _run_torque(args, bike, metric):
 
     import numpy as np
 
-    from ..pivots import TORQUE_FIELDS, drive_state, torque_map
+    from ..pivots.maps import TORQUE_FIELDS, drive_state, torque_map
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
                         attitude=args.attitude)
@@ -257,7 +257,7 @@ def _run_torque(args, bike, metric):
         print("linkage: note: no candidate meets the target's conditions", file=sys.stderr)
     if args.plot:
         _plot_backend()
-        from ..pivot_plot import plot_torque_map
+        from ..pivots.plot import plot_torque_map
 
         _save_plot(plot_torque_map(res, bike, field=metric or "torque", best=best), args.plot)
     return 0
@@ -267,7 +267,7 @@ def _run_move(args, bike):
     import json
 
     from ..errors import UsageError
-    from ..pivots import METRICS, sensitivity_map
+    from ..pivots.maps import METRICS, sensitivity_map
 
     if args.move not in bike.point_names:
         raise UsageError(f"--move: unknown point {args.move!r} (the bike has {', '.join(bike.point_names)})")
@@ -305,7 +305,7 @@ def _run_move(args, bike):
         print("linkage: note: no candidate meets the target's conditions", file=sys.stderr)
     if args.plot:
         _plot_backend()
-        from ..pivot_plot import plot_sensitivity_map
+        from ..pivots.plot import plot_sensitivity_map
 
         _save_plot(plot_sensitivity_map(res, bike, best=best), args.plot)
     return 0

@@ -1,7 +1,7 @@
 """The viewer's editing model: a bike being edited, with undo, reset and save.
 
 Pure Python and numpy, no viser: every kinematic number comes from the
-library (:func:`linkage.analyze`, :func:`linkage.stroke.solve`,
+library (:func:`linkage.analyze`, :func:`linkage.kinematics.solver.solve`,
 :mod:`linkage.chain`, :mod:`linkage.anti_squat`); this module only decides
 which bike is current and keeps the last valid one when an edit fails.
 """
@@ -20,7 +20,7 @@ from ..anti_squat import anti_squat_construction, ground
 from ..bike import Bike
 from ..chain import ChainLine, chain_line, sprocket_radius
 from ..errors import LinkageError, UsageError
-from ..stroke import solve
+from ..kinematics.solver import solve
 
 __all__ = ["Pose", "EditorState", "SNAP"]
 
@@ -302,7 +302,7 @@ class EditorState:
         PivotTorque
             ``points`` of shape (n, n, 2), ``torque`` (n, n) in N·m.
         """
-        from ..pivots import pivot_torque
+        from ..pivots.maps import pivot_torque
 
         with self.lock:
             centre = self.pose.points[self.bike.index(point)]

@@ -43,7 +43,7 @@ def joint_names(bike) -> list[str]:
 def _state_points(bike, stroke):
     if stroke is None:
         return np.asarray(bike.coords, dtype=float)
-    from .stroke import solve
+    from ..kinematics.solver import solve
 
     return solve(bike, [stroke]).points[0]
 
@@ -127,7 +127,7 @@ def _limits(bike, pts, grid, extent):
         m = 0.15 * max(x1 - x0, y1 - y0)
         return (x0 - m, x1 + m), (y0 - m, y1 + m)
     if extent != "bike":
-        from .errors import UsageError
+        from ..errors import UsageError
 
         raise UsageError(f"extent must be 'bike' or 'map', not {extent!r}")
     w = bike.wheels
@@ -144,7 +144,7 @@ def _apply(ax, limits):
 
 
 def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, extent: str = "bike"):
-    """Heatmap of a :class:`~linkage.pivots.TorqueMap` over the bike at the map's state.
+    """Heatmap of a :class:`~linkage.pivots.maps.TorqueMap` over the bike at the map's state.
 
     Parameters
     ----------
@@ -158,10 +158,10 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
     extent : {"bike", "map"}
         Show the whole bike, or zoom on the map.
     """
-    from .pivots import TORQUE_FIELDS
+    from .maps import TORQUE_FIELDS
 
     if field not in TORQUE_FIELDS:
-        from .errors import UsageError
+        from ..errors import UsageError
 
         raise UsageError(f"unknown torque-map field {field!r} (choose from {', '.join(TORQUE_FIELDS)})")
     st = result.state
@@ -189,13 +189,13 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
 
 
 def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map"):
-    """Heatmap of a :class:`~linkage.pivots.SensitivityMap` over the bike as drawn.
+    """Heatmap of a :class:`~linkage.pivots.maps.SensitivityMap` over the bike as drawn.
 
     Masked candidates (the mechanism does not assemble) are left blank; the
     colour map is centred on 100 % for anti-squat/anti-rise, else on the
     bike's current value.
     """
-    from .pivots import METRICS
+    from .maps import METRICS
 
     limits = _limits(bike, np.asarray(bike.coords, dtype=float), result.grid, extent)
     ax = _axes(ax, limits)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .points import norm, perp
+from ..vector2d import norm, perp
 
 __all__ = ["instant_centre", "AT_INFINITY"]
 

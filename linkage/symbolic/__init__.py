@@ -8,7 +8,7 @@ that broadcast over strokes and over batches of geometries.
   :class:`Model` objects holding the sympy symbols and expressions
   (``model.latex()`` gives LaTeX for a notebook's ``display(Math(...))``).
 * :func:`kernels` -- the numpy kernels (the generated module
-  :mod:`linkage._generated_kernels`, so that using them never imports sympy;
+  :mod:`linkage.symbolic._generated_kernels`, so that using them never imports sympy;
   ``python -m linkage.symbolic --regenerate`` rewrites it).
 * :func:`evaluate` -- adapter: a :class:`~linkage.bike.Bike` whose topology
   is a single pivot or a four-bar -> axle path, IC, leverage ratio and
@@ -41,7 +41,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import AssemblyError, GeometryError, UsageError
+from ..errors import AssemblyError, GeometryError, UsageError
 
 __all__ = ["Model", "single_pivot", "four_bar", "kernels", "lambdified", "generate_source", "regenerate",
            "Topology", "topology", "parameters", "SymbolicCurves", "evaluate", "FourBarBatch", "four_bar_batch",
@@ -500,7 +500,7 @@ _NUMPY_NAMES = ("sqrt", "sin", "cos", "arctan2", "arccos", "power", "abs")
 
 
 def generate_source() -> str:
-    """Text of :mod:`linkage._generated_kernels` (every kernel, from ``lambdify(..., cse=True)``)."""
+    """Text of :mod:`linkage.symbolic._generated_kernels` (every kernel, from ``lambdify(..., cse=True)``)."""
     import inspect
 
     import sympy as sp
@@ -538,7 +538,7 @@ def generate_source() -> str:
 
 def regenerate(path: str | Path | None = None) -> Path:
     """Rewrite the generated kernel module (atomically); returns its path."""
-    from .fileio import atomic_write_text
+    from ..fileio import atomic_write_text
 
     return atomic_write_text(_GENERATED if path is None else path, generate_source())
 
@@ -749,7 +749,7 @@ class SymbolicCurves:
 
 
 def _ic(out, topo, coords):
-    from .instant_centre import AT_INFINITY
+    from ..kinematics.instant_centre import AT_INFINITY
 
     w = out["ic_w"]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -764,7 +764,7 @@ def _ic(out, topo, coords):
 
 def _toggle_check(bike, topo, params, full, where):
     """AssemblyError (bodies, stroke) if the closure fails or toggles anywhere in 0..full."""
-    from .stroke import CHECK_STEPS, TOGGLE_TOLERANCE
+    from ..kinematics.solver import CHECK_STEPS, TOGGLE_TOLERANCE
 
     grid = np.linspace(0.0, full, CHECK_STEPS)
     disc = _call(f"{topo.kind}_assembly", grid, params)
@@ -811,7 +811,7 @@ def evaluate(bike, stroke=None, *, steps: int = 201, gear=None) -> SymbolicCurve
     AssemblyError
         If the mechanism cannot assemble or toggles inside the stroke.
     """
-    from .stroke import stroke_grid
+    from ..kinematics.solver import stroke_grid
 
     where = f"{bike.source}: " if bike.source else ""
     topo = topology(bike)
@@ -859,7 +859,7 @@ class FourBarBatch:
     leverage_ratio : ndarray, shape (G, N)
     valid : ndarray of bool, shape (G,)
         Geometries that assemble without a toggle over the requested strokes
-        and are drawn inside the stroke (as :func:`~linkage.stroke.solve_batch`);
+        and are drawn inside the stroke (as :func:`~linkage.kinematics.solver.solve_batch`);
         the others hold NaN.
     """
 
@@ -889,7 +889,7 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
     -------
     FourBarBatch
     """
-    from .stroke import TOGGLE_TOLERANCE, stroke_grid
+    from ..kinematics.solver import TOGGLE_TOLERANCE, stroke_grid
 
     topo = topology(bike)
     if topo.kind != "four_bar":
@@ -911,7 +911,7 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
     cols = min(N, _BLOCK)
     blocks = [(r, k) for r in range(0, G, rows) for k in range(0, N, cols)]
     tol = TOGGLE_TOLERANCE ** 2
-    from .instant_centre import AT_INFINITY
+    from ..kinematics.instant_centre import AT_INFINITY
 
     def work(block):
         r0, k0 = block
@@ -966,7 +966,7 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        from .fileio import report_freshness
+        from ..fileio import report_freshness
 
         return report_freshness(_GENERATED, generate_source())
     for key, text in _model(args.latex).latex().items():

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import AssemblyError, GeometryError
-from .links import Dyad, Plan, Rigid, Rotate, plan_for
+from ..errors import AssemblyError, GeometryError
+from .topology import Dyad, Plan, Rigid, Rotate, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
 

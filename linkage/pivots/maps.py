@@ -36,7 +36,7 @@ as :mod:`linkage.chain` defines them).
 
 :func:`sensitivity_map` moves one named point of any layout over a grid,
 re-solves the whole mechanism at every candidate with
-:func:`linkage.stroke.solve_batch` and maps a metric at sag.
+:func:`linkage.kinematics.solver.solve_batch` and maps a metric at sag.
 """
 
 from __future__ import annotations
@@ -46,11 +46,11 @@ import sys
 from dataclasses import dataclass, replace
 import numpy as np
 
-from . import anti_squat as _as
-from .chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
-from .errors import UsageError
-from .points import cross, perp
-from .stroke import solve, solve_batch, stroke_grid
+from .. import anti_squat as _as
+from ..chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
+from ..errors import UsageError
+from ..vector2d import cross, perp
+from ..kinematics.solver import solve, solve_batch, stroke_grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -428,7 +428,7 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.regions.Grid`); NaN outside its region."""
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
     return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
@@ -506,7 +506,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     point : str
         Any point of the bike file (a pivot, a shock eye, ...).
     grid : Grid or shapely geometry
-        Candidate locations; a geometry is sampled by :func:`~linkage.regions.grid_over`
+        Candidate locations; a geometry is sampled by :func:`~linkage.pivots.regions.grid_over`
         with ``shape = (NX, NY)`` nodes.
     metric : str
         One of :data:`METRICS`: ``anti_squat``, ``anti_rise``, ``leverage_ratio``
@@ -521,7 +521,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         Stroke samples (0 to full stroke) on which each candidate is solved
         and checked for assembly.
     chunk : int, optional
-        Candidates per call of :func:`~linkage.stroke.solve_batch` (default
+        Candidates per call of :func:`~linkage.kinematics.solver.solve_batch` (default
         :data:`CHUNK`); only the rear axle is kept, so memory stays bounded.
     progress : bool, optional
         Progress bar: None (default) shows one on a terminal for maps taking

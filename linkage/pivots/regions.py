@@ -12,7 +12,7 @@ forwards, y up):
   rear tyre sweeps over the travel.
 
 :class:`Grid` samples a rectangle (optionally masked by a region) for the
-maps of :mod:`linkage.pivots`; :func:`best_candidate` picks the candidate of
+maps of :mod:`linkage.pivots.maps`; :func:`best_candidate` picks the candidate of
 a map whose metric is closest to a target under limits on other metrics.
 
 A ``[regions.NAME]`` table of a bike file may hold any of::
@@ -38,7 +38,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .errors import UsageError
+from ..errors import UsageError
 
 __all__ = ["MAX_GRID", "Grid", "Candidate", "make_grid", "grid_over", "rectangle", "polygon", "annulus",
            "load_region", "region_from_bike", "feasible_region", "tyre_envelope", "best_candidate"]
@@ -242,7 +242,7 @@ def tyre_envelope(bike, *, clearance: float = 0.0, steps: int = 101):
     """The area the rear tyre sweeps over the whole travel: the axle path buffered by ``R_rear + clearance``."""
     from shapely.geometry import LineString
 
-    from .stroke import solve
+    from ..kinematics.solver import solve
 
     clearance = _finite(clearance, "tyre clearance")
     if clearance < 0:
@@ -328,7 +328,7 @@ def load_region(path: str | Path):
     ``.toml`` (``polygon = [[x, y], ...]``), ``.csv`` (two columns x, y; an
     optional header row).
     """
-    from .fileio import read_text
+    from ..fileio import read_text
 
     path = Path(path)
     text = read_text(path, what="region file")

@@ -21,7 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import BikeFileError
+from ..errors import BikeFileError
 
 __all__ = ["Rotate", "Dyad", "Rigid", "Plan", "plan_for", "degrees_of_freedom"]
 
