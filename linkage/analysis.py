@@ -12,62 +12,22 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import anti_squat as _as
-from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
-from .chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
+from .curves import CURVE_NAMES, RADIUS_MODES, UNITS, Curves, RearState, rear_curves, rear_state
 from .errors import UsageError
 from .fileio import json_safe
-from .kinematics.instant_centre import instant_centre
+from .ground import ATTITUDES
 from .kinematics.solver import Solution, solve, stroke_grid
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution"]
 
-CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
-               "chain_growth", "pedal_kickback", "anti_squat", "anti_rise")
-
-UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "mm", "leverage_ratio": "",
-         "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
-         "anti_rise": "%"}
-
-
-@dataclass(frozen=True)
-class Curves:
-    """Every kinematic curve as a function of shock stroke; each an ndarray of shape (N,).
-
-    NaN marks an undefined value: ``ic_x``/``ic_y`` where the instant centre
-    is at infinity, anti-squat/anti-rise where the axle moves along the
-    ground (no load-transfer work).  JSON and CSV write them as null/empty.
-    """
-
-    shock_stroke: np.ndarray
-    wheel_travel: np.ndarray
-    axle_x: np.ndarray
-    axle_y: np.ndarray
-    leverage_ratio: np.ndarray
-    ic_x: np.ndarray
-    ic_y: np.ndarray
-    chain_growth: np.ndarray
-    pedal_kickback: np.ndarray
-    anti_squat: np.ndarray
-    anti_rise: np.ndarray
-
-    def as_dict(self) -> dict[str, np.ndarray]:
-        """Curves by name, in :data:`CURVE_NAMES` order."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-    def at(self, k: int) -> dict[str, float]:
-        """Values of every curve at sample ``k``."""
-        return {name: float(v[k]) for name, v in self.as_dict().items()}
-
-
 def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude: str = "level",
-                         topout: Solution | None = None) -> Curves:
-    """Compute every curve from solved positions.
+                         topout: Solution | None = None, radius: str = "exact") -> Curves:
+    """Every curve from solved positions (the pipeline of :func:`linkage.curves.rear_curves`).
 
     Parameters
     ----------
@@ -79,32 +39,23 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     attitude : {"level", "pitch"}
     topout : Solution, optional
         The solution at s = 0 (reference for travel, chain growth, kickback).
+    radius : {"exact", "approx"}
+        Sprocket pitch radius convention.
+
+    Returns
+    -------
+    Curves
+        Shape (N,) each.
     """
-    if attitude not in _as.ATTITUDES:
-        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(_as.ATTITUDES)})")
-    if topout is None:
-        if sol.stroke[0] != 0.0:
-            raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
-        topout = sol
-    w = bike.wheels
-    ring, cog = gear
-    r_ring = sprocket_radius(ring, bike.drivetrain.pitch)
-    r_cog = sprocket_radius(cog, bike.drivetrain.pitch)
-    axle = sol[w.rear_axle]
-    v = sol.velocity(w.rear_axle)
-    axle0 = topout[w.rear_axle][0]
-    ic = instant_centre(axle, v, sol.body_omega(bike.axle_body.name))
-    line = chain_line(axle, r_ring, r_cog)
-    line0 = chain_line(axle0, r_ring, r_cog)
-    growth = chain_growth(line, line0, r_ring, r_cog)
-    kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
-    gr = _as.ground(axle, bike.point(w.front_axle), w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
-    squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
-    rise = _as.anti_rise(axle, v, sol.body_omega(bike.brake_link), gr)
-    return Curves(shock_stroke=sol.stroke.copy(), wheel_travel=wheel_travel(axle, axle0), axle_x=axle[..., 0].copy(),
-                  axle_y=axle[..., 1].copy(), leverage_ratio=leverage_ratio(v).copy(), ic_x=ic[..., 0], ic_y=ic[..., 1],
-                  chain_growth=growth, pedal_kickback=kick, anti_squat=squat, anti_rise=rise)
+    _check_attitude(attitude)
+    if topout is None and sol.stroke[0] != 0.0:
+        raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
+    return rear_curves(bike, rear_state(bike, sol, topout=topout), gear=gear, attitude=attitude, radius=radius)
+
+
+def _check_attitude(attitude: str) -> None:
+    if attitude not in ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
 
 
 @dataclass(frozen=True)
@@ -134,6 +85,11 @@ class Analysis:
     curves: Curves
     at_sag: dict
     gear_table: list
+    radius: str = "exact"
+
+    def __repr__(self) -> str:
+        return (f"Analysis({self.bike.name!r}, gear={self.gear[0]}x{self.gear[1]}, attitude={self.attitude!r}, "
+                f"{self.curves.shock_stroke.size} strokes, travel {self.curves.wheel_travel[-1]:.1f} mm)")
 
     @property
     def summary(self) -> dict:
@@ -155,7 +111,7 @@ class Analysis:
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
         return json_safe({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                             "summary": self.summary,
+                          "sprocket_radius": self.radius, "summary": self.summary,
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
     def to_json(self) -> str:
@@ -205,7 +161,7 @@ class Analysis:
         return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
 
 
-def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level") -> Analysis:
+def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact") -> Analysis:
     """Solve ``bike`` over its stroke and compute every curve.
 
     Parameters
@@ -216,44 +172,38 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level") -> An
     steps : int
         Stroke samples, uniform from 0 to the full stroke.
     attitude : {"level", "pitch"}
+    radius : {"exact", "approx"}
+        Sprocket pitch radius: ``p / (2 sin(pi/N))`` (default) or ``N p / (2 pi)``.
 
     Returns
     -------
     Analysis
     """
-    if attitude not in _as.ATTITUDES:
-        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(_as.ATTITUDES)})")
+    _check_attitude(attitude)
+    if radius not in RADIUS_MODES:
+        raise UsageError(f"unknown sprocket radius {radius!r} (choose from {', '.join(RADIUS_MODES)})")
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 1_000_000:
         raise UsageError(f"steps must be an integer from 2 to 1000000, not {steps}")
     gear = bike.gear(gear)
     grid = stroke_grid(bike, int(steps))
     sag = bike.shock.sag_stroke
     sol_all = solve(bike, np.append(grid, sag))
-    curves_all = curves_from_solution(bike, sol_all, gear=gear, attitude=attitude)
+    state = rear_state(bike, sol_all)
+    curves_all = rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
     sol = _take(sol_all, slice(0, -1))
-    sag_sol = _take(sol_all, slice(-1, None))
-    curves = Curves(**{k: v[:-1] for k, v in curves_all.as_dict().items()})
+    curves = curves_all.take(slice(0, -1))
     at_sag = curves_all.at(-1)
-    table = _gear_table(bike, sag_sol, sol, attitude)
-    return Analysis(bike, gear, attitude, sol, curves, at_sag, table)
+    table = _gear_table(bike, state, attitude, radius)
+    return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius)
 
 
-def _gear_table(bike, sag_sol: Solution, top: Solution, attitude: str) -> list[dict]:
-    """Anti-squat and kickback at sag for every chainring x cog, vectorised over gears."""
-    w = bike.wheels
+def _gear_table(bike, state, attitude: str, radius: str) -> list[dict]:
+    """Anti-squat and kickback at sag (the state's last sample) for every chainring x cog, vectorised over gears."""
     rings, cogs = np.meshgrid(bike.drivetrain.chainrings, bike.drivetrain.cogs, indexing="ij")
-    r_ring = sprocket_radius(rings.ravel(), bike.drivetrain.pitch)
-    r_cog = sprocket_radius(cogs.ravel(), bike.drivetrain.pitch)
-    axle, v = sag_sol[w.rear_axle][0], sag_sol.velocity(w.rear_axle)[0]
-    axle0 = top[w.rear_axle][0]
-    line = chain_line(axle, r_ring, r_cog)
-    growth = chain_growth(line, chain_line(axle0, r_ring, r_cog), r_ring, r_cog)
-    kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
-    gr = _as.ground(axle, bike.point(w.front_axle), w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
-    squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
-    return [{"gear": [int(r), int(c)], "anti_squat": float(a), "pedal_kickback": float(k)}
-            for r, c, a, k in zip(rings.ravel(), cogs.ravel(), squat, kick)]
+    sag = RearState(**{k: v[-1:] for k, v in vars(state).items()})
+    c = rear_curves(bike, sag, gear=(rings.ravel(), cogs.ravel()), attitude=attitude, radius=radius)
+    return [{"gear": [int(r), int(g)], "anti_squat": float(a), "pedal_kickback": float(k)}
+            for r, g, a, k in zip(rings.ravel(), cogs.ravel(), c.anti_squat, c.pedal_kickback)]
 
 
 def _take(sol: Solution, index) -> Solution:

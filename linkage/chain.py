@@ -16,9 +16,18 @@ from .errors import GeometryError
 __all__ = ["ChainLine", "chain_line", "sprocket_radius", "chain_growth", "pedal_kickback"]
 
 
-def sprocket_radius(teeth, pitch: float = 12.7) -> np.ndarray:
-    """Pitch radius ``p / (2 sin(pi / N))`` (mm)."""
-    return pitch / (2.0 * np.sin(np.pi / np.asarray(teeth, dtype=float)))
+def sprocket_radius(teeth, pitch: float = 12.7, *, mode: str = "exact") -> np.ndarray:
+    """Pitch radius of an ``N``-tooth sprocket (mm).
+
+    ``mode="exact"``: ``p / (2 sin(pi / N))``, the circle through the roller
+    centres.  ``mode="approx"``: ``N p / (2 pi)``, the circumference
+    approximation some tools use (smaller by 0.16 % at 32 teeth and
+    1.6 % at 10 teeth).
+    """
+    n = np.asarray(teeth, dtype=float)
+    if mode == "approx":
+        return n * pitch / (2.0 * np.pi)
+    return pitch / (2.0 * np.sin(np.pi / n))
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["draw_bike", "plot_curve", "plot_analyses", "save_figure"]
+__all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "save_figure"]
 
 _CURVE_LABELS = {
     "leverage_ratio": "leverage ratio",
@@ -18,50 +18,92 @@ _CURVE_LABELS = {
 }
 
 
-def _axes(ax):
-    if ax is None:
-        import matplotlib.pyplot as plt
+def axes_for(ax=None, limits=None):
+    """``ax``, or new axes (the one axes helper of every plotting module).
 
-        _, ax = plt.subplots()
+    With ``limits = ((x0, x1), (y0, y1))`` (mm) the new figure is shaped for
+    a drawing at equal aspect.
+    """
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    if limits is None:
+        _, ax = plt.subplots(layout="constrained")
+        return ax
+    (x0, x1), (y0, y1) = limits
+    ratio = (y1 - y0) / max(x1 - x0, 1e-9)
+    w = 10.0 if ratio < 1.0 else 8.0
+    _, ax = plt.subplots(figsize=(w, min(max(0.8 * w * ratio + 1.2, 4.0), 11.0)), layout="constrained")
     return ax
 
 
-def draw_bike(bike, points, *, ax=None, color="C0", alpha=1.0, label=None, wheels=True):
-    """Draw the frame, links, shock and wheels at one state.
+def joint_names(bike) -> list[str]:
+    """Points joining two bodies, and the shock eyes: the pivots a designer moves."""
+    count: dict[str, int] = {}
+    for body in bike.bodies:
+        for p in body.points:
+            count[p] = count.get(p, 0) + 1
+    joints = [p for p in bike.point_names if count.get(p, 0) > 1]
+    return joints + [e for e in bike.shock.eyes if e not in joints]
+
+
+def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0, label=None, wheels=True,
+              chainring=False, pivot_label=None):
+    """Draw the frame, links, shock and wheels at one state; returns the axes.
 
     Parameters
     ----------
     bike : Bike
-    points : ndarray, shape (n, 2)
+    points : ndarray, shape (n, 2), optional
         Point positions (mm) of that state, in ``bike.point_names`` order.
+    stroke : float, optional
+        Solve the bike at this shock stroke (mm) instead; with neither, the
+        bike as drawn.
+    ax : matplotlib Axes, optional
+    color, alpha, label
+        Line colour, opacity and legend label of the bodies.
+    wheels, chainring : bool
+        Draw the wheels' and the first chainring's circles.
+    pivot_label : str, optional
+        Legend label of the joint markers (joints and shock eyes).
     """
     from matplotlib.patches import Circle
 
-    ax = _axes(ax)
+    ax = axes_for(ax)
+    if points is None and stroke is None:
+        points = np.asarray(bike.coords, dtype=float)
+    elif points is None:
+        from .kinematics.solver import solve
+
+        points = solve(bike, [stroke]).points[0]
     idx = {n: i for i, n in enumerate(bike.point_names)}
     for k, body in enumerate(bike.bodies):
         xy = points[[idx[p] for p in body.points]]
         if len(xy) > 2:  # draw a body as the closed polygon of its points
             xy = np.vstack([xy, xy[:1]])
         ax.plot(xy[:, 0], xy[:, 1], "-", color=color, alpha=alpha, lw=2.5 if k == 0 else 2.0,
-                label=label if k == 0 else None, solid_capstyle="round")
-    pivots = [p for p in bike.point_names if sum(p in b.points for b in bike.bodies) > 1]
-    if pivots:
-        pv = points[[idx[p] for p in pivots]]
-        ax.plot(pv[:, 0], pv[:, 1], "o", ms=5, mfc="white", mec=color, alpha=alpha)
+                label=label if k == 0 else None, solid_capstyle="round", zorder=3)
+    joints = joint_names(bike)
+    if joints:
+        pv = points[[idx[p] for p in joints]]
+        ax.plot(pv[:, 0], pv[:, 1], "o", ms=5, mfc="white", mec=color, alpha=alpha, zorder=6, label=pivot_label)
     e = points[[idx[p] for p in bike.shock.eyes]]
-    ax.plot(e[:, 0], e[:, 1], "-", color="0.35", lw=5, alpha=0.6 * alpha, solid_capstyle="butt")
+    ax.plot(e[:, 0], e[:, 1], "-", color="0.35", lw=5, alpha=0.6 * alpha, solid_capstyle="butt", zorder=3)
     if wheels:
         w = bike.wheels
         for name, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
-            ax.add_patch(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1))
+            ax.add_patch(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1, zorder=2))
+    if chainring:
+        ring = float(bike.drivetrain.radius(bike.drivetrain.chainrings[0]))
+        ax.add_patch(Circle((0.0, 0.0), ring, fill=False, ec=color, alpha=alpha, lw=1.0, ls="--", zorder=2))
     ax.set_aspect("equal", adjustable="box")
     return ax
 
 
 def plot_curve(analysis, name, *, ax=None, color=None, label=None, **kwargs):
     """Plot curve ``name`` against wheel travel; returns the axes."""
-    ax = _axes(ax)
+    ax = axes_for(ax)
     c = analysis.curves
     ax.plot(c.wheel_travel, getattr(c, name), color=color, label=label, **kwargs)
     ax.set_xlabel("wheel travel (mm)")

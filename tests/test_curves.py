@@ -26,7 +26,8 @@ from shapely.geometry import MultiPoint, Point
 
 import bikes
 from linkage.analysis import CURVE_NAMES, analyze
-from linkage.anti_squat import anti_rise_construction, anti_squat_construction, brake_centre, ground
+from linkage.anti_squat import anti_rise_construction, anti_squat_construction, brake_centre
+from linkage.ground import ground
 from linkage.bike import Drivetrain
 from linkage.chain import chain_line, sprocket_radius
 from linkage.errors import UsageError
@@ -445,12 +446,13 @@ def test_json_schema():
         raise AssertionError(f"non-JSON constant {token} in output")
 
     doc = json.loads(text, parse_constant=no_constants)
-    assert list(doc) == ["bike", "gear", "attitude", "summary", "curves"]
+    assert list(doc) == ["bike", "gear", "attitude", "sprocket_radius", "summary", "curves"]
     assert doc["bike"] == "test parallel four-bar"
     assert doc["gear"] == [32, 24]
     assert doc["attitude"] == "level"
     assert list(doc["curves"]) == ["shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x",
-                                   "ic_y", "chain_growth", "pedal_kickback", "anti_squat", "anti_rise"]
+                                   "ic_y", "chain_growth", "pedal_kickback", "anti_squat", "anti_rise", "frame_pitch"]
+    assert doc["sprocket_radius"] == "exact"
     for key, values in doc["curves"].items():
         assert len(values) == 6, key
     assert doc["curves"]["ic_x"][0] is None and doc["curves"]["ic_y"][0] is None

@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, default=201, help="stroke samples from top-out to full stroke (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level",
                    help="where the ground is (default level)")
+    p.add_argument("--sprocket-radius", choices=("exact", "approx"), default="exact", dest="radius",
+                   help="sprocket pitch radius: exact p/(2 sin(pi/N)) (default) or approx N p/(2 pi), "
+                        "the convention of some other tools")
     p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
     p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
     p.set_defaults(func=run)
@@ -46,7 +49,7 @@ def run(args) -> int:
     from ..analysis import analyze
 
     bike = load_bike_argument(args.bike)
-    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude)
+    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius)
     text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
     emit(text, args.out)
     return 0

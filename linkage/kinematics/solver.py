@@ -56,6 +56,10 @@ class Solution:
     point_names: tuple[str, ...]
     body_names: tuple[str, ...]
 
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(points shape {self.points.shape}, "
+                f"stroke {float(np.min(self.stroke)):g}..{float(np.max(self.stroke)):g} mm)")
+
     def __getitem__(self, name: str) -> np.ndarray:
         """Positions of point ``name``, shape (N, 2)."""
         return self.points[..., self.point_names.index(name), :]

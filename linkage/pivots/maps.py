@@ -46,9 +46,9 @@ import sys
 from dataclasses import dataclass, replace
 import numpy as np
 
-from .. import anti_squat as _as
-from ..chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
+from ..curves import RearState, rear_curves, rear_state
 from ..errors import UsageError
+from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
 
@@ -111,7 +111,7 @@ class DriveState:
     rear_radius: float
     cog_point: np.ndarray
     chain_direction: np.ndarray
-    ground: _as.Ground
+    ground: Ground
     chain_tension: float
     traction: float
     load_transfer: float
@@ -300,8 +300,8 @@ def _state_stroke(bike, stroke) -> float:
 
 
 def _check_attitude(attitude):
-    if attitude not in _as.ATTITUDES:
-        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(_as.ATTITUDES)})")
+    if attitude not in ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
 
 
 def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level") -> DriveState:
@@ -318,11 +318,9 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     w = bike.wheels
     sol = solve(bike, [0.0, s, bike.shock.stroke])
     axle0, axle, axle1 = sol[w.rear_axle]
-    r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
-    r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
-    line = chain_line(axle, r_ring, r_cog)
-    gr = _as.ground(axle, sol[w.front_axle][1], w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
+    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2)), gear=(ring, cog), attitude=attitude).take(0)
+    line, gr = at.chain, at.ground
+    r_ring, r_cog = float(line.r_ring), float(line.r_cog)
     tension = tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
     traction = tension * r_cog / w.rear_radius
     transfer = traction * float(gr.cg_height) / float(gr.wheelbase)
@@ -376,12 +374,6 @@ def single_pivot_axle(P, axle, height) -> np.ndarray:
     return np.stack([x, np.where(np.isfinite(x), P[..., 1] + dy, np.nan)], axis=-1)
 
 
-def _chain_line_or_nan(axle, r_ring, r_cog):
-    axle = np.where((np.hypot(axle[..., 0], axle[..., 1]) > abs(r_ring - r_cog))[..., None], axle, np.nan)
-    with np.errstate(invalid="ignore"):
-        return chain_line(axle, r_ring, r_cog)
-
-
 def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
                  state: DriveState | None = None) -> PivotTorque:
     """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
@@ -416,15 +408,27 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
                                                      attitude=attitude)
     torque = _moment(st, P)
-    v = perp(st.axle - P)  # axle velocity of a swingarm about P turning at unit rate
-    squat = _as.anti_squat(v, st.chain_direction, st.ground, st.r_cog, st.rear_radius)
-    rise = _as.anti_rise(st.axle, v, np.ones(P.shape[:-1]), st.ground)
+    c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan")
+    squat, rise = c.anti_squat[..., 2], c.anti_rise[..., 2]
+    growth, kick = c.chain_growth[..., 1], c.pedal_kickback[..., 1]
+    return PivotTorque(P, torque, squat, rise, growth, kick, st, _zero_line(st))
+
+
+def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
+    """Hypothetical single pivots at ``P`` (..., 2), samples [top-out, full stroke, state] on a last axis of 3.
+
+    A swingarm pinned at ``P`` through the state's axle, turning at unit
+    rate (``omega = 1``, axle velocity ``z x (axle - P)``), its brake on the
+    swingarm; its axle at the bike's top-out and full-stroke heights.
+    """
     top = single_pivot_axle(P, st.axle, st.axle_topout[1])
     end = single_pivot_axle(P, st.axle, st.axle_end[1])
-    growth = chain_growth(_chain_line_or_nan(end, st.r_ring, st.r_cog), _chain_line_or_nan(top, st.r_ring, st.r_cog),
-                          st.r_ring, st.r_cog)
-    kick = pedal_kickback(growth, top[..., 0] - end[..., 0], st.r_ring, st.r_cog, st.rear_radius)
-    return PivotTorque(P, torque, squat, rise, growth, kick, st, _zero_line(st))
+    axle = np.stack([top, end, np.broadcast_to(st.axle, top.shape)], axis=-2)
+    shape = axle.shape[:-1]
+    ones = np.ones(shape)
+    return RearState(stroke=np.broadcast_to(np.array([0.0, bike.shock.stroke, st.stroke]), shape),
+                     axle=axle, axle_velocity=perp(axle - P[..., None, :]), axle_topout=top[..., None, :],
+                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle))
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
@@ -460,27 +464,15 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, ks: int, *, gear, attitude, front) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at ``ks``."""
-    w = bike.wheels
-    ia = sol.point_names.index(w.rear_axle)
-    r_ring = float(sprocket_radius(gear[0], bike.drivetrain.pitch))
-    r_cog = float(sprocket_radius(gear[1], bike.drivetrain.pitch))
-    pts, vel = sol.points, sol.velocities
-    axle0, axle1, axle = pts[:, 0, ia], pts[:, -2, ia], pts[:, ks, ia]
-    lr0, lr1, v = vel[:, 0, ia, 1], vel[:, -2, ia, 1], vel[:, ks, ia]
-    growth = chain_growth(_chain_line_or_nan(axle1, r_ring, r_cog), _chain_line_or_nan(axle0, r_ring, r_cog),
-                          r_ring, r_cog)
-    kick = pedal_kickback(growth, axle0[:, 0] - axle1[:, 0], r_ring, r_cog, w.rear_radius)
+def _metrics(bike, sol, *, gear, attitude, front) -> dict[str, np.ndarray]:
+    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
+    c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
+                    attitude=attitude, invalid="nan")
+    lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
-        gr = _as.ground(axle, front, w.rear_radius, w.front_radius, bike.mass_centre, attitude=attitude)
-        line = _chain_line_or_nan(axle, r_ring, r_cog)
-        squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
-        omega_b = sol.omega[:, ks, sol.body_names.index(bike.brake_link)]
-        rise = _as.anti_rise(axle, v, omega_b, gr)
-        prog = 100.0 * (lr0 - lr1) / lr0
-    return {"anti_squat": squat, "anti_rise": rise, "leverage_ratio": v[:, 1].copy(), "progression": prog,
-            "kickback_end": kick, "travel": axle1[:, 1] - axle0[:, 1]}
+        prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
+    return {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2], "leverage_ratio": lr[:, 2].copy(),
+            "progression": prog, "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
 
 
 def _progress_bar(total, progress, desc):
@@ -567,7 +559,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=(bike.wheels.rear_axle,))
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            vals = _metrics(bike, sol, strokes.size - 1, gear=gear, attitude=attitude, front=front)
+            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front)
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)
             valid[a:b] = ok

@@ -10,78 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plot import axes_for as _axes
+from ..plot import draw_bike, joint_names
+
 __all__ = ["draw_bike", "draw_region", "plot_torque_map", "plot_sensitivity_map", "joint_names"]
 
 _CMAP = "RdBu_r"
-
-
-def _axes(ax, limits=None):
-    """``ax``, or new axes on a figure shaped for ``limits`` ((x0, x1), (y0, y1)) at equal aspect."""
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        size = (10.0, 6.5)
-        if limits is not None:
-            (x0, x1), (y0, y1) = limits
-            ratio = (y1 - y0) / max(x1 - x0, 1e-9)
-            w = 10.0 if ratio < 1.0 else 8.0
-            size = (w, min(max(0.8 * w * ratio + 1.2, 4.0), 11.0))
-        _, ax = plt.subplots(figsize=size, layout="constrained")
-    return ax
-
-
-def joint_names(bike) -> list[str]:
-    """Points joining two bodies, and the shock eyes: the pivots a designer moves."""
-    count = {}
-    for body in bike.bodies:
-        for p in body.points:
-            count[p] = count.get(p, 0) + 1
-    joints = [p for p in bike.point_names if count.get(p, 0) > 1]
-    return joints + [e for e in bike.shock.eyes if e not in joints]
-
-
-def _state_points(bike, stroke):
-    if stroke is None:
-        return np.asarray(bike.coords, dtype=float)
-    from ..kinematics.solver import solve
-
-    return solve(bike, [stroke]).points[0]
-
-
-def draw_bike(bike, *, stroke=None, ax=None, color="0.25", pivots=True):
-    """The bike as line art at shock stroke ``stroke`` (default: as drawn).
-
-    Frame members run from the BB to each frame point, links are drawn
-    through their points, the shock is a thick line, wheels and the
-    chainring are circles, joints are dots.
-    """
-    from matplotlib.patches import Circle
-
-    ax = _axes(ax)
-    pts = _state_points(bike, stroke)
-    idx = {n: i for i, n in enumerate(bike.point_names)}
-    for p in bike.frame.points:
-        x, y = pts[idx[p]]
-        ax.plot([0.0, x], [0.0, y], color=color, lw=2.5, solid_capstyle="round", zorder=3)
-    for body in bike.links:
-        xy = pts[[idx[p] for p in body.points]]
-        if len(xy) > 2:
-            xy = np.vstack([xy, xy[:1]])
-        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=2.0, solid_capstyle="round", zorder=3)
-    e = pts[[idx[p] for p in bike.shock.eyes]]
-    ax.plot(e[:, 0], e[:, 1], color="0.1", lw=5, alpha=0.6, solid_capstyle="round", zorder=3)
-    w = bike.wheels
-    for name, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
-        ax.add_patch(Circle(pts[idx[name]], r, fill=False, ec=color, lw=1.5, zorder=2))
-    ring = float(bike.drivetrain.radius(bike.drivetrain.chainrings[0]))
-    ax.add_patch(Circle((0.0, 0.0), ring, fill=False, ec=color, lw=1.0, ls="--", zorder=2))
-    if pivots:
-        j = pts[[idx[p] for p in joint_names(bike)]]
-        ax.plot(j[:, 0], j[:, 1], "o", ms=6, mfc="white", mec="k", zorder=6, label="current pivots")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (mm, forwards)")
-    ax.set_ylabel("y (mm, up)")
-    return ax
 
 
 def draw_region(region, *, ax=None, color="k"):
@@ -165,14 +99,16 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
 
         raise UsageError(f"unknown torque-map field {field!r} (choose from {', '.join(TORQUE_FIELDS)})")
     st = result.state
-    pts = _state_points(bike, st.stroke)
+    from ..kinematics.solver import solve
+
+    pts = solve(bike, [st.stroke]).points[0]
     limits = _limits(bike, pts, result.grid, extent)
     ax = _axes(ax, limits)
     centre = 100.0 if field in ("anti_squat", "anti_rise") else 0.0
     unit = TORQUE_FIELDS[field]
     _centred_mesh(ax, result.x, result.y, getattr(result, field), centre,
                   f"{field} ({unit})" if unit else field)
-    draw_bike(bike, stroke=st.stroke, ax=ax)
+    draw_bike(bike, stroke=st.stroke, ax=ax, color="0.25", chainring=True, pivot_label="current pivots")
     if result.grid.region is not None:
         draw_region(result.grid.region, ax=ax)
     zl = result.zero_line
@@ -205,7 +141,7 @@ def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map
         centre = float(np.nanmedian(result.values)) if np.any(np.isfinite(result.values)) else 0.0
     unit = METRICS[m]
     _centred_mesh(ax, result.x, result.y, result.values, centre, f"{m} ({unit})" if unit else m)
-    draw_bike(bike, ax=ax)
+    draw_bike(bike, ax=ax, color="0.25", chainring=True, pivot_label="current pivots")
     if result.grid.region is not None:
         draw_region(result.grid.region, ax=ax)
     p = bike.point(result.point)

@@ -4,22 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plot import axes_for as _axes
+
 __all__ = ["plot_time_response", "plot_transmissibility", "plot_wheel_rate", "ride_figure"]
-
-
-def _axes(ax):
-    if ax is None:
-        import matplotlib
-
-        if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-            try:
-                matplotlib.use("Agg")
-            except Exception:  # pragma: no cover - backend already fixed
-                pass
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
 
 
 def plot_time_response(response, *, ax=None, what=("saddle_acceleration", "handlebar_acceleration")):
@@ -72,9 +59,6 @@ def plot_wheel_rate(curve, spring, *, ax=None):
 
 def ride_figure(response, freq_response, *, modes=None):
     """A two-panel figure: time response and transmissibility.  Returns the figure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), constrained_layout=True)

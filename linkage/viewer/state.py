@@ -2,7 +2,7 @@
 
 Pure Python and numpy, no viser: every kinematic number comes from the
 library (:func:`linkage.analyze`, :func:`linkage.kinematics.solver.solve`,
-:mod:`linkage.chain`, :mod:`linkage.anti_squat`); this module only decides
+:func:`linkage.curves.rear_curves`, :mod:`linkage.anti_squat`); this module only decides
 which bike is current and keeps the last valid one when an edit fails.
 """
 
@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import Analysis, Curves, analyze, curves_from_solution
-from ..anti_squat import anti_squat_construction, ground
+from ..analysis import Analysis, analyze, curves_from_solution
+from ..anti_squat import anti_squat_construction
 from ..bike import Bike
-from ..chain import ChainLine, chain_line, sprocket_radius
+from ..chain import ChainLine
 from ..errors import LinkageError, UsageError
 from ..kinematics.solver import solve
 
@@ -337,15 +337,12 @@ class EditorState:
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
         bike = analysis.bike
         sol = solve(bike, [self.stroke])
-        values = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
-                                      topout=analysis.solution).at(0)
-        ring, cog = self.gear
-        r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
-        r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
+        at = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
+                                  topout=analysis.solution).take(0)
+        values = {k: float(v) for k, v in at.items()}
+        line, gr = at.chain, at.ground
+        r_ring, r_cog = float(line.r_ring), float(line.r_cog)
         axle = sol[bike.wheels.rear_axle][0]
-        line = chain_line(axle, r_ring, r_cog)
-        gr = ground(axle, bike.point(bike.wheels.front_axle), bike.wheels.rear_radius,
-                    bike.wheels.front_radius, bike.mass_centre, attitude=self.attitude)
         ic = np.array([values["ic_x"], values["ic_y"]])
         _, point = anti_squat_construction(axle, ic, line.cog_point, line.direction, gr,
                                            axle_velocity=sol.velocity(bike.wheels.rear_axle)[0])
@@ -378,8 +375,3 @@ def _drawn_stroke(bike: Bike) -> float:
 def _one_line(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
-
-
-def curve_table(curves: Curves) -> dict[str, np.ndarray]:
-    """Curves by name (a convenience for the plots)."""
-    return curves.as_dict()

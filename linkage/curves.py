@@ -1,0 +1,258 @@
+"""The curve pipeline: every curve of the rear end, composed once.
+
+One chain of formulas turns the kinematic state of the rear end into every
+curve the project reports::
+
+    RearState (axle, its exact velocity, body rotations, top-out axle, front axle)
+      -> kinematics  (wheel travel, leverage ratio, instant centre)
+      -> chain       (chain line, chain growth, pedal kickback)
+      -> ground      (attitude: contact patches, wheelbase, h_cg, frame pitch)
+      -> forces      (anti-squat, anti-rise by virtual work)
+
+:func:`rear_curves` runs it, vectorised over any leading batch shape
+(geometries x strokes x gears all broadcast), and is the single place where
+it is composed: :func:`linkage.analyze` (curves and gear table),
+:mod:`linkage.pivots` (torque maps and sensitivity maps) and the viewer all
+call it, so a curve cannot disagree between them.  A new curve is a new
+stage here (a function of the state and of earlier stages), registered in
+:data:`UNITS`.
+
+:func:`rear_state` reads a :class:`RearState` off a solved mechanism;
+pivot maps build one directly for hypothetical single pivots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import anti_squat as _forces
+from .chain import ChainLine, chain_growth, chain_line, pedal_kickback, sprocket_radius
+from .errors import UsageError
+from .ground import ATTITUDES, Ground, ground
+from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
+from .kinematics.instant_centre import instant_centre
+
+__all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "rear_state", "rear_curves", "gear_radii"]
+
+#: Every curve of :func:`rear_curves`, in output order.
+CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
+               "chain_growth", "pedal_kickback", "anti_squat", "anti_rise", "frame_pitch")
+
+#: Unit of each curve ("" for a ratio).
+UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "mm", "leverage_ratio": "",
+         "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
+         "anti_rise": "%", "frame_pitch": "deg"}
+
+#: How sprocket pitch radii are computed (see :func:`linkage.chain.sprocket_radius`).
+RADIUS_MODES = ("exact", "approx")
+
+
+@dataclass(frozen=True)
+class RearState:
+    """The kinematic state of the rear end at each sample; every array has batch shape ``B``.
+
+    Attributes
+    ----------
+    stroke : ndarray, shape B
+        Shock stroke ``s`` (mm).
+    axle : ndarray, shape B + (2,)
+        Rear axle (mm, frame coordinates).
+    axle_velocity : ndarray, shape B + (2,)
+        ``d axle / ds`` (exact).
+    axle_topout : ndarray, shape B + (2,)
+        The rear axle at top-out of the same geometry (reference of travel,
+        chain growth and kickback).
+    axle_omega : ndarray, shape B
+        ``d angle / ds`` of the body carrying the axle (rad/mm), for the IC.
+    brake_omega : ndarray, shape B
+        ``d angle / ds`` of the body carrying the brake caliper.
+    front_axle : ndarray, shape B + (2,)
+        Front axle (mm).
+    """
+
+    stroke: np.ndarray
+    axle: np.ndarray
+    axle_velocity: np.ndarray
+    axle_topout: np.ndarray
+    axle_omega: np.ndarray
+    brake_omega: np.ndarray
+    front_axle: np.ndarray
+
+    def __repr__(self) -> str:
+        return f"RearState(batch shape {self.axle.shape[:-1]})"
+
+
+@dataclass(frozen=True)
+class Curves(Mapping):
+    """Every curve over a batch of samples; a read-only mapping name -> ndarray of batch shape ``B``.
+
+    Curves are also attributes (``curves.anti_squat``).  NaN marks an
+    undefined value: ``ic_x``/``ic_y`` where the instant centre is at
+    infinity, anti-squat/anti-rise where the axle moves along the ground
+    (no load-transfer work).  JSON and CSV write them as null/empty.
+
+    Attributes
+    ----------
+    data : dict of str -> ndarray, shape B
+        In :data:`CURVE_NAMES` order.
+    chain : ChainLine
+        The chain line at each sample (for constructions and drawings).
+    ground : Ground
+        The ground at each sample.
+    """
+
+    data: dict = field(repr=False)
+    chain: ChainLine = field(repr=False)
+    ground: Ground = field(repr=False)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[name]
+
+    def __iter__(self):
+        return iter(self.data)
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        data = self.__dict__.get("data")
+        if data is not None and name in data:
+            return data[name]
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        shape = next(iter(self.data.values())).shape if self.data else ()
+        return f"Curves({', '.join(self.data)}; batch shape {shape})"
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """Curves by name, in :data:`CURVE_NAMES` order."""
+        return dict(self.data)
+
+    def at(self, k) -> dict[str, float]:
+        """Values of every curve at sample ``k`` (an index into the batch)."""
+        return {name: float(v[k]) for name, v in self.data.items()}
+
+    def take(self, index) -> Curves:
+        """The curves (and chain line and ground) at ``index`` of the batch."""
+        def cut(obj):
+            parts = {k: (np.asarray(v)[index] if isinstance(v, np.ndarray) else v) for k, v in vars(obj).items()}
+            return type(obj)(**parts)
+
+        return Curves({k: v[index] for k, v in self.data.items()}, cut(self.chain), cut(self.ground))
+
+
+def gear_radii(bike, gear, *, radius: str = "exact") -> tuple[np.ndarray, np.ndarray]:
+    """Pitch radii (mm) of chainring and cog for ``gear`` = (rings, cogs) teeth (arrays broadcast)."""
+    if radius not in RADIUS_MODES:
+        raise UsageError(f"unknown sprocket radius {radius!r} (choose from {', '.join(RADIUS_MODES)})")
+    ring, cog = gear
+    p = bike.drivetrain.pitch
+    return sprocket_radius(ring, p, mode=radius), sprocket_radius(cog, p, mode=radius)
+
+
+def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> RearState:
+    """The :class:`RearState` of a solved mechanism.
+
+    Parameters
+    ----------
+    bike : Bike
+    sol : Solution or BatchSolution
+        Positions of shape (N, n, 2) or (G, N, n, 2); must contain the rear
+        and front axles.
+    topout : Solution, optional
+        The solution at s = 0 (sample 0 is used); default: sample 0 of ``sol``.
+    index : index, optional
+        Which stroke samples to keep (along the stroke axis).
+    front : array_like, shape (..., 2), optional
+        The front axle (mm) where ``sol`` does not hold it (batches solved
+        for the rear axle only); default: from ``sol``, else as drawn.
+    """
+    w = bike.wheels
+    ia = sol.point_names.index(w.rear_axle)
+    pts = sol.points[..., index, ia, :]
+    vel = sol.velocities[..., index, ia, :]
+    omega = sol.omega[..., index, :]
+    ref = sol if topout is None else topout
+    top = ref.points[..., 0:1, ref.point_names.index(w.rear_axle), :]
+    stroke = np.broadcast_to(sol.stroke[index], pts.shape[:-1])
+    if front is None and w.front_axle in sol.point_names:
+        front = sol.points[..., index, sol.point_names.index(w.front_axle), :]
+    elif front is None:
+        front = bike.point(w.front_axle)
+    shape = pts.shape
+    return RearState(stroke=stroke, axle=pts, axle_velocity=vel, axle_topout=np.broadcast_to(top, shape),
+                     axle_omega=omega[..., sol.body_names.index(bike.axle_body.name)],
+                     brake_omega=omega[..., sol.body_names.index(bike.brake_link)],
+                     front_axle=np.broadcast_to(front, shape))
+
+
+def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
+                invalid: str = "raise") -> Curves:
+    """Every curve of the rear end from its kinematic state (the one composition of the chain).
+
+    Parameters
+    ----------
+    bike : Bike
+        Supplies wheels, pitch, mass centre.
+    state : RearState
+        Batch shape ``B``.
+    gear : (int or ndarray, int or ndarray)
+        Chainring and cog teeth; arrays broadcast against ``B`` (a gear table).
+    attitude : {"level", "pitch"}
+    radius : {"exact", "approx"}
+        Sprocket pitch radius: ``p / (2 sin(pi/N))`` or the approximation ``N p / (2 pi)``.
+    invalid : {"raise", "nan"}
+        Where the cog lies inside the chainring (no chain line): raise a
+        :class:`~linkage.errors.GeometryError`, or give NaN there (batches
+        of candidates, masked by the caller).
+
+    Returns
+    -------
+    Curves
+        Batch shape ``B`` broadcast with the gear's shape.
+    """
+    if attitude not in ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    w = bike.wheels
+    r_ring, r_cog = gear_radii(bike, gear, radius=radius)
+    shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(r_ring), np.shape(r_cog))
+    vec = shape + (2,)
+    axle = np.broadcast_to(state.axle, vec)
+    v = np.broadcast_to(state.axle_velocity, vec)
+    axle0 = np.broadcast_to(state.axle_topout, vec)
+    r_ring, r_cog = np.broadcast_to(r_ring, shape), np.broadcast_to(r_cog, shape)
+
+    # kinematics
+    ic = instant_centre(axle, v, np.broadcast_to(state.axle_omega, shape))
+    # chain
+    with np.errstate(invalid="ignore", divide="ignore"):
+        line = _chain_line(axle, r_ring, r_cog, invalid)
+        line0 = _chain_line(axle0, r_ring, r_cog, invalid)
+        growth = chain_growth(line, line0, r_ring, r_cog)
+    kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
+    # ground
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gr = ground(axle, np.broadcast_to(state.front_axle, vec), w.rear_radius, w.front_radius, bike.mass_centre,
+                    attitude=attitude)
+        # forces
+        squat = _forces.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
+        rise = _forces.anti_rise(axle, v, np.broadcast_to(state.brake_omega, shape), gr)
+    pitch = -np.degrees(np.arctan2(gr.along[..., 1], gr.along[..., 0]))
+    values = {"shock_stroke": np.broadcast_to(state.stroke, shape).copy(),
+              "wheel_travel": wheel_travel(axle, axle0), "axle_x": axle[..., 0].copy(),
+              "axle_y": axle[..., 1].copy(), "leverage_ratio": leverage_ratio(v).copy(),
+              "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
+              "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
+    return Curves(values, line, gr)
+
+
+def _chain_line(axle, r_ring, r_cog, invalid: str) -> ChainLine:
+    if invalid == "nan":
+        dist = np.sqrt(axle[..., 0] ** 2 + axle[..., 1] ** 2)
+        axle = np.where((dist > np.abs(r_ring - r_cog))[..., None], axle, np.nan)
+    elif invalid != "raise":
+        raise UsageError(f"invalid must be 'raise' or 'nan', not {invalid!r}")
+    return chain_line(axle, r_ring, r_cog)
