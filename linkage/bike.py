@@ -11,21 +11,25 @@ checked by the solver in :mod:`linkage.kinematics.solver`.
 
 from __future__ import annotations
 
-import math
 import re
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, Mapping, NoReturn
 
 import numpy as np
 
+from . import schema as _schema
 from .errors import BikeFileError
 
 __all__ = ["Body", "Shock", "Wheels", "Drivetrain", "Bike", "load_bike", "parse_gear"]
 
+#: Tables read into :class:`Bike` fields; every other table of the schema is kept in ``Bike.sections``.
 _KNOWN_TABLES = ("bike", "points", "frame", "links", "shock", "wheels", "drivetrain", "brake", "mass")
+
+#: A drawn shock length up to this much (mm) longer than ``eye_to_eye`` is taken as top-out.
+TOPOUT_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -50,12 +54,16 @@ class Shock:
         Eye-to-eye length at top-out (mm).
     sag : float
         Sag as a fraction of the stroke.
+    eye_to_eye_given : bool
+        Whether the file gives ``eye_to_eye``; when it does not, the
+        top-out length is the drawn length and follows a moved shock eye.
     """
 
     eyes: tuple[str, str]
     stroke: float
     eye_to_eye: float
     sag: float = 0.30
+    eye_to_eye_given: bool = True
 
     @property
     def sag_stroke(self) -> float:
@@ -137,6 +145,12 @@ class Bike:
     sections: Mapping[str, Any] = field(default_factory=dict)
     source: Path | None = None
 
+    def __repr__(self) -> str:
+        s = self.shock
+        src = f", source={str(self.source)!r}" if self.source else ""
+        return (f"Bike({self.name!r}, {len(self.point_names)} points, {len(self.links)} links, "
+                f"shock {s.eye_to_eye:g} x {s.stroke:g} mm{src})")
+
     # ------------------------------------------------------------------ access
     @property
     def bodies(self) -> tuple[Body, ...]:
@@ -186,13 +200,21 @@ class Bike:
         return f"{self.source}: " if self.source else ""
 
     # --------------------------------------------------------------- building
-    def with_points(self, moved: Mapping[str, Any]) -> "Bike":
-        """A copy with some points moved, e.g. ``bike.with_points({"horst": (-400, 20)})``."""
-        coords = self.coords.copy()
+    def with_points(self, moved: Mapping[str, Any], *, eye_to_eye: float | None = None) -> "Bike":
+        """A validated copy with some points moved, e.g. ``bike.with_points({"horst": (-400, 20)})``.
+
+        The copy goes through the same validation as :meth:`from_dict`.  When
+        the file gave no ``eye_to_eye``, the top-out length stays the drawn
+        one (it follows a moved shock eye); ``eye_to_eye`` sets it instead.
+        """
+        data = self.to_dict()
         for name, xy in moved.items():
-            coords[self.index(name)] = _xy(xy, f"{self._where()}point {name!r}")
-        coords.setflags(write=False)
-        return replace(self, coords=coords)
+            self.index(name)
+            data["points"][name] = xy.tolist() if isinstance(xy, np.ndarray) else list(xy) \
+                if isinstance(xy, (list, tuple)) else xy
+        if eye_to_eye is not None:
+            data["shock"]["eye_to_eye"] = eye_to_eye
+        return Bike.from_dict(data, source=self.source)
 
     def with_shock(self, **changes) -> "Bike":
         """A validated copy with shock fields replaced (``stroke``, ``eye_to_eye``, ``sag``)."""
@@ -208,7 +230,8 @@ class Bike:
             "frame": {"points": list(self.frame.points)},
             "links": [{"name": b.name, "points": list(b.points)} for b in self.links],
             "shock": {"eyes": list(self.shock.eyes), "stroke": self.shock.stroke,
-                      "eye_to_eye": self.shock.eye_to_eye, "sag": self.shock.sag},
+                      **({"eye_to_eye": self.shock.eye_to_eye} if self.shock.eye_to_eye_given else {}),
+                      "sag": self.shock.sag},
             "wheels": {"rear_axle": self.wheels.rear_axle, "front_axle": self.wheels.front_axle,
                        "rear_radius": self.wheels.rear_radius, "front_radius": self.wheels.front_radius},
             "drivetrain": {"chainrings": list(self.drivetrain.chainrings), "cogs": list(self.drivetrain.cogs),
@@ -251,7 +274,9 @@ def load_bike(path: str | Path) -> Bike:
     text = read_text(path, what="bike file", error=BikeFileError)
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except ValueError as exc:
+        if not isinstance(exc, tomllib.TOMLDecodeError):  # an integer beyond Python's digit limit
+            raise _huge_integer(path, text) from None
         msg = str(exc)
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
         if m:
@@ -270,6 +295,18 @@ def parse_gear(text: str) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------
+def _huge_integer(path: Path, text: str) -> BikeFileError:
+    """The error for an integer literal too long to convert (Python's digit limit)."""
+    for i, line in enumerate(text.splitlines(), 1):
+        m = re.search(r"\d[\d_]{999,}", line)
+        if m:
+            k = re.match(r"\s*([^=\s]+)\s*=", line)
+            name = f"key {k.group(1)!r}: " if k else ""
+            digits = sum(c.isdigit() for c in m.group(0))
+            return BikeFileError(f"{path}:{i}: {name}an integer of {digits} digits is too large for a number")
+    return BikeFileError(f"{path}: an integer is too large for a number")
+
+
 def _thaw(value):
     if isinstance(value, Mapping):
         return {k: _thaw(v) for k, v in value.items()}
@@ -286,30 +323,21 @@ def _freeze(value):
     return value
 
 
-def _number(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise BikeFileError(f"{what} must be a number, not {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise BikeFileError(f"{what} must be finite, not {value}")
-    return value
-
-
-def _xy(value, what: str) -> np.ndarray:
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise BikeFileError(f"{what} must be [x, y], not {value!r}")
-    return np.array([_number(value[0], f"{what} x"), _number(value[1], f"{what} y")])
 
 
 class _Validator:
-    """Turns parsed TOML into a Bike, naming file, line and key on every error."""
+    """Turns parsed TOML into a Bike, naming file, line and key on every error.
+
+    Types, ranges and unknown names are checked by :func:`linkage.schema.validate`
+    first; this class checks what the data alone cannot say (names that must
+    exist, bodies, the shock's geometry) and builds the objects.
+    """
 
     def __init__(self, data, *, source: Path | None, text: str | None):
         self.data = data
         self.source = source
-        self.lines = text.splitlines() if text else None
+        self.text = text
+        self.lines = _schema._Lines(text)
 
     # -- error helpers
     def where(self, table: str | None = None, key: str | None = None, index: int | None = None) -> str:
@@ -321,62 +349,23 @@ class _Validator:
 
     def line_of(self, table: str | None, key: str | None, index: int | None = None) -> int | None:
         """Line of ``key`` inside ``[table]`` (entry ``index`` of ``[[table]]``), or of its header."""
-        if not self.lines or table is None:
+        if table is None:
             return None
-        header = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
-        any_header = re.compile(r"^\s*\[")
-        inside, found, seen = False, None, -1
-        keyre = re.compile(r"^\s*[\"']?" + re.escape(key) + r"[\"']?\s*=") if key else None
-        for i, line in enumerate(self.lines, 1):
-            if header.match(line):
-                seen += 1
-                inside = index is None or seen == index
-                if inside:
-                    found = found or i
-                continue
-            if inside and any_header.match(line):
-                inside = False
-            if inside and keyre is not None and keyre.match(line):
-                return i
-        if key is not None and found is None:
-            dotted = re.compile(r"^\s*" + re.escape(table) + r"\s*\.\s*[\"']?" + re.escape(key) + r"[\"']?\s*=")
-            for i, line in enumerate(self.lines, 1):
-                if dotted.match(line):
-                    return i
-        return found
+        return self.lines.find((table,) if index is None else (table, index), key)
 
-    def fail(self, message: str, table: str | None = None, key: str | None = None, index: int | None = None):
+    def fail(self, message: str, table: str | None = None, key: str | None = None,
+             index: int | None = None) -> NoReturn:
         raise BikeFileError(f"{self.where(table, key, index)}{message}")
 
-    def table(self, name: str, *, required: bool = True) -> Mapping:
-        value = self.data.get(name)
-        if value is None:
-            if required:
-                self.fail(f"missing [{name}] table")
-            return {}
-        if not isinstance(value, Mapping):
-            self.fail(f"[{name}] must be a table", name)
-        return value
-
-    def num(self, table: str, mapping: Mapping, key: str, *, default=None, positive=False) -> float:
-        if key not in mapping:
-            if default is None:
-                self.fail(f"[{table}] is missing {key!r}", table)
-            return default
-        try:
-            value = _number(mapping[key], f"[{table}] {key}")
-        except BikeFileError as exc:
-            self.fail(str(exc), table, key)
-        if positive and value <= 0:
-            self.fail(f"[{table}] {key} must be positive, not {value:g}", table, key)
-        return value
+    def num(self, table: str, mapping: Mapping, key: str) -> float:
+        """A number the schema has checked, or its default."""
+        value = mapping.get(key, _schema.default(table, key))
+        return float(value)
 
     def name_list(self, table: str, mapping: Mapping, key: str, points: Mapping, *,
                   index: int | None = None, what: str | None = None) -> tuple[str, ...]:
         what = what or f"[{table}]"
-        value = mapping.get(key)
-        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            self.fail(f"{what} {key} must be a list of point names", table, key, index)
+        value = mapping[key]
         for v in value:
             if v not in points:
                 self.fail(f"{what} names unknown point {v!r}", table, key, index)
@@ -385,51 +374,31 @@ class _Validator:
         return tuple(value)
 
     def point_name(self, table: str, mapping: Mapping, key: str, points: Mapping) -> str:
-        value = mapping.get(key)
-        if not isinstance(value, str):
-            self.fail(f"[{table}] {key} must be a point name", table, key)
+        value = mapping[key]
         if value not in points:
             self.fail(f"[{table}] {key} names unknown point {value!r}", table, key)
         return value
 
-    # -- the schema
+    # -- the checks the schema cannot make
     def bike(self) -> Bike:
-        if not isinstance(self.data, Mapping):
-            self.fail("bike data must be a table")
-        bike_t = self.table("bike")
-        name = bike_t.get("name")
-        if not isinstance(name, str) or not name.strip():
-            self.fail("[bike] name must be a non-empty string", "bike", "name")
+        _schema.validate(self.data, source=self.source, text=self.text)
+        data = self.data
+        name = data["bike"]["name"]
 
-        points_t = self.table("points")
+        points_t = data["points"]
         if not points_t:
             self.fail("[points] is empty", "points")
-        names, coords = [], []
-        for pname, value in points_t.items():
-            try:
-                coords.append(_xy(value, f"point {pname!r}"))
-            except BikeFileError as exc:
-                self.fail(str(exc), "points", pname)
-            names.append(pname)
-        coords = np.array(coords, dtype=float).reshape(-1, 2)
+        names = list(points_t)
+        coords = np.array([[float(v) for v in xy] for xy in points_t.values()], dtype=float).reshape(-1, 2)
         coords.setflags(write=False)
 
-        frame_t = self.table("frame")
+        frame_t = data["frame"]
         frame = Body("frame", self.name_list("frame", frame_t, "points", points_t))
-        if len(frame.points) < 1:
-            self.fail("[frame] must list at least one point", "frame", "points")
 
-        links_v = self.data.get("links")
-        if not isinstance(links_v, list) or not links_v:
-            self.fail("missing [[links]]: a suspension needs at least one moving body")
         links = []
         seen = {"frame"}
-        for i, link in enumerate(links_v):
-            if not isinstance(link, Mapping):
-                self.fail(f"[[links]] entry {i + 1} must be a table", "links", None, i)
-            lname = link.get("name")
-            if not isinstance(lname, str) or not lname:
-                self.fail(f"[[links]] entry {i + 1} needs a name", "links", None, i)
+        for i, link in enumerate(data["links"]):
+            lname = link["name"]
             if lname in seen:
                 self.fail(f"body name {lname!r} is used twice", "links", "name", i)
             seen.add(lname)
@@ -449,10 +418,39 @@ class _Validator:
                 self.fail(f"point {pname!r} is in no body (list it in [frame] or a [[links]] entry)",
                           "points", pname)
 
-        shock_t = self.table("shock")
-        eyes = shock_t.get("eyes")
-        if (not isinstance(eyes, list) or len(eyes) != 2 or not all(isinstance(e, str) for e in eyes)):
-            self.fail("[shock] eyes must be two point names", "shock", "eyes")
+        shock = self.shock(data["shock"], points_t, names, coords, bodies)
+
+        wheels_t = data["wheels"]
+        rear = self.point_name("wheels", wheels_t, "rear_axle", points_t)
+        front = self.point_name("wheels", wheels_t, "front_axle", points_t)
+        if front not in frame.points:
+            self.fail(f"front axle {front!r} must be a [frame] point", "wheels", "front_axle")
+        if not any(rear in b.points for b in links):
+            self.fail(f"rear axle {rear!r} must be on a moving body", "wheels", "rear_axle")
+        wheels = Wheels(rear, front, self.num("wheels", wheels_t, "rear_radius"),
+                        self.num("wheels", wheels_t, "front_radius"))
+
+        drive_t = data["drivetrain"]
+        drivetrain = Drivetrain(tuple(drive_t["chainrings"]), tuple(drive_t["cogs"]),
+                                self.num("drivetrain", drive_t, "pitch"))
+
+        brake = data.get("brake", {}).get("link")
+        axle_body = next(b for b in links if rear in b.points)
+        if brake is None:
+            brake = axle_body.name
+        elif brake not in {b.name for b in links}:
+            self.fail(f"[brake] link {brake!r} is not a [[links]] body", "brake", "link")
+
+        centre = np.array([float(v) for v in data["mass"]["centre"]])
+        centre.setflags(write=False)
+
+        extra = {k: _freeze(v) for k, v in data.items() if k not in _KNOWN_TABLES}
+        return Bike(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
+                    shock=shock, wheels=wheels, drivetrain=drivetrain, brake_link=brake,
+                    mass_centre=centre, sections=MappingProxyType(extra), source=self.source)
+
+    def shock(self, shock_t, points_t, names, coords, bodies) -> Shock:
+        eyes = shock_t["eyes"]
         for e in eyes:
             if e not in points_t:
                 self.fail(f"[shock] eyes names unknown point {e!r}", "shock", "eyes")
@@ -465,60 +463,16 @@ class _Validator:
         drawn = float(np.hypot(*(coords[names.index(eyes[0])] - coords[names.index(eyes[1])])))
         if drawn < 1e-6:
             self.fail("[shock] eyes are drawn at the same place", "shock", "eyes")
-        stroke = self.num("shock", shock_t, "stroke", positive=True)
-        e2e = self.num("shock", shock_t, "eye_to_eye", default=drawn, positive=True)
-        sag = self.num("shock", shock_t, "sag", default=0.30)
-        if not 0.0 < sag < 1.0:
-            self.fail(f"[shock] sag must be a fraction of the stroke between 0 and 1, not {sag:g}",
-                      "shock", "sag")
+        stroke = self.num("shock", shock_t, "stroke")
+        given = "eye_to_eye" in shock_t
+        e2e = float(shock_t["eye_to_eye"]) if given else drawn
+        sag = self.num("shock", shock_t, "sag")
         if stroke >= e2e:
             self.fail(f"[shock] stroke {stroke:g} mm is not shorter than the eye-to-eye length "
                       f"{e2e:g} mm", "shock", "stroke")
         drawn_s = e2e - drawn
-        tol = 1e-6 * e2e
-        if drawn_s < -tol or drawn_s > stroke + tol:
+        if drawn_s < -TOPOUT_TOLERANCE - 1e-9 or drawn_s > stroke + 1e-6 * e2e:
             self.fail(f"[shock] the drawn eye-to-eye {drawn:.3f} mm is outside the stroke "
-                      f"({e2e - stroke:g} to {e2e:g} mm)", "shock", "eye_to_eye")
-        shock = Shock((eyes[0], eyes[1]), stroke, e2e, sag)
-
-        wheels_t = self.table("wheels")
-        rear = self.point_name("wheels", wheels_t, "rear_axle", points_t)
-        front = self.point_name("wheels", wheels_t, "front_axle", points_t)
-        if front not in frame.points:
-            self.fail(f"front axle {front!r} must be a [frame] point", "wheels", "front_axle")
-        if not any(rear in b.points for b in links):
-            self.fail(f"rear axle {rear!r} must be on a moving body", "wheels", "rear_axle")
-        wheels = Wheels(rear, front, self.num("wheels", wheels_t, "rear_radius", positive=True),
-                        self.num("wheels", wheels_t, "front_radius", positive=True))
-
-        drive_t = self.table("drivetrain")
-        teeth = {}
-        for key in ("chainrings", "cogs"):
-            value = drive_t.get(key)
-            if (not isinstance(value, list) or not value
-                    or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 3 for v in value)):
-                self.fail(f"[drivetrain] {key} must be a non-empty list of tooth counts (>= 3)",
-                          "drivetrain", key)
-            teeth[key] = tuple(value)
-        drivetrain = Drivetrain(teeth["chainrings"], teeth["cogs"],
-                                self.num("drivetrain", drive_t, "pitch", default=12.7, positive=True))
-
-        brake_t = self.table("brake", required=False)
-        brake = brake_t.get("link")
-        axle_body = next(b for b in links if rear in b.points)
-        if brake is None:
-            brake = axle_body.name
-        elif not isinstance(brake, str) or brake not in {b.name for b in links}:
-            self.fail(f"[brake] link {brake!r} is not a [[links]] body", "brake", "link")
-
-        mass_t = self.table("mass")
-        try:
-            centre = _xy(mass_t.get("centre"), "[mass] centre")
-        except BikeFileError as exc:
-            self.fail(str(exc), "mass", "centre")
-        centre.setflags(write=False)
-
-        extra = {k: _freeze(v) for k, v in self.data.items() if k not in _KNOWN_TABLES}
-        return Bike(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
-                    shock=shock, wheels=wheels, drivetrain=drivetrain, brake_link=brake,
-                    mass_centre=centre, sections=MappingProxyType(extra), source=self.source)
+                      f"({e2e - stroke:g} to {e2e:g} mm; up to {TOPOUT_TOLERANCE:g} mm longer than "
+                      "eye_to_eye is taken as top-out)", "shock", "eye_to_eye")
+        return Shock((eyes[0], eyes[1]), stroke, e2e, sag, eye_to_eye_given=given)

@@ -85,6 +85,11 @@ TYPES = {
     RANGES: "inline table `point = [min, max]` (mm)",
 }
 
+_NOUN = {STRING: "a string", NUMBER: "a number", INTEGER: "an integer", INTEGERS: "a list of integers",
+         NUMBERS: "a list of numbers", POINT: "[x, y]", POINT_NAME: "a point name",
+         POINT_NAMES: "a list of point names", BODY_NAME: "a body name", POLYGON: "a polygon",
+         POLYGONS: "a list of polygons", RANGES: "a table of point = [min, max]"}
+
 
 @dataclass(frozen=True)
 class Key:
@@ -129,12 +134,13 @@ class Key:
     length: int | None = None
     min_length: int | None = None
 
-    def range_text(self) -> str:
-        """The allowed range in words ("> 0", "0 < x < 1", ...); "" when unbounded."""
-        lo = None if self.min is None else f"{'>' if self.min_open else '>='} {self.min:g}"
-        hi = None if self.max is None else f"{'<' if self.max_open else '<='} {self.max:g}"
+    def range_text(self, symbol: str = "x") -> str:
+        """The allowed range in words ("x > 0", "0 < x < 1", ...); "" when unbounded."""
+        lo = None if self.min is None else f"{symbol} {'>' if self.min_open else '>='} {self.min:g}"
+        hi = None if self.max is None else f"{symbol} {'<' if self.max_open else '<='} {self.max:g}"
         if lo and hi:
-            return f"{self.min:g} {'<' if self.min_open else '<='} x {'<' if self.max_open else '<='} {self.max:g}"
+            return (f"{self.min:g} {'<' if self.min_open else '<='} {symbol} "
+                    f"{'<' if self.max_open else '<='} {self.max:g}")
         return lo or hi or ""
 
 
@@ -209,7 +215,7 @@ SCHEMA: tuple[Table, ...] = (
     Table("links", "Every other rigid body; a point listed by two bodies is a revolute joint between "
           "them. The first link that lists the rear axle carries it.", array=True, required=True, keys=(
         Key("name", STRING, "The body's name (unique; not `frame`).", required=True),
-        Key("points", POINT_NAMES, "Points fixed to the body.", required=True, min_length=2),
+        Key("points", POINT_NAMES, "Points fixed to the body (at least two).", required=True),
     )),
     Table("shock", "The shock: a variable distance between two eyes, on any two bodies.", required=True, keys=(
         Key("eyes", POINT_NAMES, "The two eye points.", required=True, length=2),
@@ -367,6 +373,9 @@ class _Lines:
         """Line (1-based) of key ``name`` in the table at ``path`` (names and array indices)."""
         if not self.lines:
             return None
+        for sub in ((*path, name), (*path, name, 0)):
+            if name is not None and sub in self.headers:
+                return self.headers[sub]
         if name is not None:
             for cut in range(len(path), -1, -1):
                 section, rest = path[:cut], [p for p in path[cut:] if isinstance(p, str)]
@@ -408,8 +417,10 @@ class _Bad(Exception):
 def _show(value) -> str:
     """A short rendering of a bad value (huge integers by their digit count)."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
-        digits = int(value.bit_length() * math.log10(2)) + 1
-        return f"an integer of about {digits} digits"
+        try:
+            return f"an integer of {len(str(abs(value)))} digits"
+        except ValueError:  # beyond Python's digit limit for int -> str
+            return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits"
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -422,7 +433,7 @@ def check_number(value, what: str, key: Key | None = None, *, integer: bool = Fa
         raise BikeFileError(f"{what} {exc}") from None
 
 
-def _number(value, key: Key | None, *, integer: bool = False):
+def _number(value, key: Key | None, *, integer: bool = False, symbol: str | None = None):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         try:  # numpy scalars
             import numpy as np
@@ -444,7 +455,8 @@ def _number(value, key: Key | None, *, integer: bool = False):
         if key.min == 0 and key.min_open and value <= 0:
             raise _Bad(f"must be positive, not {_show(value) if isinstance(value, int) else format(value, 'g')}")
         shown = _show(value) if isinstance(value, int) else format(value, "g")
-        raise _Bad(f"must be {key.range_text()}, not {shown}")
+        symbol = symbol or (key.name if key.name.isidentifier() and not key.name.isupper() else "x")
+        raise _Bad(f"must satisfy {key.range_text(symbol)}, not {shown}")
     if integer:
         return value
     try:
@@ -511,7 +523,7 @@ def _point(value, key: Key | None):
         value = value.tolist()
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise _Bad(f"must be [x, y], not {_show(value)}")
-    return [_prefixed("x ", _number, value[0], key), _prefixed("y ", _number, value[1], key)]
+    return [_prefixed("x ", _number, value[0], key, symbol="x"), _prefixed("y ", _number, value[1], key, symbol="y")]
 
 
 def _polygon(value, key: Key):
@@ -565,6 +577,8 @@ class _Checker:
 
     def table(self, spec: Table | None, path: tuple, data: Mapping) -> None:
         where = self.header(path)
+        if spec is not None and spec.array and isinstance(data.get("name"), str):
+            where += f" ({data['name']!r})"
         children = _children(spec.path if spec else "")
         keys = {k.name: k for k in spec.keys} if spec else {}
         for name, value in data.items():
@@ -583,7 +597,7 @@ class _Checker:
                 except _Bad as exc:
                     self.fail(f"{what} {exc}", path, name)
             else:
-                self.unknown(spec, path, name, value, keys, children)
+                self.unknown(spec, path, name, value, keys, children, where)
         for t in children.values():
             name = t.path.rsplit(".", 1)[-1]
             if t.required and name != "*" and name not in data:
@@ -592,7 +606,7 @@ class _Checker:
                           if t.path == "links" else f"missing {t.header}", path)
         for k in keys.values():
             if k.required and k.name not in data:
-                self.fail(f"{where} is missing {k.name!r}", path)
+                self.fail(f"{where} {k.name} is missing ({_NOUN[k.type]})", path)
 
     def sub(self, spec: Table, path: tuple, value) -> None:
         if spec.array:
@@ -607,7 +621,7 @@ class _Checker:
                 self.fail(f"{spec.header.replace('NAME', str(path[-1]))} must be a table", path[:-1], path[-1])
             self.table(spec, path, value)
 
-    def unknown(self, spec, path, name, value, keys, children) -> NoReturn:
+    def unknown(self, spec, path, name, value, keys, children, where) -> NoReturn:
         options = [*keys, *(c for c in children if c != "*")]
         hint = _suggest(name, options)
         shown = name if isinstance(name, str) else repr(name)
@@ -622,7 +636,6 @@ class _Checker:
                 message += f" (did you mean [{hint}]?)" if hint else \
                     " (every value belongs in a table; lengths are always mm)"
         else:
-            where = self.header(path)
             message = f"unknown key {shown!r} in {where}"
             if hint:
                 message += f" (did you mean {hint!r}?)"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import linkage
-from linkage.errors import UsageError
+from linkage.errors import BikeFileError, UsageError
 from linkage.ride import AirSpec, from_bike, ride
 from linkage.ride.roads import SineRoad
 
@@ -41,11 +41,13 @@ def test_ride_section_overrides(tmp_path):
     assert s.sizing.sag == 0.25
     assert s.geometry.saddle_x == -150.0
     f.write_text(src + "\n[ride]\nrider_mas = 90\n")
-    with pytest.raises(UsageError, match="unknown key 'rider_mas'"):
-        from_bike(linkage.load_bike(f))
+    with pytest.raises(BikeFileError, match=r"unknown key 'rider_mas' in \[ride\] \(did you mean 'rider_mass'\?\)"):
+        linkage.load_bike(f)  # refused when the file is read
     f.write_text(src + "\n[ride]\nfront_unsprung_mass = -3\n")
+    with pytest.raises(BikeFileError, match=r"\[ride\] front_unsprung_mass must be positive, not -3"):
+        linkage.load_bike(f)
     with pytest.raises(UsageError, match="front_unsprung_mass must be positive, not -3"):
-        from_bike(linkage.load_bike(f))
+        from_bike(linkage.examples.load("single_pivot"), front_unsprung_mass=-3)
 
 
 def test_air_spring_setup():

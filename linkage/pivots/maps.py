@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import numpy as np
 
 from .. import anti_squat as _as
@@ -443,11 +443,12 @@ def moved_bike(bike, point: str, xy):
     ``point`` is a shock eye, the top-out eye-to-eye length changes with the
     drawn shock length.
     """
-    moved = bike.with_points({point: xy})
-    e2e = _eye_to_eye(bike, point, moved.coords[None])[0]
-    if e2e != bike.shock.eye_to_eye:
-        moved = replace(moved, shock=replace(moved.shock, eye_to_eye=float(e2e)))
-    return moved
+    e2e = None
+    if bike.shock.eye_to_eye_given and point in bike.shock.eyes:
+        coords = np.array(bike.coords, dtype=float)
+        coords[bike.index(point)] = np.asarray(xy, dtype=float)
+        e2e = float(_eye_to_eye(bike, point, coords[None])[0])
+    return bike.with_points({point: xy}, eye_to_eye=e2e)  # validated; else the top-out length is the drawn one
 
 
 def _eye_to_eye(bike, point, coords):

@@ -113,7 +113,7 @@ class EditorState:
         self.revision = 0  # bumped on every accepted change
         #: True when the file gives no ``[shock] eye_to_eye``: the top-out
         #: length is then the drawn one, and follows a moved shock eye.
-        self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
+        self.eye_to_eye_from_drawing = not bike.shock.eye_to_eye_given
         self._drag_ref: tuple | None = None
         from .tomlsave import is_bundled
 
@@ -246,7 +246,7 @@ class EditorState:
                     target[name] = [round(float(v), SNAP) for v in xy]
                 data = self.bike.with_points(target).to_dict()
                 if self.eye_to_eye_from_drawing:
-                    del data["shock"]["eye_to_eye"]  # as the file says: the drawn length
+                    data["shock"].pop("eye_to_eye", None)  # as the file says: the drawn length
                 # re-validate (shock eyes inside the stroke, bodies not collapsed ...)
                 candidate = Bike.from_dict(data, source=self.bike.source)
                 analysis = self._analyze(candidate)
@@ -354,20 +354,6 @@ class EditorState:
         return Pose(self.stroke, sol.points[0].copy(), values, line, r_ring, r_cog,
                     np.asarray(gr.rear_contact), np.asarray(gr.front_contact), np.asarray(gr.along),
                     np.asarray(gr.normal), ic, np.asarray(point), end)
-
-
-def _eye_to_eye_from_drawing(bike: Bike) -> bool:
-    """Whether ``bike``'s file leaves ``[shock] eye_to_eye`` to the drawing."""
-    import tomllib
-
-    if bike.source is None:
-        return False
-    try:
-        data = tomllib.loads(Path(bike.source).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    shock = data.get("shock")
-    return isinstance(shock, dict) and "eye_to_eye" not in shock
 
 
 def _drawn_stroke(bike: Bike) -> float:
