@@ -13,7 +13,7 @@ import numpy as np
 from .ground import Ground
 from .vector2d import dot, line_intersection, perp
 
-__all__ = ["anti_squat", "anti_rise", "brake_centre",
+__all__ = ["anti_squat", "anti_squat_from_rate", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
 
 def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radius: float) -> np.ndarray:
@@ -28,6 +28,26 @@ def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radiu
     f = np.asarray(r_cog) / rear_radius  # traction per unit chain tension
     extend = -(dot(chain_direction, axle_velocity) + f * dot(ground.along, axle_velocity))
     compress = f * ground.cg_height / ground.wheelbase * dot(ground.normal, axle_velocity)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.abs(compress) > 1e-12, 100.0 * extend / compress, np.nan)
+
+
+def anti_squat_from_rate(locked_rate, axle_velocity, axle_omega, ground: Ground, r_cog,
+                         rear_radius: float) -> np.ndarray:
+    """Anti-squat (%) by virtual work for any chain routing.
+
+    The generalised force of the chain is ``-T dL/ds`` with ``locked_rate =
+    dL/ds`` taken with the front sprocket locked to the frame, the rear
+    wheel locked to the axle-carrying body and the idlers free; traction
+    ``F = T r_cog / R_rear`` and load transfer ``dN = F h_cg / wb`` act at
+    the rear contact patch as a point of that body (angular velocity
+    ``axle_omega``).  NaN where the axle moves along the ground.
+    """
+    f = np.asarray(r_cog) / rear_radius
+    # the contact patch lies R_rear below the axle along the ground normal, in both attitudes
+    v_c = axle_velocity + np.asarray(axle_omega)[..., None] * perp(-rear_radius * ground.normal)
+    extend = locked_rate - f * dot(ground.along, v_c)
+    compress = f * ground.cg_height / ground.wheelbase * dot(ground.normal, v_c)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(np.abs(compress) > 1e-12, 100.0 * extend / compress, np.nan)
 

@@ -23,7 +23,7 @@ import numpy as np
 from . import schema as _schema
 from .errors import BikeFileError
 
-__all__ = ["Body", "Shock", "Wheels", "Drivetrain", "Bike", "load_bike", "parse_gear"]
+__all__ = ["Body", "Shock", "Wheels", "Idler", "Drivetrain", "Bike", "load_bike", "parse_gear"]
 
 #: Tables read into :class:`Bike` fields; every other table of the schema is kept in ``Bike.sections``.
 _KNOWN_TABLES = ("bike", "points", "frame", "links", "shock", "wheels", "drivetrain", "brake", "mass")
@@ -82,12 +82,73 @@ class Wheels:
 
 
 @dataclass(frozen=True)
+class Idler:
+    """A free-turning sprocket on the tension run.
+
+    Attributes
+    ----------
+    point : str
+        Its centre: a named point, moving with the body (or bodies) listing it.
+    teeth : int
+    side : {"over", "under"}
+        ``"over"``: the chain passes over it (the idler pushes the chain up);
+        ``"under"``: the chain passes beneath it.
+    """
+
+    point: str
+    teeth: int
+    side: str = "over"
+
+
+@dataclass(frozen=True)
 class Drivetrain:
-    """Sprocket tooth counts and chain pitch (mm)."""
+    """Sprocket tooth counts, chain pitch (mm), idlers and gearbox.
+
+    Attributes
+    ----------
+    chainrings : tuple of int
+        Front sprocket tooth counts (chainrings, or a gearbox's output sprocket).
+    cogs : tuple of int
+    pitch : float
+    idlers : tuple of Idler
+        In order along the tension run from the front sprocket to the cog.
+    output : str or None
+        Frame point where the front sprocket turns (None: the BB, the origin).
+    gearbox_ratios : tuple of float
+        Crank turns per output-sprocket turn (empty: no gearbox, ratio 1).
+    """
 
     chainrings: tuple[int, ...]
     cogs: tuple[int, ...]
     pitch: float = 12.7
+    idlers: tuple[Idler, ...] = ()
+    output: str | None = None
+    gearbox_ratios: tuple[float, ...] = ()
+
+    @property
+    def routed(self) -> bool:
+        """Whether the chain needs the routing stage (idlers, or a front sprocket off the BB)."""
+        return bool(self.idlers) or self.output is not None
+
+    def gearbox_ratio(self, ratio=None) -> float:
+        """Validate a gearbox ratio (None: the first listed, or 1 without a gearbox)."""
+        from .errors import UsageError
+
+        if ratio is None:
+            return float(self.gearbox_ratios[0]) if self.gearbox_ratios else 1.0
+        try:
+            value = float(ratio)
+        except (TypeError, ValueError):
+            raise UsageError(f"gearbox ratio must be a number, not {ratio!r}") from None
+        if not self.gearbox_ratios:
+            if value != 1.0:
+                raise UsageError(f"gearbox ratio {ratio}: the bike has no gearbox ([drivetrain] gearbox_ratios)")
+            return 1.0
+        for r in self.gearbox_ratios:
+            if abs(r - value) <= 1e-9 * max(1.0, abs(r)):
+                return float(r)
+        raise UsageError(f"gearbox ratio {ratio}: not one of the bike's ratios "
+                         f"{', '.join(f'{r:g}' for r in self.gearbox_ratios)}")
 
     def default_gear(self) -> tuple[int, int]:
         """The first chainring with the cog nearest the middle of the cassette.
@@ -234,14 +295,24 @@ class Bike:
                       "sag": self.shock.sag},
             "wheels": {"rear_axle": self.wheels.rear_axle, "front_axle": self.wheels.front_axle,
                        "rear_radius": self.wheels.rear_radius, "front_radius": self.wheels.front_radius},
-            "drivetrain": {"chainrings": list(self.drivetrain.chainrings), "cogs": list(self.drivetrain.cogs),
-                           "pitch": self.drivetrain.pitch},
+            "drivetrain": self._drivetrain_dict(),
             "brake": {"link": self.brake_link},
             "mass": {"centre": [float(v) for v in self.mass_centre]},
         }
         for key, value in self.sections.items():
             data[key] = _thaw(value)
         return data
+
+    def _drivetrain_dict(self) -> dict:
+        d = self.drivetrain
+        out = {"chainrings": list(d.chainrings), "cogs": list(d.cogs), "pitch": d.pitch}
+        if d.output is not None:
+            out["output"] = d.output
+        if d.gearbox_ratios:
+            out["gearbox_ratios"] = list(d.gearbox_ratios)
+        if d.idlers:
+            out["idlers"] = [{"point": i.point, "teeth": i.teeth, "side": i.side} for i in d.idlers]
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str | Path | None = None,
@@ -413,6 +484,11 @@ class _Validator:
                 self.fail(f"body {body.name!r} has all its points at one place",
                           "links" if i else "frame", "points", i - 1 if i else None)
         carried = {p for b in bodies for p in b.points}
+        idler_points = [e.get("point") for e in data["drivetrain"].get("idlers", ())]
+        for i, pname in enumerate(idler_points):  # an idler's point first: its error names the idler
+            if pname in points_t and pname not in carried:
+                raise BikeFileError(f"{self.where_path(('drivetrain', 'idlers', i), 'point')}[[drivetrain.idlers]] "
+                                    f"idler {pname!r} is in no body (list its point in [frame] or a [[links]] entry)")
         for pname in names:
             if pname not in carried:
                 self.fail(f"point {pname!r} is in no body (list it in [frame] or a [[links]] entry)",
@@ -430,9 +506,7 @@ class _Validator:
         wheels = Wheels(rear, front, self.num("wheels", wheels_t, "rear_radius"),
                         self.num("wheels", wheels_t, "front_radius"))
 
-        drive_t = data["drivetrain"]
-        drivetrain = Drivetrain(tuple(drive_t["chainrings"]), tuple(drive_t["cogs"]),
-                                self.num("drivetrain", drive_t, "pitch"))
+        drivetrain = self.drivetrain(data["drivetrain"], points_t, frame, bodies)
 
         brake = data.get("brake", {}).get("link")
         axle_body = next(b for b in links if rear in b.points)
@@ -448,6 +522,36 @@ class _Validator:
         return Bike(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
                     shock=shock, wheels=wheels, drivetrain=drivetrain, brake_link=brake,
                     mass_centre=centre, sections=MappingProxyType(extra), source=self.source)
+
+    def drivetrain(self, drive_t, points_t, frame, bodies) -> Drivetrain:
+        """Sprockets, idlers and gearbox (the schema has checked types, teeth >= 6, sides, ratios > 0)."""
+        output = drive_t.get("output")
+        if output is not None:
+            output = self.point_name("drivetrain", drive_t, "output", points_t)
+            if output not in frame.points:
+                self.fail(f"[drivetrain] output {output!r} must be a [frame] point (the gearbox turns "
+                          "the front sprocket about a point fixed to the frame)", "drivetrain", "output")
+        idlers = []
+        for i, entry in enumerate(drive_t.get("idlers", ())):
+            path = ("drivetrain", "idlers", i)
+            point = entry["point"]
+            if point not in points_t:
+                raise BikeFileError(f"{self.where_path(path, 'point')}[[drivetrain.idlers]] idler {i + 1} "
+                                    f"names unknown point {point!r}")
+            if any(point == other.point for other in idlers):
+                raise BikeFileError(f"{self.where_path(path, 'point')}[[drivetrain.idlers]] idler {point!r} "
+                                    "is listed twice")
+            idlers.append(Idler(point, int(entry["teeth"]), entry.get("side", "over")))
+        ratios = tuple(float(r) for r in drive_t.get("gearbox_ratios", ()))
+        return Drivetrain(tuple(drive_t["chainrings"]), tuple(drive_t["cogs"]), self.num("drivetrain", drive_t, "pitch"),
+                          idlers=tuple(idlers), output=output, gearbox_ratios=ratios)
+
+    def where_path(self, path: tuple, key: str | None) -> str:
+        prefix = f"{self.source}" if self.source else ""
+        line = self.lines.find(path, key) if self.text else None
+        if prefix and line:
+            return f"{prefix}:{line}: "
+        return f"{prefix}: " if prefix else ""
 
     def shock(self, shock_t, points_t, names, coords, bodies) -> Shock:
         eyes = shock_t["eyes"]

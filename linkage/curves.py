@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import anti_squat as _forces
+from . import routing as _routing
 from .chain import ChainLine, chain_growth, chain_line, pedal_kickback, sprocket_radius
 from .errors import UsageError
 from .ground import ATTITUDES, Ground, ground
@@ -71,6 +72,11 @@ class RearState:
         ``d angle / ds`` of the body carrying the brake caliper.
     front_axle : ndarray, shape B + (2,)
         Front axle (mm).
+    idlers, idler_velocity, idler_topout : ndarray, shape B + (m, 2), optional
+        Idler centres (mm), their exact ``d/ds``, and the centres at top-out,
+        in run order (bikes with idlers only).
+    front_sprocket : ndarray, shape B + (2,), optional
+        Centre of the front sprocket (a frame point; None: the BB).
     """
 
     stroke: np.ndarray
@@ -80,6 +86,10 @@ class RearState:
     axle_omega: np.ndarray
     brake_omega: np.ndarray
     front_axle: np.ndarray
+    idlers: np.ndarray | None = None
+    idler_velocity: np.ndarray | None = None
+    idler_topout: np.ndarray | None = None
+    front_sprocket: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return f"RearState(batch shape {self.axle.shape[:-1]})"
@@ -98,8 +108,10 @@ class Curves(Mapping):
     ----------
     data : dict of str -> ndarray, shape B
         In :data:`CURVE_NAMES` order.
-    chain : ChainLine
-        The chain line at each sample (for constructions and drawings).
+    chain : ChainLine or Run
+        The chain line at each sample (for constructions and drawings); for
+        a routed drivetrain the whole run (:class:`linkage.routing.Run`),
+        whose ``direction`` and ``cog_point`` are those of the last span.
     ground : Ground
         The ground at each sample.
     """
@@ -183,14 +195,26 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
     elif front is None:
         front = bike.point(w.front_axle)
     shape = pts.shape
+    route = {}
+    d = bike.drivetrain
+    if d.idlers:
+        ii = [sol.point_names.index(i.point) for i in d.idlers]
+        it = [ref.point_names.index(i.point) for i in d.idlers]
+        m = (len(ii), 2)
+        route = {"idlers": sol.points[..., index, ii, :], "idler_velocity": sol.velocities[..., index, ii, :],
+                 "idler_topout": np.broadcast_to(ref.points[..., 0:1, it, :], shape[:-1] + m)}
+    if d.output is not None:
+        out = (sol.points[..., index, sol.point_names.index(d.output), :] if d.output in sol.point_names
+               else bike.point(d.output))
+        route["front_sprocket"] = np.broadcast_to(out, shape)
     return RearState(stroke=stroke, axle=pts, axle_velocity=vel, axle_topout=np.broadcast_to(top, shape),
                      axle_omega=omega[..., sol.body_names.index(bike.axle_body.name)],
                      brake_omega=omega[..., sol.body_names.index(bike.brake_link)],
-                     front_axle=np.broadcast_to(front, shape))
+                     front_axle=np.broadcast_to(front, shape), **route)
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
-                invalid: str = "raise") -> Curves:
+                invalid: str = "raise", gearbox_ratio=None) -> Curves:
     """Every curve of the rear end from its kinematic state (the one composition of the chain).
 
     Parameters
@@ -207,7 +231,11 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     invalid : {"raise", "nan"}
         Where the cog lies inside the chainring (no chain line): raise a
         :class:`~linkage.errors.GeometryError`, or give NaN there (batches
-        of candidates, masked by the caller).
+        of candidates, masked by the caller).  The same for a chain run
+        that cannot be routed (bikes with idlers).
+    gearbox_ratio : float or ndarray, optional
+        Crank turns per output-sprocket turn (broadcasts like the gear);
+        default: the bike's first gearbox ratio, 1 without a gearbox.
 
     Returns
     -------
@@ -227,18 +255,31 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
 
     # kinematics
     ic = instant_centre(axle, v, np.broadcast_to(state.axle_omega, shape))
-    # chain
+    # chain (the routed run through idlers and off-BB front sprockets: linkage.routing)
+    routed = bike.drivetrain.routed
     with np.errstate(invalid="ignore", divide="ignore"):
-        line = _chain_line(axle, r_ring, r_cog, invalid)
-        line0 = _chain_line(axle0, r_ring, r_cog, invalid)
-        growth = chain_growth(line, line0, r_ring, r_cog)
+        if routed:
+            stage = _routing.route_stage(bike, state, shape, r_ring, r_cog, radius=radius,
+                                         invalid=_check_invalid(invalid))
+            line, growth = stage.run, stage.growth
+        else:
+            line = _chain_line(axle, r_ring, r_cog, invalid)
+            line0 = _chain_line(axle0, r_ring, r_cog, invalid)
+            growth = chain_growth(line, line0, r_ring, r_cog)
     kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
+    if bike.drivetrain.gearbox_ratios or gearbox_ratio is not None:
+        ratio = bike.drivetrain.gearbox_ratio() if gearbox_ratio is None else np.asarray(gearbox_ratio, float)
+        kick = np.broadcast_to(ratio * kick, shape) + 0.0
     # ground
     with np.errstate(invalid="ignore", divide="ignore"):
         gr = ground(axle, np.broadcast_to(state.front_axle, vec), w.rear_radius, w.front_radius, bike.mass_centre,
                     attitude=attitude)
         # forces
-        squat = _forces.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
+        if routed:
+            squat = _forces.anti_squat_from_rate(stage.locked_rate, v, np.broadcast_to(state.axle_omega, shape),
+                                                 gr, r_cog, w.rear_radius)
+        else:
+            squat = _forces.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
         rise = _forces.anti_rise(axle, v, np.broadcast_to(state.brake_omega, shape), gr)
     pitch = -np.degrees(np.arctan2(gr.along[..., 1], gr.along[..., 0]))
     values = {"shock_stroke": np.broadcast_to(state.stroke, shape).copy(),
@@ -247,6 +288,12 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
               "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
               "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
     return Curves(values, line, gr)
+
+
+def _check_invalid(invalid: str) -> str:
+    if invalid not in ("raise", "nan"):
+        raise UsageError(f"invalid must be 'raise' or 'nan', not {invalid!r}")
+    return invalid
 
 
 def _chain_line(axle, r_ring, r_cog, invalid: str) -> ChainLine:

@@ -237,6 +237,19 @@ SCHEMA: tuple[Table, ...] = (
         Key("cogs", INTEGERS, "Cassette tooth counts.", unit="teeth", required=True, min=3, max=1000,
             min_length=1),
         Key("pitch", NUMBER, "Chain pitch.", unit="mm", default=12.7, min=0.0, max=1000.0, min_open=True),
+        Key("output", POINT_NAME, "Frame point where the front sprocket turns (a gearbox's output sprocket; "
+            "`chainrings` are then its tooth counts).", default_text="the BB (the origin)"),
+        Key("gearbox_ratios", NUMBERS, "Gearbox ratios, crank turns per output-sprocket turn; the first is "
+            "the default (`--gearbox-ratio`).", default_text="no gearbox (ratio 1)", min_length=1, **_POS),
+    )),
+    Table("drivetrain.idlers", "Idlers, in order along the tension run from the front sprocket to the cog; "
+          "any number, each on any body (the frame, the axle-carrying body, another link, or concentric "
+          "with a pivot).", array=True, keys=(
+        Key("point", POINT_NAME, "The idler's centre; it moves with the body (or bodies) listing the point.",
+            required=True),
+        Key("teeth", INTEGER, "Tooth count.", unit="teeth", required=True, min=6, max=1000),
+        Key("side", STRING, "`over`: the chain passes over the idler (it pushes the chain up); `under`: the "
+            "chain passes beneath it.", required=True, choices=("over", "under")),
     )),
     Table("brake", "The rear brake.", keys=(
         Key("link", BODY_NAME, "Body carrying the rear caliper (anti-rise locks the wheel to it).",
@@ -579,6 +592,8 @@ class _Checker:
         where = self.header(path)
         if spec is not None and spec.array and isinstance(data.get("name"), str):
             where += f" ({data['name']!r})"
+        elif spec is not None and spec.array and isinstance(data.get("point"), str):
+            where += f" (idler {data['point']!r})"
         children = _children(spec.path if spec else "")
         keys = {k.name: k for k in spec.keys} if spec else {}
         for name, value in data.items():

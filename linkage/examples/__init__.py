@@ -18,7 +18,8 @@ _HERE = Path(__file__).resolve().parent
 DEFAULT = "horst"
 
 _ORDER = ("single_pivot", "linkage_single_pivot", "horst", "short_link", "split_pivot", "floating_shock",
-          "stephenson_six_bar", "watt_six_bar")
+          "stephenson_six_bar", "watt_six_bar", "high_pivot_idler", "high_pivot_four_bar", "downhill_idler",
+          "gearbox")
 
 
 def names() -> list[str]:
