@@ -75,7 +75,11 @@ class Analysis:
         Every curve's value at the sag stroke (computed there exactly).
     gear_table : list of dict
         ``{"gear": [ring, cog], "anti_squat": %, "pedal_kickback": deg}`` at sag
-        for every chainring x cog.
+        for every chainring x cog (and, with a gearbox, ``"gearbox_ratio"``
+        for every ratio).
+    radius : str
+    gearbox_ratio : float or None
+        Crank turns per output-sprocket turn of the curves; None without a gearbox.
     """
 
     bike: object
@@ -86,6 +90,7 @@ class Analysis:
     at_sag: dict
     gear_table: list
     radius: str = "exact"
+    gearbox_ratio: float | None = None
 
     def __repr__(self) -> str:
         return (f"Analysis({self.bike.name!r}, gear={self.gear[0]}x{self.gear[1]}, attitude={self.attitude!r}, "
@@ -110,9 +115,12 @@ class Analysis:
     # -- outputs (edges)
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
-        return json_safe({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                          "sprocket_radius": self.radius, "summary": self.summary,
-                             "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
+        doc = {"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
+               "sprocket_radius": self.radius}
+        if self.gearbox_ratio is not None:
+            doc["gearbox_ratio"] = self.gearbox_ratio
+        doc.update({"summary": self.summary, "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
+        return json_safe(doc)
 
     def to_json(self) -> str:
         return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
@@ -161,7 +169,8 @@ class Analysis:
         return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
 
 
-def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact") -> Analysis:
+def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact",
+            gearbox_ratio=None) -> Analysis:
     """Solve ``bike`` over its stroke and compute every curve.
 
     Parameters
@@ -174,6 +183,9 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     attitude : {"level", "pitch"}
     radius : {"exact", "approx"}
         Sprocket pitch radius: ``p / (2 sin(pi/N))`` (default) or ``N p / (2 pi)``.
+    gearbox_ratio : float, optional
+        One of the bike's ``[drivetrain] gearbox_ratios`` (crank turns per
+        output-sprocket turn; default the first); only pedal kickback depends on it.
 
     Returns
     -------
@@ -185,22 +197,31 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 1_000_000:
         raise UsageError(f"steps must be an integer from 2 to 1000000, not {steps}")
     gear = bike.gear(gear)
+    ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio)
     grid = stroke_grid(bike, int(steps))
     sag = bike.shock.sag_stroke
     sol_all = solve(bike, np.append(grid, sag))
     state = rear_state(bike, sol_all)
-    curves_all = rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
+    curves_all = rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius, gearbox_ratio=ratio)
     sol = _take(sol_all, slice(0, -1))
     curves = curves_all.take(slice(0, -1))
     at_sag = curves_all.at(-1)
     table = _gear_table(bike, state, attitude, radius)
-    return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius)
+    return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius,
+                    ratio if bike.drivetrain.gearbox_ratios else None)
 
 
 def _gear_table(bike, state, attitude: str, radius: str) -> list[dict]:
-    """Anti-squat and kickback at sag (the state's last sample) for every chainring x cog, vectorised over gears."""
-    rings, cogs = np.meshgrid(bike.drivetrain.chainrings, bike.drivetrain.cogs, indexing="ij")
+    """Anti-squat and kickback at sag (the state's last sample) for every chainring x cog (x gearbox ratio), vectorised."""
     sag = RearState(**{k: (v if v is None else v[-1:]) for k, v in vars(state).items()})
+    d = bike.drivetrain
+    if d.gearbox_ratios:
+        rings, cogs, ratios = (a.ravel() for a in np.meshgrid(d.chainrings, d.cogs, d.gearbox_ratios, indexing="ij"))
+        c = rear_curves(bike, sag, gear=(rings, cogs), attitude=attitude, radius=radius, gearbox_ratio=ratios)
+        return [{"gear": [int(r), int(g)], "gearbox_ratio": float(i), "anti_squat": float(a),
+                 "pedal_kickback": float(k)}
+                for r, g, i, a, k in zip(rings, cogs, ratios, c.anti_squat, c.pedal_kickback)]
+    rings, cogs = np.meshgrid(d.chainrings, d.cogs, indexing="ij")
     c = rear_curves(bike, sag, gear=(rings.ravel(), cogs.ravel()), attitude=attitude, radius=radius)
     return [{"gear": [int(r), int(g)], "anti_squat": float(a), "pedal_kickback": float(k)}
             for r, g, a, k in zip(rings.ravel(), cogs.ravel(), c.anti_squat, c.pedal_kickback)]

@@ -17,8 +17,9 @@ def summary_table(analysis) -> str:
     sag = s["at_sag"]
     b = analysis.bike
     ring, cog = analysis.gear
+    box = "" if analysis.gearbox_ratio is None else f", gearbox ratio {analysis.gearbox_ratio:g}"
     lines = [
-        f"{b.name}  ({ring}x{cog}, {analysis.attitude} attitude, {len(analysis.curves.shock_stroke)} steps)",
+        f"{b.name}  ({ring}x{cog}{box}, {analysis.attitude} attitude, {len(analysis.curves.shock_stroke)} steps)",
         "",
         f"  wheel travel          {s['wheel_travel']:8.1f} mm   (shock stroke {s['shock_stroke']:g} mm)",
         f"  leverage ratio        {s['leverage_ratio_start']:8.3f} start  {s['leverage_ratio_sag']:.3f} sag  "
@@ -34,9 +35,11 @@ def summary_table(analysis) -> str:
         f"    anti-squat          {_fmt(sag['anti_squat']):>8} %",
         f"    anti-rise           {_fmt(sag['anti_rise']):>8} %",
         "",
-        "  gear      anti-squat   kickback   (at sag)",
+        "  gear      " + ("ratio  " if box else "") + "anti-squat   kickback   (at sag)",
     ]
     for row in s["gears"]:
         r, c = row["gear"]
-        lines.append(f"  {r:>3}x{c:<4} {_fmt(row['anti_squat']):>9} %  {_fmt(row['pedal_kickback'], '.2f'):>7} deg")
+        ratio = f"{row['gearbox_ratio']:>5g}  " if "gearbox_ratio" in row else ""
+        lines.append(f"  {r:>3}x{c:<4} {ratio}{_fmt(row['anti_squat']):>9} %  "
+                     f"{_fmt(row['pedal_kickback'], '.2f'):>7} deg")
     return "\n".join(lines) + "\n"

@@ -34,6 +34,9 @@ def register(sub) -> None:
                        description="Solve a bike over its shock stroke and report every kinematic curve.")
     add_bike_argument(p)
     p.add_argument("--gear", help="CHAINRINGxCOG, e.g. 32x24 (default: first chainring, middle cog)")
+    p.add_argument("--gearbox-ratio", type=float, metavar="I", dest="gearbox_ratio",
+                   help="gearbox ratio (crank turns per output-sprocket turn) of a bike with a gearbox; "
+                        "default the first of [drivetrain] gearbox_ratios")
     p.add_argument("--steps", type=int, default=201, help="stroke samples from top-out to full stroke (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level",
                    help="where the ground is (default level)")
@@ -49,7 +52,8 @@ def run(args) -> int:
     from ..analysis import analyze
 
     bike = load_bike_argument(args.bike)
-    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius)
+    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius,
+                     gearbox_ratio=args.gearbox_ratio)
     text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
     emit(text, args.out)
     return 0

@@ -4,9 +4,13 @@
 "Pivot torque").  With the bike's drivetrain and rear wheel in their state
 at shock stroke ``s`` (default: sag) and a crank torque ``tau`` (N·m):
 
-* chain tension ``T = tau / r_ring`` acts on the cog at its tangent point,
-  along the chain line (from the cog's tangent point towards the
-  chainring's);
+* chain tension ``T = i tau / r_front`` (``i`` the gearbox ratio, 1 without
+  a gearbox; ``r_front`` the chainring's or output sprocket's pitch radius)
+  acts on the cog at its tangent point, along the last span of the chain
+  (from the cog's tangent point towards the previous sprocket's); with
+  idlers, every idler the axle-carrying body carries also takes the
+  resultant ``T (u_out - u_in)`` of its two spans at its centre (a free
+  idler carries no torque), and every other idler is fixed to the frame;
 * traction ``F = T r_cog / R_rear`` acts forwards along the ground at the
   rear contact patch;
 * load transfer ``dN = F h_cg / wb`` acts upwards along the ground normal at
@@ -43,7 +47,8 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from ..curves import RearState, rear_curves, rear_state
@@ -96,7 +101,18 @@ class DriveState:
     chain_tension, traction, load_transfer : float
         ``T``, ``F``, ``dN`` (N).
     resultant : ndarray, shape (2,)
-        Sum of the three forces (N).
+        Sum of the forces (N).
+    idlers : ndarray, shape (m, 2)
+        Idler centres at the state (mm), in run order (empty without idlers).
+    swingarm_idlers : ndarray of bool, shape (m,)
+        Idlers whose point the axle-carrying body lists (they move with a
+        candidate swingarm; the others are fixed to the frame).
+    idler_forces : ndarray, shape (m, 2)
+        Resultant chain force on each idler at its centre (N).
+    front_sprocket : ndarray, shape (2,)
+        Centre of the front sprocket (mm).
+    gearbox_ratio : float
+        Crank turns per output-sprocket turn (1 without a gearbox).
     """
 
     stroke: float
@@ -116,13 +132,20 @@ class DriveState:
     traction: float
     load_transfer: float
     resultant: np.ndarray
+    idlers: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    swingarm_idlers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    idler_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    front_sprocket: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    gearbox_ratio: float = 1.0
 
     def forces(self) -> tuple[np.ndarray, np.ndarray]:
-        """Application points (mm) and force vectors (N) of T, F, dN, each shape (3, 2)."""
+        """Application points (mm) and force vectors (N) on a candidate swingarm: T, F, dN, then each
+        swingarm idler's resultant; shape (3 + j, 2) each."""
         g = self.ground
-        points = np.array([self.cog_point, g.rear_contact, g.rear_contact])
-        forces = np.array([self.chain_tension * self.chain_direction, self.traction * g.along,
-                           self.load_transfer * g.normal])
+        on = np.asarray(self.swingarm_idlers, dtype=bool)
+        points = np.concatenate([np.array([self.cog_point, g.rear_contact, g.rear_contact]), self.idlers[on]])
+        forces = np.concatenate([np.array([self.chain_tension * self.chain_direction, self.traction * g.along,
+                                           self.load_transfer * g.normal]), self.idler_forces[on]])
         return points, forces
 
 
@@ -304,7 +327,8 @@ def _check_attitude(attitude):
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
 
 
-def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level") -> DriveState:
+def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
+                gearbox_ratio=None) -> DriveState:
     """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag)."""
     _check_attitude(attitude)
     try:
@@ -315,19 +339,30 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
         raise UsageError(f"crank torque must be a positive number of N*m, not {crank_torque}")
     s = _state_stroke(bike, stroke)
     ring, cog = bike.gear(gear)
+    ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio)
     w = bike.wheels
     sol = solve(bike, [0.0, s, bike.shock.stroke])
     axle0, axle, axle1 = sol[w.rear_axle]
     at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2)), gear=(ring, cog), attitude=attitude).take(0)
     line, gr = at.chain, at.ground
     r_ring, r_cog = float(line.r_ring), float(line.r_cog)
-    tension = tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
+    tension = ratio * tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
     traction = tension * r_cog / w.rear_radius
     transfer = traction * float(gr.cg_height) / float(gr.wheelbase)
+    d = bike.drivetrain
+    route = {"gearbox_ratio": ratio}
+    if d.routed:
+        carried = set(bike.axle_body.points)
+        on = np.array([i.point in carried for i in d.idlers], dtype=bool)
+        route.update(idlers=np.asarray(line.centres[1:-1]).copy(), swingarm_idlers=on,
+                     idler_forces=np.asarray(line.idler_forces(tension)).reshape(-1, 2),
+                     front_sprocket=np.asarray(line.centres[0]).copy())
     resultant = tension * line.direction + traction * gr.along + transfer * gr.normal
+    if d.routed:
+        resultant = resultant + route["idler_forces"][route["swingarm_idlers"]].sum(axis=0)
     return DriveState(s, (ring, cog), tau, attitude, axle.copy(), axle0.copy(), axle1.copy(), r_ring, r_cog,
                       float(w.rear_radius), line.cog_point.copy(), line.direction.copy(), gr, float(tension),
-                      float(traction), float(transfer), resultant)
+                      float(traction), float(transfer), resultant, **route)
 
 
 def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
@@ -375,7 +410,7 @@ def single_pivot_axle(P, axle, height) -> np.ndarray:
 
 
 def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
-                 state: DriveState | None = None) -> PivotTorque:
+                 gearbox_ratio=None, state: DriveState | None = None) -> PivotTorque:
     """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
 
     Parameters
@@ -390,6 +425,8 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     crank_torque : float
         ``tau`` (N·m), positive.
     attitude : {"level", "pitch"}
+    gearbox_ratio : float, optional
+        One of the bike's gearbox ratios (default the first); scales ``T``.
     state : DriveState, optional
         A precomputed :func:`drive_state` (then the other options are ignored).
 
@@ -406,9 +443,10 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     if not np.all(np.isfinite(P)):
         raise UsageError("candidate pivots must be finite")
     st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
-                                                     attitude=attitude)
+                                                     attitude=attitude, gearbox_ratio=gearbox_ratio)
     torque = _moment(st, P)
-    c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan")
+    c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan",
+                    gearbox_ratio=st.gearbox_ratio if bike.drivetrain.gearbox_ratios else None)
     squat, rise = c.anti_squat[..., 2], c.anti_rise[..., 2]
     growth, kick = c.chain_growth[..., 1], c.pedal_kickback[..., 1]
     return PivotTorque(P, torque, squat, rise, growth, kick, st, _zero_line(st))
@@ -426,9 +464,26 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
     axle = np.stack([top, end, np.broadcast_to(st.axle, top.shape)], axis=-2)
     shape = axle.shape[:-1]
     ones = np.ones(shape)
+    route = {}
+    if bike.drivetrain.routed:
+        route["front_sprocket"] = st.front_sprocket
+    if bike.drivetrain.idlers:
+        # idlers on the axle-carrying body turn with the swingarm about P; the others stay put
+        rel = axle - P[..., None, :]
+        ref = (st.axle - P)[..., None, :]
+        n2 = (ref[..., 0] ** 2 + ref[..., 1] ** 2)[..., None]  # (..., 1, 1)
+        cos = (rel[..., 0] * ref[..., 0] + rel[..., 1] * ref[..., 1])[..., None] / n2  # (..., 3, 1)
+        sin = (ref[..., 0] * rel[..., 1] - ref[..., 1] * rel[..., 0])[..., None] / n2
+        q = st.idlers - P[..., None, None, :]  # (..., 1, m, 2) about P
+        turned = P[..., None, None, :] + np.stack([cos * q[..., 0] - sin * q[..., 1],
+                                                   sin * q[..., 0] + cos * q[..., 1]], axis=-1)
+        on = st.swingarm_idlers[:, None]
+        idl = np.where(on, turned, np.broadcast_to(st.idlers, turned.shape))
+        vel = np.where(on, perp(idl - P[..., None, None, :]), 0.0)
+        route.update(idlers=idl, idler_velocity=vel, idler_topout=idl[..., 0:1, :, :])
     return RearState(stroke=np.broadcast_to(np.array([0.0, bike.shock.stroke, st.stroke]), shape),
                      axle=axle, axle_velocity=perp(axle - P[..., None, :]), axle_topout=top[..., None, :],
-                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle))
+                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle), **route)
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
@@ -551,13 +606,16 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         chunk = CHUNK
     elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
+    d = bike.drivetrain
+    keep = (bike.wheels.rear_axle, *(i.point for i in d.idlers), *((d.output,) if d.output else ()))
+    keep = tuple(dict.fromkeys(keep))
     out = {m: np.full(G + 1, np.nan) for m in METRICS}
     valid = np.zeros(G + 1, dtype=bool)
     bar = _progress_bar(G + 1, progress, f"{point} map")
     try:
         for a in range(0, G + 1, int(chunk)):
             b = min(a + int(chunk), G + 1)
-            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=(bike.wheels.rear_axle,))
+            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
             vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front)
