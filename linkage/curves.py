@@ -201,7 +201,8 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
         ii = [sol.point_names.index(i.point) for i in d.idlers]
         it = [ref.point_names.index(i.point) for i in d.idlers]
         m = (len(ii), 2)
-        route = {"idlers": sol.points[..., index, ii, :], "idler_velocity": sol.velocities[..., index, ii, :],
+        route = {"idlers": sol.points[..., index, :, :][..., ii, :],
+                 "idler_velocity": sol.velocities[..., index, :, :][..., ii, :],
                  "idler_topout": np.broadcast_to(ref.points[..., 0:1, it, :], shape[:-1] + m)}
     if d.output is not None:
         out = (sol.points[..., index, sol.point_names.index(d.output), :] if d.output in sol.point_names

@@ -221,10 +221,66 @@ def one_point_body(drop=(), **overrides) -> dict:
     return merge(base, overrides, drop)
 
 
+# ----------------------------------------------------------- chain routing
+def with_idlers(data: dict, idlers, *, frame=(), links=None, points=None, **drivetrain) -> dict:
+    """``data`` with ``[[drivetrain.idlers]]`` ``idlers`` = [(point, teeth, side), ...].
+
+    ``points`` adds points, ``frame`` lists extra frame points, ``links``
+    maps a body name to extra points; ``drivetrain`` sets more keys
+    (``output``, ``gearbox_ratios``, ``chainrings``).
+    """
+    data = copy.deepcopy(data)
+    data["points"].update({k: [float(x), float(y)] for k, (x, y) in (points or {}).items()})
+    data["frame"]["points"] += [p for p in frame if p not in data["frame"]["points"]]
+    for body in data["links"]:
+        body["points"] += [p for p in (links or {}).get(body["name"], ()) if p not in body["points"]]
+    if idlers:
+        data["drivetrain"]["idlers"] = [{"point": p, "teeth": t, "side": side} for p, t, side in idlers]
+    data["drivetrain"].update(copy.deepcopy(drivetrain))
+    return data
+
+
+def high_pivot_idler(drop=(), **overrides) -> dict:
+    """A high single pivot (direct shock) with an ``over`` idler on the frame just ahead of the pivot."""
+    points = {"main_pivot": (-45.0, 300.0), "rear_axle": (-435.0, 30.0), "shock_swingarm": (15.0, 470.0),
+              "shock_frame": (192.6, 323.9), "front_axle": (808.0, 30.0)}
+    data = _common("test high pivot", points, ["main_pivot", "shock_frame", "front_axle"],
+                   [("swingarm", ["main_pivot", "rear_axle", "shock_swingarm"])],
+                   ["shock_frame", "shock_swingarm"], 62.5)
+    data = with_idlers(data, [("idler", 16, "over")], points={"idler": (-25.0, 300.0)}, frame=["idler"])
+    return merge(data, overrides, drop)
+
+
+def swingarm_idler(drop=(), **overrides) -> dict:
+    """The same high pivot with the idler on the swingarm, behind and above the pivot."""
+    data = high_pivot_idler()
+    data["points"]["idler"] = [-70.0, 325.0]
+    data["frame"]["points"].remove("idler")
+    data["links"][0]["points"].append("idler")
+    return merge(data, overrides, drop)
+
+
+def under_idler(drop=(), **overrides) -> dict:
+    """The single pivot with a top roller: an ``under`` idler on the frame pressing the run down, and a
+    second ``over`` idler on the swingarm."""
+    data = with_idlers(single_pivot(), [("roller", 14, "under"), ("arm_idler", 12, "over")],
+                       points={"roller": (-160.0, 85.0), "arm_idler": (-300.0, 100.0)}, frame=["roller"],
+                       links={"swingarm": ["arm_idler"]})
+    return merge(data, overrides, drop)
+
+
+def gearbox_single_pivot(drop=(), **overrides) -> dict:
+    """The single pivot driven by a gearbox output sprocket behind the BB, three ratios."""
+    data = with_idlers(single_pivot(), [], points={"output": (-40.0, 25.0)}, frame=["output"],
+                       output="output", gearbox_ratios=[1.82, 1.0, 0.55], chainrings=[30])
+    return merge(data, overrides, drop)
+
+
 GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock")
+ROUTED = ("high_pivot_idler", "swingarm_idler", "under_idler", "gearbox_single_pivot")
 BAD = ("cannot_assemble", "toggle", "two_dof", "zero_dof", "non_dyad", "eyes_on_one_body",
        "point_in_no_body", "one_point_body")
-FIXTURES = {name: globals()[name] for name in GOOD + BAD}
+FIXTURES = {name: globals()[name] for name in GOOD + ROUTED + BAD}
 
 
 def data(name: str, drop=(), **overrides) -> dict:
@@ -262,9 +318,15 @@ def to_toml(data: dict) -> str:
                 lines += [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
                 lines.append("")
         elif isinstance(body, dict):
+            nested = {k: v for k, v in body.items() if isinstance(v, list) and v and all(isinstance(x, dict) for x in v)}
             lines.append(f"[{table}]")
-            lines += [f"{k} = {_toml_value(v)}" for k, v in body.items()]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in body.items() if k not in nested]
             lines.append("")
+            for key, entries in nested.items():
+                for entry in entries:
+                    lines.append(f"[[{table}.{key}]]")
+                    lines += [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
+                    lines.append("")
         else:
             raise TypeError(f"top-level {table!r} must be a table")
     return "\n".join(lines)
