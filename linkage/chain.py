@@ -70,6 +70,15 @@ class ChainLine:
         """Tangent point on the chainring (mm), shape (..., 2)."""
         return self.r_ring[..., None] * self.normal
 
+    def segments(self) -> np.ndarray:
+        """The run as ``[[ring point, cog point]]`` (mm), shape (..., 1, 2, 2) (for drawings)."""
+        return np.stack([self.ring_point, self.cog_point], axis=-2)[..., None, :, :]
+
+    def sprockets(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (..., 2, 2) and pitch radii (..., 2) of chainring and cog (for drawings)."""
+        centres = np.stack([np.zeros_like(self.axle), self.axle], axis=-2)
+        return centres, np.stack([self.r_ring, self.r_cog], axis=-1)
+
 
 def chain_line(axle: np.ndarray, r_ring, r_cog) -> ChainLine:
     """Upper external common tangent of the chainring (at the origin) and the cog (at ``axle``)."""

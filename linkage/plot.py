@@ -49,7 +49,7 @@ def joint_names(bike) -> list[str]:
 
 
 def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0, label=None, wheels=True,
-              chainring=False, pivot_label=None):
+              chainring=False, pivot_label=None, chain=None):
     """Draw the frame, links, shock and wheels at one state; returns the axes.
 
     Parameters
@@ -64,9 +64,13 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
     color, alpha, label
         Line colour, opacity and legend label of the bodies.
     wheels, chainring : bool
-        Draw the wheels' and the first chainring's circles.
+        Draw the wheels' and the first front sprocket's circles.
     pivot_label : str, optional
         Legend label of the joint markers (joints and shock eyes).
+    chain : bool or gear, optional
+        Draw the chain's tension run in this gear (``True``: the default
+        gear): front sprocket, idlers and cog, and every span; the last span,
+        idler (or front sprocket) to cog, is the chain-force line.
     """
     from matplotlib.patches import Circle
 
@@ -94,11 +98,41 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
         w = bike.wheels
         for name, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
             ax.add_patch(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1, zorder=2))
+    front = points[idx[bike.drivetrain.output]] if bike.drivetrain.output else np.zeros(2)
     if chainring:
         ring = float(bike.drivetrain.radius(bike.drivetrain.chainrings[0]))
-        ax.add_patch(Circle((0.0, 0.0), ring, fill=False, ec=color, alpha=alpha, lw=1.0, ls="--", zorder=2))
+        ax.add_patch(Circle(tuple(front), ring, fill=False, ec=color, alpha=alpha, lw=1.0, ls="--", zorder=2))
+    if chain is not None and chain is not False:
+        _draw_chain(ax, bike, points, None if chain is True else chain, color, alpha)
     ax.set_aspect("equal", adjustable="box")
     return ax
+
+
+def chain_run_at(bike, points, gear=None):
+    """The tension run (:class:`linkage.routing.Run`, batch shape ()) of ``bike`` with its points at ``points``."""
+    from .routing import chain_run, signed_radii
+
+    d = bike.drivetrain
+    ring, cog = bike.gear(gear)
+    idx = {n: i for i, n in enumerate(bike.point_names)}
+    front = points[idx[d.output]] if d.output else np.zeros(2)
+    centres = np.array([front, *(points[idx[i.point]] for i in d.idlers), points[idx[bike.wheels.rear_axle]]])
+    radii = d.radius(np.array([ring, *(i.teeth for i in d.idlers), cog], dtype=float))
+    return chain_run(centres, signed_radii(radii, [i.side for i in d.idlers]), names=[i.point for i in d.idlers])
+
+
+def _draw_chain(ax, bike, points, gear, color, alpha):
+    from matplotlib.patches import Circle
+
+    run = chain_run_at(bike, points, gear)
+    for k, (c, r) in enumerate(zip(run.centres, run.radii)):
+        ax.add_patch(Circle(tuple(c), abs(float(r)), fill=False, ec=color, alpha=0.8 * alpha, lw=1.0,
+                            ls="-" if 0 < k < len(run.radii) - 1 else "--", zorder=2))
+    seg = run.segments()
+    for k, (a, b) in enumerate(seg):
+        last = k == len(seg) - 1
+        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="0.15" if last else color, alpha=alpha,
+                lw=1.6 if last else 1.2, zorder=4)
 
 
 def plot_curve(analysis, name, *, ax=None, color=None, label=None, **kwargs):
@@ -148,7 +182,7 @@ def plot_analyses(analyses, *, axes=None, title=None):
         k_sag = int(np.argmin(np.abs(c.shock_stroke - a.bike.shock.sag_stroke)))
         ax = axes["bike"]
         draw_bike(a.bike, sol.points[0], ax=ax, color=color, alpha=0.3)
-        draw_bike(a.bike, sol.points[k_sag], ax=ax, color=color, label=label)
+        draw_bike(a.bike, sol.points[k_sag], ax=ax, color=color, label=label, chain=a.gear)
         ax.plot(c.axle_x, c.axle_y, "--", color=color, lw=1)
         ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
         ax.plot(c.ic_x[ok], c.ic_y[ok], ":", color=color, lw=1.5)

@@ -133,6 +133,10 @@ class Run:
         """Every span as ``[start, end]`` (mm), shape B + (k - 1, 2, 2) (for drawings)."""
         return np.stack([self.starts, self.ends], axis=-2)
 
+    def sprockets(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres B + (k, 2) and pitch radii B + (k,) of every sprocket (for drawings)."""
+        return self.centres, np.abs(self.radii)
+
     def idler_forces(self, tension=1.0) -> np.ndarray:
         """Resultant chain force on each idler at its centre, ``T (u_out - u_in)`` (N), shape B + (k - 2, 2)."""
         u = self.directions

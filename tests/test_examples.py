@@ -31,11 +31,34 @@ def bike(request):
     return examples.load(request.param)
 
 
+#: Targets that differ for the chain-routing examples: high pivots carry high anti-rise, an idler keeps
+#: chain growth small, and the downhill bike has more travel.
+ROUTED_TARGETS = {
+    "high_pivot_idler": {"anti_rise": (40.0, 160.0), "chain_growth": (1.0, 10.0)},
+    "high_pivot_four_bar": {"anti_rise": (40.0, 160.0), "chain_growth": (1.0, 10.0)},
+    "downhill_idler": {"anti_rise": (40.0, 165.0), "chain_growth": (1.0, 10.0), "travel": (190.0, 210.0)},
+    "gearbox": {},
+}
+
+
+def target(bike, key, default):
+    for name, t in ROUTED_TARGETS.items():
+        if bike.source is not None and bike.source.stem == name:
+            return t.get(key, default)
+    return default
+
+
+def test_every_routed_example_is_routed():
+    for name in ROUTED_TARGETS:
+        assert name in NAMES and examples.load(name).drivetrain.routed
+
+
 def test_travel_and_leverage_ratio(bike):
     a = analyze(bike)
     lr = a.curves.leverage_ratio
     travel = a.curves.wheel_travel[-1]
-    assert 130.0 <= travel <= 170.0
+    lo, hi = target(bike, "travel", (130.0, 170.0))
+    assert lo <= travel <= hi
     assert np.all(np.isfinite(lr)) and np.all(lr > 0.0)
     # independent: wheel travel is the integral of LR over the stroke (trapezoid on a fine grid)
     fine = analyze(bike, steps=4001).curves
@@ -51,8 +74,10 @@ def test_realistic_targets(bike):
         assert 2.3 <= s["leverage_ratio_start"] <= 3.3
         assert 5.0 <= s["progression"] <= 30.0
         assert 80.0 <= a.at_sag["anti_squat"] <= 140.0
-        assert 40.0 <= a.at_sag["anti_rise"] <= 120.0
-        assert 5.0 <= a.at_sag["chain_growth"] <= 25.0
+        lo, hi = target(bike, "anti_rise", (40.0, 120.0))
+        assert lo <= a.at_sag["anti_rise"] <= hi
+        lo, hi = target(bike, "chain_growth", (5.0, 25.0))
+        assert lo <= a.at_sag["chain_growth"] <= hi
     sol = solve(bike, [0.0])
     axle = sol[bike.wheels.rear_axle][0]
     front = bike.point(bike.wheels.front_axle)

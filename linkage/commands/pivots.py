@@ -30,6 +30,9 @@ def register(sub) -> None:
     p.add_argument("--crank-torque", type=float, default=100.0, metavar="NM",
                    help="crank torque (N*m, default 100)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
+    p.add_argument("--gearbox-ratio", type=float, metavar="I", dest="gearbox_ratio",
+                   help="gearbox ratio (crank turns per output-sprocket turn) of a bike with a gearbox; "
+                        "default the first of [drivetrain] gearbox_ratios")
     p.add_argument("--grid", nargs=6, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "NX", "NY"),
                    help="grid of candidates (mm; NX, NY nodes from 2 to 1000). Default: x -200..300, "
                         "y -100..400, 101 x 101 for a torque map; the moved point +-40 mm, 41 x 41 with "
@@ -221,7 +224,7 @@ def _run_torque(args, bike, metric):
     from ..pivots.maps import TORQUE_FIELDS, drive_state, torque_map
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
-                        attitude=args.attitude)
+                        attitude=args.attitude, gearbox_ratio=args.gearbox_ratio)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
     res = torque_map(bike, grid, state=state)
     best, wanted = _best(args, res, metric or "anti_squat")
@@ -243,6 +246,12 @@ def _run_torque(args, bike, metric):
         doc["axle"] = state.axle.tolist()
         doc["forces"] = {"chain_tension": state.chain_tension, "traction": state.traction,
                          "load_transfer": state.load_transfer, "resultant": state.resultant.tolist()}
+        if bike.drivetrain.gearbox_ratios:
+            doc["gearbox_ratio"] = state.gearbox_ratio
+        if bike.drivetrain.idlers:  # chain forces on each idler at its centre; swingarm ones act on the candidates
+            doc["forces"]["idlers"] = [{"point": i.point, "force": f.tolist(), "on_swingarm": bool(on)}
+                                       for i, f, on in zip(bike.drivetrain.idlers, state.idler_forces,
+                                                           state.swingarm_idlers)]
         if grid.region is not None:
             doc["inside"] = grid.inside.tolist()
         if wanted:
@@ -278,7 +287,7 @@ def _run_move(args, bike):
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
-                          attitude=args.attitude, steps=args.steps)
+                          attitude=args.attitude, steps=args.steps, gearbox_ratio=args.gearbox_ratio)
     best, wanted = _best(args, res, metric)
     if args.format == "json":
         doc = {"bike": bike.name, "kind": "sensitivity", "point": args.move, "metric": metric,

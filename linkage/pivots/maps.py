@@ -520,10 +520,10 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, *, gear, attitude, front) -> dict[str, np.ndarray]:
+def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None) -> dict[str, np.ndarray]:
     """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
     c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
-                    attitude=attitude, invalid="nan")
+                    attitude=attitude, invalid="nan", gearbox_ratio=gearbox_ratio)
     lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
@@ -545,7 +545,8 @@ def _progress_bar(total, progress, desc):
 
 def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, stroke=None, gear=None,
                     attitude: str = "level", steps: int = 101, shape: tuple[int, int] = (41, 41),
-                    chunk: int | None = None, progress: bool | None = None) -> SensitivityMap:
+                    chunk: int | None = None, progress: bool | None = None,
+                    gearbox_ratio=None) -> SensitivityMap:
     """Move ``point`` over ``grid``, re-solve the whole mechanism at every node and map a metric.
 
     Parameters
@@ -574,6 +575,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     progress : bool, optional
         Progress bar: None (default) shows one on a terminal for maps taking
         more than a second; False never; True always.
+    gearbox_ratio : float, optional
+        One of the bike's gearbox ratios (default the first); scales kickback.
 
     Returns
     -------
@@ -594,6 +597,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     if not isinstance(grid, Grid):
         grid = grid_over(grid, *shape)
     gear = bike.gear(gear)
+    ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio) if bike.drivetrain.gearbox_ratios else None
     s = _state_stroke(bike, stroke)
     strokes = np.append(stroke_grid(bike, int(steps)), s)  # [0 .. full, state]
     k = bike.index(point)
@@ -618,7 +622,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front)
+            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, gearbox_ratio=ratio)
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)
             valid[a:b] = ok

@@ -108,7 +108,7 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
     unit = TORQUE_FIELDS[field]
     _centred_mesh(ax, result.x, result.y, getattr(result, field), centre,
                   f"{field} ({unit})" if unit else field)
-    draw_bike(bike, stroke=st.stroke, ax=ax, color="0.25", chainring=True, pivot_label="current pivots")
+    draw_bike(bike, stroke=st.stroke, ax=ax, color="0.25", pivot_label="current pivots", chain=st.gear)
     if result.grid.region is not None:
         draw_region(result.grid.region, ax=ax)
     zl = result.zero_line
@@ -141,7 +141,7 @@ def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map
         centre = float(np.nanmedian(result.values)) if np.any(np.isfinite(result.values)) else 0.0
     unit = METRICS[m]
     _centred_mesh(ax, result.x, result.y, result.values, centre, f"{m} ({unit})" if unit else m)
-    draw_bike(bike, ax=ax, color="0.25", chainring=True, pivot_label="current pivots")
+    draw_bike(bike, ax=ax, color="0.25", pivot_label="current pivots", chain=result.gear)
     if result.grid.region is not None:
         draw_region(result.grid.region, ax=ax)
     p = bike.point(result.point)

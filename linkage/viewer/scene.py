@@ -142,6 +142,7 @@ class BikeScene:
         self.cog = scene.add_line_segments("/bike/drivetrain/cog", z, CHAIN_COLOUR, **thin)
         self.chain = scene.add_line_segments("/bike/drivetrain/chain", z, CHAIN_COLOUR,
                                              thickness=3.0, thickness_units="screen")
+        self.idlers = scene.add_line_segments("/bike/drivetrain/idlers", z, CHAIN_COLOUR, **thin)
         self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
         self.axle_path = scene.add_line_segments("/bike/axle_path", z, PATH_COLOUR, **thin)
         self.original_axle_path = scene.add_line_segments("/bike/axle_path_loaded", z, (170, 190, 215),
@@ -207,9 +208,12 @@ class BikeScene:
         axle = pts[bike.index(w.rear_axle)]
         self.rear_wheel.points = circle_segments(axle, w.rear_radius)
         self.front_wheel.points = circle_segments(pts[bike.index(w.front_axle)], w.front_radius)
-        self.ring.points = circle_segments((0.0, 0.0), pose.r_ring, 48)
+        centres, radii = pose.chain.sprockets()  # front sprocket, idlers, cog
+        self.ring.points = circle_segments(centres[0], pose.r_ring, 48)
         self.cog.points = circle_segments(axle, pose.r_cog, 32)
-        self.chain.points = _line_through(pose.chain.cog_point, pose.chain.ring_point)
+        self.chain.points = _xyz(pose.chain.segments())  # every span of the tension run
+        self.idlers.points = (np.concatenate([circle_segments(c, r, 32) for c, r in zip(centres[1:-1], radii[1:-1])])
+                              if len(centres) > 2 else polyline_segments(np.full((2, 2), np.nan)))
         span = max(1.0, float(np.hypot(*(pose.front_contact - pose.rear_contact))))
         a = pose.rear_contact - 0.15 * span * pose.ground_along
         b = pose.front_contact + 0.15 * span * pose.ground_along
