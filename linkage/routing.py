@@ -172,11 +172,11 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
     """
     c = np.asarray(centres, dtype=float)
     rho = np.asarray(radii, dtype=float)
-    shape = np.broadcast_shapes(c.shape[:-1], rho.shape)
-    c = np.broadcast_to(c, shape + (2,))
-    rho = np.broadcast_to(rho, shape)
-    D = c[..., 1:, :] - c[..., :-1, :]
-    dx, dy = D[..., 0], D[..., 1]
+    if c.shape[:-1] != rho.shape:
+        shape = np.broadcast_shapes(c.shape[:-1], rho.shape)
+        c, rho = np.broadcast_to(c, shape + (2,)), np.broadcast_to(rho, shape)
+    dx = c[..., 1:, 0] - c[..., :-1, 0]
+    dy = c[..., 1:, 1] - c[..., :-1, 1]
     d = np.sqrt(dx * dx + dy * dy)
     with np.errstate(invalid="ignore", divide="ignore"):
         ca = (rho[..., 1:] - rho[..., :-1]) / d
@@ -184,26 +184,27 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
         ux, uy = dx / d, dy / d
     # n = ca * D^ + sa * (z x D^), the unit vector from each tangent point towards its centre
     # (for rho > 0); the span runs along u with z x u = n, i.e. u = (n_y, -n_x)
-    nx = ca * ux - sa * uy
-    ny = ca * uy + sa * ux
-    u = np.stack([ny, -nx], axis=-1)
+    u = np.empty(d.shape + (2,))
+    u[..., 0] = ca * uy + sa * ux
+    u[..., 1] = sa * uy - ca * ux
     spans = d * sa
     bad_span = ~(np.abs(ca) < 1.0)
-    u_in, u_out = u[..., :-1, :], u[..., 1:, :]
-    turns = np.arctan2(cross(u_in, u_out), dot(u_in, u_out))
+    ax, ay = u[..., :-1, 0], u[..., :-1, 1]
+    bx, by = u[..., 1:, 0], u[..., 1:, 1]
+    turns = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
     wraps = turns * np.sign(rho[..., 1:-1])
-    bad_wrap = ~(wraps >= 0.0) & ~(bad_span[..., :-1] | bad_span[..., 1:])
-    if invalid == "raise":
-        if np.any(bad_span) or np.any(bad_wrap):
+    bad_wrap = ~(wraps >= 0.0)
+    if bad_span.any() or bad_wrap.any():
+        bad_wrap &= ~(bad_span[..., :-1] | bad_span[..., 1:])
+        if invalid == "raise":
             _raise(bad_span, bad_wrap, rho, names, stroke)
-    elif invalid == "nan":
-        bad = np.any(bad_span, axis=-1) | np.any(bad_wrap, axis=-1)
-        if np.any(bad):
+        elif invalid == "nan":
+            bad = np.any(bad_span, axis=-1) | np.any(bad_wrap, axis=-1)
             u = np.where(bad[..., None, None], np.nan, u)
             spans = np.where(bad[..., None], np.nan, spans)
             turns = np.where(bad[..., None], np.nan, turns)
-    else:
-        raise ValueError(f"invalid must be 'raise' or 'nan', not {invalid!r}")
+        else:
+            raise ValueError(f"invalid must be 'raise' or 'nan', not {invalid!r}")
     return Run(c, rho, u, spans, turns)
 
 
@@ -232,18 +233,14 @@ def _raise(bad_span, bad_wrap, rho, names, stroke):
                        f"move it or change its side")
 
 
-def _wrap_angle(a):
-    return np.angle(np.exp(1j * a))
-
-
 def run_growth(run: Run, topout: Run) -> np.ndarray:
     """Change of the run length ``L`` since ``topout`` (mm); sprockets keep their orientation, idlers free.
 
     ``delta(sum spans) + rho_front delta(psi_first) + sum rho_k delta(theta_k) - rho_cog delta(psi_last)``.
     """
     u, u0 = run.directions, topout.directions
-    first = _wrap_angle(np.arctan2(cross(u0[..., 0, :], u[..., 0, :]), dot(u0[..., 0, :], u[..., 0, :])))
-    last = _wrap_angle(np.arctan2(cross(u0[..., -1, :], u[..., -1, :]), dot(u0[..., -1, :], u[..., -1, :])))
+    first = np.arctan2(cross(u0[..., 0, :], u[..., 0, :]), dot(u0[..., 0, :], u[..., 0, :]))  # in (-pi, pi]
+    last = np.arctan2(cross(u0[..., -1, :], u[..., -1, :]), dot(u0[..., -1, :], u[..., -1, :]))
     out = (np.sum(run.spans, axis=-1) - np.sum(topout.spans, axis=-1) + run.radii[..., 0] * first
            - run.radii[..., -1] * last)
     if run.turns.shape[-1]:
@@ -288,32 +285,52 @@ def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", in
     """Run, growth and locked length rate of ``bike``'s routed drivetrain for a :class:`~linkage.curves.RearState`.
 
     ``shape`` is the broadcast batch shape (state x gears); ``r_front`` and
-    ``r_cog`` the pitch radii, broadcast to it.
+    ``r_cog`` the pitch radii, broadcast to it.  The top-out run is solved
+    once along every batch axis on which its inputs do not vary.
     """
     from .chain import sprocket_radius
 
     d = bike.drivetrain
     m = len(d.idlers)
-    vec = shape + (2,)
-    front = np.zeros(vec) if state.front_sprocket is None else np.broadcast_to(state.front_sprocket, vec)
-    axle = np.broadcast_to(state.axle, vec)
-    axle0 = np.broadcast_to(state.axle_topout, vec)
-    v = np.broadcast_to(state.axle_velocity, vec)
-    pts = (shape + (m, 2))
-    idl = np.broadcast_to(state.idlers, pts) if m else np.zeros(pts)
-    idl0 = np.broadcast_to(state.idler_topout, pts) if m else np.zeros(pts)
-    idv = np.broadcast_to(state.idler_velocity, pts) if m else np.zeros(pts)
+    r_front, r_cog = np.broadcast_to(r_front, shape), np.broadcast_to(r_cog, shape)
     r_idlers = sprocket_radius(np.array([i.teeth for i in d.idlers], dtype=float), d.pitch, mode=radius)
-    rho = np.concatenate([np.asarray(r_front, dtype=float)[..., None] * np.ones(shape + (1,)),
-                          np.broadcast_to(r_idlers, shape + (m,)),
-                          np.asarray(r_cog, dtype=float)[..., None] * np.ones(shape + (1,))], axis=-1)
-    rho = signed_radii(rho, [i.side for i in d.idlers])
+    sides = [i.side for i in d.idlers]
     names = [i.point for i in d.idlers]
-    stroke = np.broadcast_to(state.stroke, shape)
-    run = chain_run(np.concatenate([front[..., None, :], idl, axle[..., None, :]], axis=-2), rho,
-                    invalid=invalid, names=names, stroke=stroke)
-    run0 = chain_run(np.concatenate([front[..., None, :], idl0, axle0[..., None, :]], axis=-2), rho,
-                     invalid=invalid, names=names, stroke=np.zeros(shape))
-    vel = np.concatenate([np.zeros(shape + (1, 2)), idv, v[..., None, :]], axis=-2)
+    front = None if state.front_sprocket is None else np.broadcast_to(state.front_sprocket, shape + (2,))
+
+    def sprocket_data(axle, idlers, ax):
+        """Centres (..., k, 2) and signed radii (..., k) on the batch shape picked by index ``ax``."""
+        sub = np.broadcast_to(axle, shape + (2,))[ax]
+        c = np.empty(sub.shape[:-1] + (m + 2, 2))
+        c[..., 0, :] = 0.0 if front is None else front[ax]
+        if m:
+            c[..., 1:-1, :] = np.broadcast_to(idlers, shape + (m, 2))[ax]
+        c[..., -1, :] = sub
+        rho = np.empty(sub.shape[:-1] + (m + 2,))
+        rho[..., 0] = r_front[ax]
+        rho[..., 1:-1] = r_idlers * signed_radii(np.ones(m + 2), sides)[1:-1]
+        rho[..., -1] = r_cog[ax]
+        return c, rho
+
+    full = (Ellipsis,)
+    c, rho = sprocket_data(state.axle, state.idlers, full)
+    run = chain_run(c, rho, invalid=invalid, names=names, stroke=np.broadcast_to(state.stroke, shape))
+    ax0 = _constant_axes(shape, state.axle_topout, state.idler_topout, front, r_front, r_cog)
+    c0, rho0 = sprocket_data(state.axle_topout, state.idler_topout, ax0)
+    run0 = chain_run(c0, rho0, invalid=invalid, names=names, stroke=np.zeros(c0.shape[:-2]))
+    vel = np.zeros(shape + (m + 2, 2))
+    if m:
+        vel[..., 1:-1, :] = state.idler_velocity
+    vel[..., -1, :] = state.axle_velocity
     rate = length_rate(run, vel, np.broadcast_to(state.axle_omega, shape))
     return RunStage(run, run_growth(run, run0), rate)
+
+
+def _constant_axes(shape, *arrays):
+    """An index taking element 0 along every batch axis on which all ``arrays`` are broadcast (stride 0)."""
+    index = []
+    for i in range(len(shape)):
+        const = all(a is None or np.ndim(a) <= i or np.shape(a)[i] == 1 or np.asarray(a).strides[i] == 0
+                    for a in arrays)
+        index.append(slice(0, 1) if const else slice(None))
+    return tuple(index)
