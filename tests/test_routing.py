@@ -443,3 +443,24 @@ def test_growth_is_the_integral_of_the_exact_rate(x, y, teeth):
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(sol.stroke))])
     np.testing.assert_allclose(a.curves.chain_growth, integral, atol=2e-4)
     assert np.all(a.curves.chain.wraps >= 0)
+
+
+def test_sensitivity_map_masks_idler_positions_the_chain_would_not_touch():
+    from linkage.pivots import sensitivity_map
+    from linkage.pivots.regions import make_grid
+
+    bike = examples.load("high_pivot_idler")
+    grid = make_grid(-25.0, -15.0, 20.0, 320.0, 2, 7)  # low idlers sit below the straight run
+    m = sensitivity_map(bike, "idler", grid, "anti_squat", steps=21, progress=False)
+    assert 0 < m.failed < m.valid.size
+    for j, y in enumerate(m.y):
+        for i, x in enumerate(m.x):
+            moved = bike.with_points({"idler": (x, y)})
+            try:
+                analyze(moved, steps=21)
+                routable = True
+            except Exception as exc:
+                assert "idler 'idler'" in str(exc)
+                routable = False
+            assert m.valid[j, i] == routable, (x, y)
+            assert np.isfinite(m.values[j, i]) == routable

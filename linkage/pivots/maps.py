@@ -269,7 +269,8 @@ class SensitivityMap(_OnGrid):
         Every metric of :data:`METRICS`.
     valid : ndarray of bool, shape (NY, NX)
         Nodes inside the region where the mechanism assembles over the
-        whole stroke.
+        whole stroke (and the chain can be routed at top-out, the state and
+        full stroke).
     failed : int
         Nodes inside the region where it does not (masked).
     outside : int
@@ -520,14 +521,15 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
+def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(routable mask, every metric of :data:`METRICS`) from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
     c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
                     attitude=attitude, invalid="nan", gearbox_ratio=gearbox_ratio)
     lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
-    return {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2], "leverage_ratio": lr[:, 2].copy(),
+    routable = np.all(np.isfinite(c.chain_growth), axis=-1)  # False where the chain cannot be routed
+    return routable, {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2], "leverage_ratio": lr[:, 2].copy(),
             "progression": prog, "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
 
 
@@ -622,7 +624,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, gearbox_ratio=ratio)
+            routable, vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, gearbox_ratio=ratio)
+            ok &= routable
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)
             valid[a:b] = ok
