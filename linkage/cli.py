@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "linkage.commands.analyze",
     "linkage.commands.plot",
     "linkage.commands.pivots",
+    "linkage.commands.optimize",
     "linkage.commands.view",
     "linkage.commands.spring",
     "linkage.commands.ride",

@@ -76,6 +76,8 @@ def edited_text(text: str, bike: Bike, *, source: str = "bike file") -> str:
         drawn = float(np.hypot(*(e1 - e2)))
         if not math.isclose(drawn, bike.shock.eye_to_eye, rel_tol=0.0, abs_tol=1e-9):
             shock["eye_to_eye"] = float(bike.shock.eye_to_eye)
+    elif shock is not None and float(shock["eye_to_eye"]) != float(bike.shock.eye_to_eye):
+        shock["eye_to_eye"] = float(bike.shock.eye_to_eye)
     return tomlkit.dumps(doc)
 
 

@@ -1,0 +1,163 @@
+"""``linkage optimize``: move points of a bike until it meets target bands (or trace a Pareto front)."""
+
+from __future__ import annotations
+
+from .analyze import add_bike_argument, emit, load_bike_argument
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "optimize", help="move points to meet target bands on any metric; Pareto fronts",
+        description=("Search the positions of the --move points (differential evolution over whole "
+                     "populations at once) for designs that meet every --target band, ranked by "
+                     "--minimize/--maximize or by the distance to the band centres; write the best as bike "
+                     "files that keep the input's comments."))
+    add_bike_argument(p)
+    p.add_argument("--move", action="append", default=[], metavar="POINT", required=True,
+                   help="a point to move (repeatable)")
+    p.add_argument("--target", action="append", default=[], metavar="METRIC=LO:HI",
+                   help="a band, e.g. anti_squat@sag=95:110, kickback_end=:12, anti_squat@sag:all_gears=80:130, "
+                        "leverage_ratio@end=2.3:2.6 (repeatable; either end may be empty)")
+    sense = p.add_mutually_exclusive_group()
+    sense.add_argument("--minimize", metavar="METRIC", help="rank the designs meeting every band by this metric")
+    sense.add_argument("--maximize", metavar="METRIC", help="rank them by this metric, largest first")
+    p.add_argument("--pareto", metavar="M1,M2",
+                   help="instead of one best design, the non-dominated designs over two metrics (each minimised; "
+                        "prefix max: to maximise one)")
+    p.add_argument("--samples", type=int, default=4096, help="designs sampled for --pareto (default 4096)")
+    p.add_argument("--gear", help="CHAINRINGxCOG (default: first chainring, middle cog)")
+    p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
+    p.add_argument("--steps", type=int, default=101, help="stroke samples per candidate (default 101)")
+    p.add_argument("--region", action="append", default=[], metavar="[POINT=]SPEC",
+                   help="the region a moved point must stay in: a polygon file or a [regions.NAME] table "
+                        "(POINT= may be left out with one --move; repeatable)")
+    p.add_argument("--feasible", action="store_true", help="use the bike file's [regions.POINT] for each moved point")
+    p.add_argument("--length", nargs=3, action="append", default=[], metavar=("A[:B]", "MIN", "MAX"),
+                   help="distance range (mm) between points A and B of the design; A alone with one --move "
+                        "means from the moved point to A (repeatable)")
+    p.add_argument("--keep-out", action="append", default=[], metavar="FILE",
+                   help="polygon file of an area no moved point may occupy (repeatable)")
+    p.add_argument("--span", type=float, default=40.0, metavar="MM",
+                   help="a moved point without a region ranges over its drawn position +- MM (default 40)")
+    p.add_argument("--tyre-clearance", type=float, default=0.0, metavar="MM",
+                   help="margin of the default tyre keep-out (mm, default 0)")
+    p.add_argument("--min-spacing", type=float, default=25.0, metavar="MM",
+                   help="no moved point closer than MM to another unless drawn concentric (default 25)")
+    p.add_argument("--no-default-keep-out", action="store_true", help="turn the tyre and spacing keep-outs off")
+    p.add_argument("--top", type=int, default=1, metavar="K", help="write and list the K best designs (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0): the same seed, the same designs")
+    p.add_argument("--popsize", type=int, default=24, help="population per design variable (default 24)")
+    p.add_argument("--maxiter", type=int, default=60, help="generations (default 60)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, metavar="N", help="threads evaluating each population")
+    where.add_argument("--dask", metavar="ADDRESS",
+                       help="evaluate on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster "
+                            "(needs the distributed extra)")
+    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
+    p.add_argument("--out", metavar="BEST.toml",
+                   help="write the best design(s) as bike files: BEST.toml, BEST-2.toml, ...")
+    p.add_argument("--plot", metavar="PNG", help="with --pareto: draw the front to this image")
+    p.set_defaults(func=run)
+
+
+def _regions(args) -> dict:
+    from ..errors import UsageError
+
+    out = {}
+    for spec in args.region:
+        name, eq, value = spec.partition("=")
+        if not eq:
+            if len(args.move) != 1:
+                raise UsageError(f"--region {spec!r}: write POINT=SPEC when several points move")
+            name, value = args.move[0], spec
+        out[name] = value
+    return out
+
+
+def _lengths(args) -> list:
+    from ..errors import UsageError
+
+    out = []
+    for ab, lo, hi in args.length:
+        a, colon, b = ab.partition(":")
+        if not colon:
+            if len(args.move) != 1:
+                raise UsageError(f"--length {ab}: write A:B when several points move")
+            a, b = args.move[0], ab
+        try:
+            out.append((a, b, float(lo), float(hi)))
+        except ValueError:
+            raise UsageError(f"--length {ab}: MIN and MAX must be numbers, not {lo!r} {hi!r}") from None
+    return out
+
+
+def _write_designs(result, bike, out) -> list:
+    from pathlib import Path
+
+    from ..errors import UsageError
+    from ..viewer.tomlsave import save_bike
+
+    if bike.source is None:
+        raise UsageError("this bike was not read from a file: nothing to keep the layout of")
+    path = Path(out)
+    written = []
+    for k, design in enumerate(result.designs, 1):
+        target = path if k == 1 else path.with_name(f"{path.stem}-{k}{path.suffix}")
+        written.append(save_bike(design.bike(result.problem), bike.source, target))
+    return written
+
+
+def run(args) -> int:
+    import sys
+
+    from .. import synthesis
+    from ..errors import UsageError
+
+    bike = load_bike_argument(args.bike)
+    if args.out and not args.out.lower().endswith(".toml"):
+        raise UsageError(f"--out {args.out}: a bike file ends in .toml")
+    options = dict(gear=args.gear, attitude=args.attitude, steps=args.steps, regions=_regions(args),
+                   feasible=args.feasible, lengths=_lengths(args), span=args.span,
+                   min_spacing=args.min_spacing, tyre_clearance=args.tyre_clearance,
+                   default_keep_out=not args.no_default_keep_out)
+    if args.keep_out:
+        from ..pivots.regions import load_region
+
+        options["keep_out"] = [load_region(f) for f in args.keep_out]
+    client = synthesis.connect(args.dask, workers=max(args.workers, 2)) if args.dask else None
+    try:
+        if args.pareto:
+            axes = [a.strip() for a in args.pareto.split(",")]
+            if args.out:
+                raise UsageError("--out writes one best design: not with --pareto (use --format json)")
+            res = synthesis.pareto_front(bike, moves=args.move, axes=axes, targets=args.target,
+                                         samples=args.samples, seed=args.seed, workers=args.workers, client=client,
+                                         **options)
+            if args.plot:
+                from ..plot import save_figure
+
+                import matplotlib
+
+                matplotlib.use("Agg")
+                save_figure(res.plot(), args.plot)
+        else:
+            if args.plot:
+                raise UsageError("--plot draws a Pareto front: give --pareto M1,M2")
+            if not args.target:
+                raise UsageError("give at least one --target METRIC=LO:HI")
+            res = synthesis.optimize(bike, moves=args.move, targets=args.target, minimize=args.minimize,
+                                     maximize=args.maximize, top=args.top, seed=args.seed, popsize=args.popsize,
+                                     maxiter=args.maxiter, workers=args.workers, client=client, **options)
+            if args.out:
+                for path in _write_designs(res, bike, args.out):
+                    print(f"wrote {path}", file=sys.stderr)
+    finally:
+        if client is not None:
+            client.close()
+    if args.format == "json":
+        import json
+
+        emit(json.dumps(res.to_json_dict(), indent=1, allow_nan=False) + "\n", None)
+    else:
+        emit(res.to_table(), None)
+    return 0

@@ -1,0 +1,303 @@
+"""Synthesis: from target curves to pivot locations.
+
+:func:`optimize` moves named points of a bike until the design meets target
+bands on any metric of :mod:`linkage.synthesis.metrics`, inside shapely
+regions and the default packaging keep-outs
+(:mod:`linkage.synthesis.designs`); :func:`pareto` gives the non-dominated
+designs over two metrics; :func:`sweep` evaluates a full-factorial grid.
+All three evaluate whole populations at once with
+:func:`~linkage.kinematics.solver.solve_batch`, on threads (``workers``) or
+on a ``dask.distributed`` cluster (``client``; install the ``distributed``
+extra).  Nothing here is imported by ``import linkage``.
+
+Examples
+--------
+>>> import linkage
+>>> bike = linkage.examples.load("horst")
+>>> res = linkage.optimize(bike, moves=["horst_pivot"], targets=["anti_squat@sag=120:140"],
+...                        maxiter=3, popsize=6, seed=1, progress=False)
+>>> res.best.meets
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..errors import UsageError
+from .designs import DEFAULT_MIN_SPACING, Evaluation, Problem, evaluate_designs
+from .metrics import Metric, parse_metric
+from .search import (Band, Design, InfeasibleError, OptimizeResult, ParetoResult, SweepResult, parse_band, pareto,
+                     search, sweep_designs)
+
+__all__ = ["optimize", "pareto_front", "sweep", "make_problem", "Problem", "Band", "Design", "Metric",
+           "OptimizeResult", "ParetoResult", "SweepResult", "Evaluation", "InfeasibleError", "evaluate_designs",
+           "parse_metric", "parse_band", "connect"]
+
+#: Default half-size (mm) of the square a moved point may range over when no region is given.
+DEFAULT_SPAN = 40.0
+
+
+def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *, gear=None, attitude: str = "level",
+                 steps: int = 101, regions: Mapping | None = None, feasible: bool = False,
+                 lengths: Sequence = (), keep_out: Sequence = (), span: float = DEFAULT_SPAN,
+                 min_spacing: float = DEFAULT_MIN_SPACING, tyre_clearance: float = 0.0,
+                 default_keep_out: bool = True) -> Problem:
+    """The search space and checks of a design problem.
+
+    Parameters
+    ----------
+    bike : Bike
+    moves : sequence of str
+        Points to move.
+    metrics : sequence of str or Metric
+        Metrics to compute (see :mod:`linkage.synthesis.metrics`).
+    gear : str or (int, int), optional
+    attitude : {"level", "pitch"}
+    steps : int
+        Stroke samples each candidate is solved and checked on.
+    regions : mapping of str -> shapely geometry or str, optional
+        A region per moved point: a geometry, a polygon file, or the name of
+        a ``[regions.NAME]`` table of the bike file.
+    feasible : bool
+        Use the bike file's ``[regions.POINT]`` table for each moved point.
+    lengths : sequence of (str, str, float, float)
+        Distance ranges (mm) between two points of the design.
+    keep_out : sequence of shapely geometries
+        Areas no moved point may occupy.
+    span : float
+        Half-size (mm) of the square around the drawn position for a point without a region.
+    min_spacing, tyre_clearance : float
+        The default packaging keep-outs (mm): see :mod:`linkage.synthesis.designs`.
+    default_keep_out : bool
+        False turns both packaging keep-outs off.
+
+    Returns
+    -------
+    Problem
+    """
+    from ..ground import ATTITUDES
+    from ..pivots.regions import load_region, rectangle, region_from_bike, region_names
+
+    moves = tuple(dict.fromkeys(moves))
+    if not moves:
+        raise UsageError("give at least one point to move")
+    for name in moves:
+        bike.index(name)
+    if attitude not in ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    if isinstance(steps, bool) or int(steps) != steps or not 11 <= int(steps) <= 10_000:
+        raise UsageError(f"steps must be an integer from 11 to 10000, not {steps}")
+    span = _positive(span, "span")
+    regions = dict(regions or {})
+    for name in regions:
+        if name not in moves:
+            raise UsageError(f"a region is given for {name!r}, which is not moved (moved: {', '.join(moves)})")
+    geoms, bounds = [], []
+    for name in moves:
+        geom = None
+        spec = regions.get(name)
+        if isinstance(spec, str):
+            geom = region_from_bike(bike, spec) if spec in region_names(bike) else load_region(spec)
+        elif spec is not None:
+            geom = spec
+        if feasible:
+            own = region_from_bike(bike, name)
+            geom = own if geom is None else geom.intersection(own)
+        x, y = bike.point(name)
+        if geom is None:
+            geom = rectangle(x - span, x + span, y - span, y + span)
+        for k in keep_out:
+            geom = geom.difference(k)
+        if geom.is_empty or not geom.area > 0:
+            raise UsageError(f"the region of {name!r} is empty")
+        x0, y0, x1, y1 = geom.bounds
+        geoms.append(geom)
+        bounds.append([[x0, x1], [y0, y1]])
+    checked = []
+    for item in lengths:
+        a, b, lo, hi = item
+        bike.index(a), bike.index(b)
+        lo, hi = float(lo), float(hi)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+            raise UsageError(f"length {a}-{b}: need 0 <= MIN <= MAX, not {lo:g}..{hi:g}")
+        checked.append((a, b, lo, hi))
+    parsed = tuple(m if isinstance(m, Metric) else parse_metric(m, bike) for m in metrics)
+    return Problem(bike, moves, tuple(geoms), np.array(bounds, dtype=float), parsed, bike.gear(gear),
+                   attitude=attitude, steps=int(steps), lengths=tuple(checked),
+                   min_spacing=_positive(min_spacing, "min spacing", zero=True) if default_keep_out else None,
+                   tyre_clearance=_positive(tyre_clearance, "tyre clearance", zero=True) if default_keep_out else None)
+
+
+def _positive(value, what, *, zero=False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise UsageError(f"{what} must be a number of mm, not {value!r}") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not zero) or v > 1e5:
+        raise UsageError(f"{what} must be a {'non-negative' if zero else 'positive'} number of mm up to 1e5, "
+                         f"not {value}")
+    return v
+
+
+def _objective(minimize, maximize, bike) -> tuple[str | None, list[str]]:
+    if minimize is not None and maximize is not None:
+        raise UsageError("give either minimize or maximize, not both")
+    if minimize is None and maximize is None:
+        return None, []
+    text = minimize if minimize is not None else maximize
+    m = parse_metric(text, bike)
+    return f"{'min' if minimize is not None else 'max'}:{m.text}", [m.text]
+
+
+def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minimize: str | None = None,
+             maximize: str | None = None, top: int = 3, seed: int = 0, popsize: int = 24, maxiter: int = 60,
+             workers: int = 1, client=None, polish: bool = True, progress: bool | None = None,
+             **problem_options) -> OptimizeResult:
+    """Move ``moves`` until the design meets every target band.
+
+    Parameters
+    ----------
+    bike : Bike
+    moves : sequence of str
+        Points to move.
+    targets : sequence of str or Band
+        Bands ``METRIC=LO:HI`` (``anti_squat@sag=95:110``, ``kickback_end=:12``).
+    minimize, maximize : str, optional
+        A metric ranking the designs that meet every band; without one,
+        designs are ranked by their distance to the band centres.
+    top : int
+        Distinct designs returned (at least 0.5 mm apart).
+    seed : int
+        The search is deterministic for a given seed, whatever ``workers``.
+    popsize, maxiter : int
+        Differential evolution's population multiplier and generations.
+    workers : int
+        Threads evaluating chunks of each population.
+    client : dask.distributed.Client, optional
+        Evaluate chunks on this cluster instead.
+    polish : bool
+        Finish with scipy's polish step.
+    progress : bool, optional
+        Progress bar with the best score (default: on a terminal).
+    **problem_options
+        Passed to :func:`make_problem` (``gear``, ``attitude``, ``regions``,
+        ``feasible``, ``lengths``, ``keep_out``, ``span``, ``min_spacing``,
+        ``tyre_clearance``, ``default_keep_out``, ``steps``).
+
+    Returns
+    -------
+    OptimizeResult
+
+    Raises
+    ------
+    InfeasibleError
+        No candidate met every band: the message names the band and the closest value found.
+    """
+    from .designs import check_workers
+
+    if not targets:
+        raise UsageError("give at least one target band METRIC=LO:HI")
+    bands = [t if isinstance(t, Band) else parse_band(t, bike) for t in targets]
+    objective, extra = _objective(minimize, maximize, bike)
+    for name, value, lo in (("top", top, 1), ("popsize", popsize, 4), ("maxiter", maxiter, 1)):
+        if isinstance(value, bool) or int(value) != value or not lo <= int(value) <= 100_000:
+            raise UsageError(f"{name} must be an integer from {lo} to 100000, not {value}")
+    _seed(seed)
+    metrics = list(dict.fromkeys([*(b.metric.text for b in bands), *extra]))
+    problem = make_problem(bike, moves, metrics, **problem_options)
+    return search(problem, bands, objective=objective, seed=int(seed), top=int(top), popsize=int(popsize),
+                  maxiter=int(maxiter), workers=check_workers(workers), client=client, polish=polish,
+                  progress=progress)
+
+
+def pareto_front(bike, *, moves: Sequence[str], axes: Sequence[str], targets: Sequence[str | Band] = (),
+                 samples: int = 4096, seed: int = 0, workers: int = 1, client=None,
+                 **problem_options) -> ParetoResult:
+    """The non-dominated designs over two metrics (each ``METRIC`` minimised, or ``max:METRIC``).
+
+    ``samples`` quasi-random (scrambled Sobol) designs over the moved points'
+    regions are evaluated; those that are feasible and meet every band in
+    ``targets`` are reduced to their non-dominated set.
+    """
+    from .designs import check_workers
+
+    if len(axes) != 2:
+        raise UsageError("a Pareto front needs exactly two metrics, M1,M2")
+    if isinstance(samples, bool) or int(samples) != samples or not 8 <= int(samples) <= 10_000_000:
+        raise UsageError(f"samples must be an integer from 8 to 10000000, not {samples}")
+    _seed(seed)
+    named = []
+    for a in axes:
+        sense, text = ("max", a[4:]) if a.startswith("max:") else ("min", a[4:] if a.startswith("min:") else a)
+        named.append(f"{sense}:{parse_metric(text, bike).text}")
+    bands = [t if isinstance(t, Band) else parse_band(t, bike) for t in targets]
+    metrics = list(dict.fromkeys([*(n.partition(":")[2] for n in named), *(b.metric.text for b in bands)]))
+    problem = make_problem(bike, moves, metrics, **problem_options)
+    return pareto(problem, bands, named, samples=int(samples), seed=int(seed), workers=check_workers(workers),
+                  client=client)
+
+
+def sweep(bike, points: Sequence[str], grid, metrics: Sequence[str], *, client=None, workers: int = 1,
+          **problem_options) -> SweepResult:
+    """Every combination of candidate positions of ``points`` (full factorial), with ``metrics``.
+
+    Parameters
+    ----------
+    bike : Bike
+    points : sequence of str
+        The moved points.
+    grid : mapping of str -> Grid or array_like of shape (c, 2)
+        Candidate positions per point (a :class:`~linkage.pivots.regions.Grid`
+        contributes its nodes inside its region).
+    metrics : sequence of str
+    client : dask.distributed.Client, optional
+        Evaluate chunks of 2 x 10^4 combinations on this cluster.
+    workers : int
+        Threads, when no client is given.
+    **problem_options
+        Passed to :func:`make_problem`.
+
+    Returns
+    -------
+    SweepResult
+    """
+    from .designs import check_workers
+
+    cands = []
+    for name in points:
+        if name not in grid:
+            raise UsageError(f"no candidate positions for {name!r}")
+        g = grid[name]
+        cands.append(g.points[g.inside] if hasattr(g, "inside") else np.asarray(g, dtype=float).reshape(-1, 2))
+    problem_options.setdefault("span", 1e5)
+    problem = make_problem(bike, points, metrics, **problem_options)
+    return sweep_designs(problem, cands, workers=check_workers(workers), client=client)
+
+
+def _seed(seed) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**32:
+        raise UsageError(f"seed must be an integer from 0 to 2**32 - 1, not {seed!r}")
+
+
+def connect(address: str, *, workers: int = 2):
+    """A ``dask.distributed`` client: ``"local"`` starts a LocalCluster on this machine (threads).
+
+    Raises a one-line error when the ``distributed`` extra is not installed
+    or the scheduler cannot be reached.
+    """
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise UsageError("dask is not installed: pip install -e \".[distributed]\"") from None
+    if address == "local":
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=False,
+                               dashboard_address=None)
+        return Client(cluster)
+    try:
+        return Client(address, timeout=10)
+    except (OSError, TimeoutError) as exc:
+        raise UsageError(f"cannot reach the dask scheduler at {address}: {exc}") from None

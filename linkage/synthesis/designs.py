@@ -1,0 +1,230 @@
+"""Candidate designs: some points of a bike moved, checked and measured in batches.
+
+A :class:`Problem` names the moved points, the region each must stay in,
+the packaging checks and the metrics.  :func:`evaluate_designs` takes G
+candidate positions of the moved points at once, re-solves every candidate
+over the stroke with :func:`~linkage.kinematics.solver.solve_batch`, and
+returns every metric and whether the candidate is feasible.  It is a pure
+function of picklable data, so chunks of a population can be evaluated on
+threads or on a ``dask.distributed`` cluster (:func:`map_chunks`) with
+identical results.
+
+Packaging checks (the default keep-out, which no real frame can violate):
+
+* no point fixed to the frame inside the rear tyre's swept envelope: the
+  distance from the point to the candidate's own axle path, at every stroke
+  sample, must exceed ``R_rear + tyre_clearance``.  This holds for every
+  moved frame point, and for every other frame point that the bike as drawn
+  keeps clear (a point the drawn bike's own tyre already reaches is the
+  designer's and is not held against the candidates);
+* no moved point closer than ``min_spacing`` (default 25 mm) to any other
+  point, unless the bike file draws the two concentric.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import UsageError
+from ..kinematics.solver import solve_batch, stroke_grid
+from .metrics import Metric, evaluate
+
+__all__ = ["Problem", "Evaluation", "evaluate_designs", "map_chunks", "REASONS", "DEFAULT_MIN_SPACING"]
+
+#: Default minimum distance (mm) between a moved point and any other point.
+DEFAULT_MIN_SPACING = 25.0
+
+#: Why a candidate is infeasible (``Evaluation.reason`` codes).
+REASONS = {0: "feasible", 1: "outside its region", 2: "a link length out of range", 3: "too close to another point",
+           4: "does not assemble over the stroke", 5: "a frame point inside the rear tyre's swept envelope"}
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What a search moves, where, and what it measures.
+
+    Attributes
+    ----------
+    bike : Bike
+    moves : tuple of str
+        The moved points (k of them).
+    regions : tuple
+        A shapely geometry per moved point (None: only the bounds).
+    bounds : ndarray, shape (k, 2, 2)
+        ``[[xmin, xmax], [ymin, ymax]]`` per moved point (mm).
+    metrics : tuple of Metric
+    gear : (int, int)
+    attitude : str
+    steps : int
+        Stroke samples each candidate is solved and checked on.
+    lengths : tuple of (str, str, float, float)
+        Distance ranges (mm) between two points of the design.
+    min_spacing : float or None
+        None turns the spacing check off.
+    tyre_clearance : float or None
+        Margin (mm) of the tyre keep-out; None turns it off.
+    """
+
+    bike: object
+    moves: tuple[str, ...]
+    regions: tuple
+    bounds: np.ndarray
+    metrics: tuple[Metric, ...]
+    gear: tuple[int, int]
+    attitude: str = "level"
+    steps: int = 101
+    lengths: tuple = ()
+    min_spacing: float | None = DEFAULT_MIN_SPACING
+    tyre_clearance: float | None = 0.0
+    _index: tuple = field(init=False, repr=False, default=())
+    _tyre_points: tuple = field(init=False, repr=False, default=())
+
+    def __post_init__(self):
+        for name in self.moves:
+            self.bike.index(name)  # an unknown point is a one-line error
+        object.__setattr__(self, "_index", tuple(self.bike.index(n) for n in self.moves))
+        if self.tyre_clearance is not None:
+            from ..kinematics.solver import solve
+
+            w = self.bike.wheels
+            path = solve(self.bike, stroke_grid(self.bike, self.steps))[w.rear_axle]
+            reach = w.rear_radius + self.tyre_clearance
+            keep = [f for f in self.bike.frame.points if f != w.front_axle and (
+                f in self.moves or np.min(np.hypot(*(path - self.bike.point(f)).T)) >= reach)]
+            object.__setattr__(self, "_tyre_points", tuple(self.bike.index(f) for f in keep))
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["bike"] = (self.bike.to_dict(), None if self.bike.source is None else str(self.bike.source))
+        return state
+
+    def __setstate__(self, state):
+        from ..bike import Bike
+
+        data, source = state["bike"]
+        state = dict(state, bike=Bike.from_dict(data, source=source))
+        self.__dict__.update(state)
+
+    def __repr__(self) -> str:
+        return f"Problem({self.bike.name!r}, moves={list(self.moves)}, {len(self.metrics)} metrics)"
+
+    def coords(self, xy: np.ndarray) -> np.ndarray:
+        """Full coordinate sets (G, n, 2) with the moved points at ``xy`` (G, k, 2)."""
+        coords = np.broadcast_to(self.bike.coords, (xy.shape[0],) + self.bike.coords.shape).copy()
+        coords[:, list(self._index)] = xy
+        return coords
+
+    def eye_to_eye(self, coords: np.ndarray) -> np.ndarray:
+        """Top-out eye-to-eye length of each design (G,): the drawing keeps its shock stroke."""
+        shock = self.bike.shock
+        if not set(shock.eyes) & set(self.moves):
+            return np.full(coords.shape[0], shock.eye_to_eye)
+        i, j = (self.bike.index(e) for e in shock.eyes)
+        drawn = np.hypot(*(self.bike.coords[i] - self.bike.coords[j]))
+        d = coords[:, i] - coords[:, j]
+        return np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2) + (shock.eye_to_eye - drawn)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Metrics and feasibility of G candidates.
+
+    Attributes
+    ----------
+    values : dict of str -> ndarray, shape (G,) or (G, ncogs)
+        Every metric (by its text); NaN where the candidate does not assemble.
+    reason : ndarray of int, shape (G,)
+        0 where feasible, else a code of :data:`REASONS` (the first failed check).
+    """
+
+    values: dict
+    reason: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Candidates that pass every check, shape (G,)."""
+        return self.reason == 0
+
+    def __repr__(self) -> str:
+        return f"Evaluation({self.reason.size} candidates, {int(self.feasible.sum())} feasible)"
+
+
+def evaluate_designs(problem: Problem, xy) -> Evaluation:
+    """Check and measure G candidates: ``xy`` of shape (G, k, 2), the moved points' positions (mm)."""
+    import shapely
+
+    bike = problem.bike
+    xy = np.asarray(xy, dtype=float).reshape(-1, len(problem.moves), 2)
+    G = xy.shape[0]
+    reason = np.zeros(G, dtype=np.int8)
+
+    def fail(mask, code):
+        reason[(reason == 0) & mask] = code
+
+    for k, region in enumerate(problem.regions):
+        lo, hi = problem.bounds[k, :, 0], problem.bounds[k, :, 1]
+        inside = np.all((xy[:, k] >= lo) & (xy[:, k] <= hi), axis=1)
+        if region is not None:
+            inside &= shapely.contains_xy(region, xy[:, k, 0], xy[:, k, 1])
+        fail(~inside, 1)
+    coords = problem.coords(xy)
+    for a, b, lo, hi in problem.lengths:
+        d = coords[:, bike.index(a)] - coords[:, bike.index(b)]
+        length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+        fail((length < lo) | (length > hi), 2)
+    if problem.min_spacing is not None:
+        drawn = bike.coords
+        for i in problem._index:
+            d0 = np.hypot(*(drawn - drawn[i]).T)
+            others = [j for j in range(len(bike.point_names)) if j != i and d0[j] > 1e-6]
+            d = coords[:, others] - coords[:, i:i + 1]
+            close = np.any(np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2) < problem.min_spacing, axis=1)
+            fail(close, 3)
+    values = {m.text: np.full((G, len(bike.drivetrain.cogs)) if m.all_gears else G, np.nan)
+              for m in problem.metrics}
+    todo = np.flatnonzero(reason == 0)
+    if todo.size:
+        strokes = np.append(stroke_grid(bike, problem.steps), bike.shock.sag_stroke)
+        w = bike.wheels
+        sol = solve_batch(bike, coords[todo], strokes, eye_to_eye=problem.eye_to_eye(coords[todo]),
+                          points=(w.rear_axle,))
+        ok = sol.valid
+        sub = np.zeros(todo.size, dtype=np.int8)
+        sub[~ok] = 4
+        if problem.tyre_clearance is not None:
+            axle = sol.points[:, :-1, 0]  # (g, N, 2): the axle path
+            reach = w.rear_radius + problem.tyre_clearance
+            for f in problem._tyre_points:
+                d = axle - coords[todo, f][:, None, :]
+                hit = np.any(d[..., 0] ** 2 + d[..., 1] ** 2 < reach * reach, axis=1)
+                sub[(sub == 0) & hit] = 5
+        front = coords[todo, bike.index(w.front_axle)]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            got = evaluate(bike, sol, problem.metrics, gear=problem.gear, attitude=problem.attitude, front=front)
+        for key, v in got.items():
+            values[key][todo] = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+        reason[todo] = sub
+    return Evaluation(values, reason)
+
+
+def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
+    """``[fn(c) for c in chunks]``, on threads (``workers``) or a ``dask.distributed`` client; order kept."""
+    chunks = list(chunks)
+    if client is not None:
+        futures = client.map(fn, chunks, pure=False)
+        return client.gather(futures)
+    if workers is None or workers <= 1 or len(chunks) <= 1:
+        return [fn(c) for c in chunks]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(int(workers)) as pool:
+        return list(pool.map(fn, chunks))
+
+
+def check_workers(workers) -> int:
+    """A positive worker count, or a one-line error."""
+    if isinstance(workers, bool) or int(workers) != workers or not 1 <= int(workers) <= 256:
+        raise UsageError(f"workers must be an integer from 1 to 256, not {workers}")
+    return int(workers)

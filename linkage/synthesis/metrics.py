@@ -1,0 +1,162 @@
+"""Design metrics: named, qualified by where they are taken, and evaluated over batches of designs.
+
+A metric is written ``NAME[@WHERE][:all_gears]``:
+
+* ``NAME`` is any curve of :data:`linkage.curves.CURVE_NAMES` (taken at a
+  stroke) or a whole-stroke metric: ``travel`` (total wheel travel, mm),
+  ``progression`` (``100 (LR0 - LRend) / LR0``, %), ``progression_end_ref``
+  (``100 (LR0 - LRend) / LRend``, %), ``kickback_end`` (pedal kickback at
+  full stroke, deg), ``leverage_ratio_min`` / ``leverage_ratio_max`` (over
+  the stroke samples).
+* ``WHERE`` is ``sag`` (default), ``top`` (top-out), ``end`` (full stroke),
+  or ``gear=RINGxCOG`` for a state metric at sag in that gear; the two
+  combine as ``anti_squat@end,gear=32x51``.
+* ``:all_gears`` takes the metric in every cog with the chosen chainring;
+  a band must then hold in every cog, and a minimised metric is its worst
+  cog.
+
+:func:`evaluate` computes metrics for G candidate geometries at once: one
+:func:`~linkage.kinematics.solver.solve_batch` over the stroke grid and one
+pass of the curve pipeline (:func:`linkage.curves.rear_curves`) per gear.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..curves import CURVE_NAMES, UNITS, rear_curves, rear_state
+from ..errors import UsageError
+
+__all__ = ["Metric", "parse_metric", "evaluate", "WHOLE_STROKE", "metric_unit"]
+
+#: Whole-stroke metrics and their units.
+WHOLE_STROKE = {"travel": "mm", "progression": "%", "progression_end_ref": "%", "kickback_end": "deg",
+                "leverage_ratio_min": "", "leverage_ratio_max": ""}
+#: Curves that can be taken at a stroke (the stroke itself is not a design metric).
+STATE_CURVES = tuple(c for c in CURVE_NAMES if c != "shock_stroke")
+_WHERE = {"top": 0, "end": 1, "sag": 2}  # index into the samples [top-out, full stroke, state]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A parsed metric.
+
+    Attributes
+    ----------
+    text : str
+        As written (``anti_squat@sag:all_gears``).
+    name : str
+        Curve or whole-stroke metric.
+    where : str
+        ``top``, ``end`` or ``sag`` (state metrics only).
+    gear : (int, int) or None
+        A gear of its own (default: the run's gear).
+    all_gears : bool
+    """
+
+    text: str
+    name: str
+    where: str = "sag"
+    gear: tuple[int, int] | None = None
+    all_gears: bool = False
+
+    @property
+    def unit(self) -> str:
+        """Unit of the metric ("" for a ratio)."""
+        return metric_unit(self.name)
+
+
+def metric_unit(name: str) -> str:
+    """Unit of a curve or whole-stroke metric."""
+    return WHOLE_STROKE.get(name, UNITS.get(name, ""))
+
+
+def parse_metric(text: str, bike=None) -> Metric:
+    """Parse ``NAME[@WHERE][:all_gears]`` (see the module docstring); one-line error if malformed."""
+    raw = str(text).strip()
+    body, all_gears = raw, False
+    if body.endswith(":all_gears"):
+        body, all_gears = body[: -len(":all_gears")], True
+    name, _, quals = body.partition("@")
+    if name not in STATE_CURVES and name not in WHOLE_STROKE:
+        raise UsageError(f"unknown metric {name!r} in {raw!r} (choose from "
+                         f"{', '.join((*STATE_CURVES, *WHOLE_STROKE))})")
+    where, gear, placed = "sag", None, False
+    for q in filter(None, (part.strip() for part in quals.split(","))):
+        if q in _WHERE:
+            where, placed = q, True
+        elif q.startswith("gear="):
+            m = re.fullmatch(r"gear=(\d+)x(\d+)", q)
+            if not m:
+                raise UsageError(f"metric {raw!r}: a gear is written gear=RINGxCOG, e.g. gear=32x51")
+            gear = (int(m.group(1)), int(m.group(2)))
+            if bike is not None:
+                bike.gear(gear)
+        else:
+            raise UsageError(f"metric {raw!r}: unknown qualifier {q!r} (use @sag, @top, @end, @gear=RxC)")
+    if name in WHOLE_STROKE and placed:
+        raise UsageError(f"metric {raw!r}: {name} is a whole-stroke metric; it takes no @{where}")
+    if all_gears and gear is not None:
+        raise UsageError(f"metric {raw!r}: give either gear=RxC or :all_gears, not both")
+    return Metric(raw, name, where, gear, all_gears)
+
+
+def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None) -> dict[str, np.ndarray]:
+    """Every metric for a batch solution.
+
+    Parameters
+    ----------
+    bike : Bike
+    sol : BatchSolution
+        Shape (G, N, k, 2) with strokes ``[0 .. full stroke, state]`` (the
+        state last, full stroke second to last) and the rear axle among its
+        points.
+    metrics : sequence of Metric
+    gear : (int, int)
+        The run's gear.
+    attitude : {"level", "pitch"}
+    front : ndarray, shape (G, 2), optional
+        Front axle of each geometry (default: from ``sol`` or as drawn).
+
+    Returns
+    -------
+    dict of str -> ndarray
+        ``metric.text`` -> values of shape (G,), or (G, ncogs) for
+        ``:all_gears``; NaN where a geometry does not assemble.
+    """
+    front = None if front is None else np.asarray(front)[:, None, :]
+    state = rear_state(bike, sol, index=[0, -2, -1], front=front)
+    cache: dict = {}
+
+    def curves(g):
+        if g not in cache:
+            cache[g] = rear_curves(bike, state, gear=g, attitude=attitude, invalid="nan")
+        return cache[g]
+
+    ia = sol.point_names.index(bike.wheels.rear_axle)
+    out = {}
+    for m in metrics:
+        gears = [m.gear or gear] if not m.all_gears else [(gear[0], c) for c in bike.drivetrain.cogs]
+        cols = [_one(m, curves(g), sol, ia) for g in gears]
+        out[m.text] = cols[0] if not m.all_gears else np.stack(cols, axis=-1)
+    return out
+
+
+def _one(m: Metric, c, sol, ia) -> np.ndarray:
+    lr = c.leverage_ratio
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if m.name == "travel":
+            return c.wheel_travel[:, 1]
+        if m.name == "progression":
+            return 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
+        if m.name == "progression_end_ref":
+            return 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 1]
+        if m.name == "kickback_end":
+            return c.pedal_kickback[:, 1]
+        if m.name in ("leverage_ratio_min", "leverage_ratio_max"):
+            whole = sol.velocities[:, :-1, ia, 1]  # every stroke sample but the state
+            return whole.min(axis=1) if m.name.endswith("min") else whole.max(axis=1)
+    return np.asarray(c[m.name])[:, _WHERE[m.where]]

@@ -1,0 +1,522 @@
+"""Searching designs: target bands, differential evolution, Pareto sets and full-factorial sweeps.
+
+:func:`optimize` moves points of a bike to meet target bands on metrics
+(``anti_squat@sag`` in 95..110 %, ...), ranking the designs that meet every
+band by a minimised (or maximised) metric, or by their distance to the
+band centres.  The search is scipy's :func:`~scipy.optimize.differential_evolution`
+with ``vectorized=True``: a whole population is one batch of
+:func:`~linkage.synthesis.designs.evaluate_designs` (split into chunks for
+threads or a ``dask.distributed`` client), then a polish step.  Candidates
+that do not assemble or break a packaging check are infeasible, never an
+error.  A run is deterministic for a given seed, whatever the number of
+workers.
+
+The score a search minimises, per candidate:
+
+* infeasible geometry: ``INFEASIBLE`` (``1e12``);
+* a band missed: ``BAND_MISSED (1e9) * (1 + sum of misses)``, each miss
+  measured in band widths;
+* every band met: the minimised metric (``-metric`` when maximised), or the
+  mean squared distance to the centres of the closed bands, in half-widths
+  (in 0..1; a half-open band such as ``kickback_end=:12`` is only met or
+  missed).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from ..errors import UsageError
+from .designs import REASONS, Evaluation, Problem, evaluate_designs, map_chunks
+from .metrics import Metric
+
+__all__ = ["Band", "parse_band", "Design", "OptimizeResult", "ParetoResult", "SweepResult", "search",
+           "pareto", "sweep_designs", "InfeasibleError", "INFEASIBLE", "BAND_MISSED"]
+
+INFEASIBLE = 1e12
+BAND_MISSED = 1e9
+#: Candidates per chunk handed to a worker.
+CHUNK = 4096
+#: Designs are reported and written rounded to this many decimals of a mm.
+DECIMALS = 2
+
+
+@dataclass(frozen=True)
+class Band:
+    """A target band ``lo <= metric <= hi`` (either end may be infinite)."""
+
+    metric: Metric
+    lo: float
+    hi: float
+
+    @property
+    def centre(self) -> float:
+        """Middle of the band (the finite end for a half-open band)."""
+        if math.isfinite(self.lo) and math.isfinite(self.hi):
+            return 0.5 * (self.lo + self.hi)
+        return self.lo if math.isfinite(self.lo) else self.hi
+
+    @property
+    def scale(self) -> float:
+        """Half-width of the band (1 for a half-open or zero-width band)."""
+        w = 0.5 * (self.hi - self.lo)
+        return w if math.isfinite(w) and w > 0 else 1.0
+
+    def miss(self, values: np.ndarray) -> np.ndarray:
+        """How far outside the band (in half-widths; 0 inside), shape of ``values``."""
+        with np.errstate(invalid="ignore"):
+            out = np.maximum(np.maximum(self.lo - values, values - self.hi), 0.0) / self.scale
+        return np.where(np.isfinite(values), out, np.inf)
+
+    def __str__(self) -> str:
+        return f"{self.metric.text}={self.lo:g}:{self.hi:g}"
+
+
+def parse_band(text: str, bike=None) -> Band:
+    """``METRIC=LO:HI`` (either end may be empty: ``kickback_end=:12``)."""
+    from .metrics import parse_metric
+
+    name, eq, rng = str(text).rpartition("=")  # a metric may hold "gear=RxC"; LO:HI holds no "="
+    lo_s, colon, hi_s = rng.partition(":")
+    if not eq or not colon:
+        raise UsageError(f"target {text!r} must be METRIC=LO:HI, e.g. anti_squat@sag=95:110")
+    try:
+        lo = float(lo_s) if lo_s.strip() else -math.inf
+        hi = float(hi_s) if hi_s.strip() else math.inf
+    except ValueError:
+        raise UsageError(f"target {text!r}: LO and HI must be numbers") from None
+    if math.isnan(lo) or math.isnan(hi) or lo > hi:
+        raise UsageError(f"target {text!r}: LO must not exceed HI")
+    return Band(parse_metric(name, bike), lo, hi)
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design found by a search.
+
+    Attributes
+    ----------
+    points : dict of str -> (float, float)
+        The moved points' coordinates (mm).
+    score : float
+        What the search minimised (see the module docstring).
+    values : dict of str -> float or list of float
+        Every metric of the run (a list per cog for ``:all_gears``).
+    meets : bool
+        Whether every band holds.
+    """
+
+    points: dict
+    score: float
+    values: dict
+    meets: bool
+
+    def bike(self, problem: Problem):
+        """The design as a validated :class:`~linkage.bike.Bike`, the shock stroke kept as drawn."""
+        from dataclasses import replace
+
+        moved = problem.bike.with_points(self.points)
+        xy = np.array([list(self.points[n]) for n in problem.moves])[None]
+        e2e = float(problem.eye_to_eye(problem.coords(xy))[0])
+        if e2e != problem.bike.shock.eye_to_eye:
+            moved = replace(moved, shock=replace(moved.shock, eye_to_eye=e2e))
+        return moved
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """The result of :func:`linkage.optimize`.
+
+    Attributes
+    ----------
+    problem : Problem
+    bands : tuple of Band
+    objective : str or None
+        ``"min:METRIC"`` / ``"max:METRIC"``, or None (distance to the band centres).
+    designs : tuple of Design
+        The best distinct designs, best first.
+    history : ndarray, shape (generations,)
+        Best score after each generation.
+    evaluations : int
+        Candidates evaluated.
+    seconds : float
+    """
+
+    problem: Problem
+    bands: tuple
+    objective: str | None
+    designs: tuple
+    history: np.ndarray
+    evaluations: int
+    seconds: float
+
+    @property
+    def best(self) -> Design:
+        """The best design."""
+        return self.designs[0]
+
+    def __repr__(self) -> str:
+        state = "meets every band" if self.designs and self.best.meets else "misses a band"
+        return f"OptimizeResult({len(self.designs)} designs, best {state}, {self.evaluations} evaluations)"
+
+    def to_json_dict(self) -> dict:
+        """Plain data: bands, objective and every design (NaN as None)."""
+        from ..fileio import json_safe
+
+        return json_safe({"bike": self.problem.bike.name, "moves": list(self.problem.moves),
+                          "bands": [{"metric": b.metric.text, "lo": b.lo, "hi": b.hi, "unit": b.metric.unit}
+                                    for b in self.bands],
+                          "objective": self.objective, "evaluations": self.evaluations,
+                          "designs": [{"points": {k: list(v) for k, v in d.points.items()}, "score": d.score,
+                                       "meets": d.meets, "values": d.values} for d in self.designs],
+                          "history": self.history.tolist()})
+
+    def to_table(self) -> str:
+        """Every target's value for each design, as aligned text."""
+        keys = list(self.designs[0].values) if self.designs else []
+        lines = [f"{self.problem.bike.name}: {len(self.designs)} designs, {self.evaluations} evaluations "
+                 f"in {self.seconds:.1f} s"]
+        for b in self.bands:
+            lines.append(f"  target {b.metric.text:<28} {_fmt(b.lo)} .. {_fmt(b.hi)} {b.metric.unit}")
+        if self.objective:
+            lines.append(f"  objective {self.objective}")
+        for rank, d in enumerate(self.designs, 1):
+            lines.append("")
+            lines.append(f"  #{rank}  {'meets every band' if d.meets else 'misses a band'}  (score {d.score:.6g})")
+            for name, (x, y) in d.points.items():
+                lines.append(f"    {name:<24} ({x:.2f}, {y:.2f}) mm")
+            for k in keys:
+                v = d.values[k]
+                text = ", ".join(_fmt(x) for x in v) if isinstance(v, list) else _fmt(v)
+                lines.append(f"    {k:<28} {text}")
+        return "\n".join(lines) + "\n"
+
+
+def _fmt(x) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-" if x is None or math.isnan(x) else ("inf" if x > 0 else "-inf")
+    return f"{x:.4g}" if abs(x) < 1e4 else f"{x:.6g}"
+
+
+def scores(ev: Evaluation, bands, objective: str | None) -> np.ndarray:
+    """The score of each candidate (lower is better; see the module docstring)."""
+    G = ev.reason.size
+    miss = np.zeros(G)
+    for b in bands:
+        m = b.miss(ev.values[b.metric.text])
+        miss += m.max(axis=-1) if m.ndim > 1 else m
+    if objective is None:
+        d2 = np.zeros(G)
+        closed = [b for b in bands if math.isfinite(b.lo) and math.isfinite(b.hi)]
+        for b in closed:  # a half-open band is met or missed, it has no centre to aim at
+            v = ev.values[b.metric.text]
+            r = ((v - b.centre) / b.scale) ** 2
+            d2 += r.max(axis=-1) if r.ndim > 1 else r
+        inner = d2 / max(len(closed), 1)
+    else:
+        sense, _, text = objective.partition(":")
+        v = ev.values[text]
+        if v.ndim > 1:
+            v = v.max(axis=-1) if sense == "min" else v.min(axis=-1)
+        inner = v if sense == "min" else -v
+    with np.errstate(invalid="ignore"):
+        out = np.where(miss > 0, BAND_MISSED * (1.0 + np.minimum(miss, 1e3)), inner)
+    out = np.where(np.isfinite(out), out, BAND_MISSED * 1001.0)
+    return np.where(ev.feasible, out, INFEASIBLE)
+
+
+class _Objective:
+    """The vectorised function differential evolution calls; keeps an archive of every candidate."""
+
+    def __init__(self, problem, bands, objective, *, workers, client, bar):
+        self.problem, self.bands, self.objective = problem, bands, objective
+        self.workers, self.client, self.bar = workers, client, bar
+        self.xs: list[np.ndarray] = []
+        self.fs: list[np.ndarray] = []
+        self.evs: list[Evaluation] = []
+        self.best = math.inf
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        single = x.ndim == 1
+        X = x.reshape(-1, 1) if single else x  # (D, S)
+        pop = X.T.reshape(X.shape[1], -1, 2)  # (S, k, 2)
+        ev = evaluate_population(self.problem, pop, workers=self.workers, client=self.client)
+        f = scores(ev, self.bands, self.objective)
+        self.xs.append(pop)
+        self.fs.append(f)
+        self.evs.append(ev)
+        self.best = min(self.best, float(f.min()))
+        return float(f[0]) if single else f
+
+
+def evaluate_population(problem: Problem, xy: np.ndarray, *, workers: int = 1, client=None) -> Evaluation:
+    """:func:`evaluate_designs` over chunks of ``xy`` (G, k, 2), on threads or a dask client."""
+    G = xy.shape[0]
+    n_chunks = max(1, workers if client is None else len(client.scheduler_info().get("workers", {})) or 1)
+    size = min(CHUNK, max(1, math.ceil(G / n_chunks)))
+    chunks = [xy[a:a + size] for a in range(0, G, size)]
+    parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
+    values = {k: np.concatenate([p.values[k] for p in parts]) for k in parts[0].values}
+    return Evaluation(values, np.concatenate([p.reason for p in parts]))
+
+
+def search(problem: Problem, bands, *, objective: str | None = None, seed: int = 0, top: int = 3,
+           popsize: int = 24, maxiter: int = 60, workers: int = 1, client=None, polish: bool = True,
+           progress: bool | None = None) -> OptimizeResult:
+    """Differential evolution over the moved points' bounds (see :func:`linkage.optimize`)."""
+    import time
+
+    from scipy.optimize import differential_evolution
+
+    bounds = [tuple(problem.bounds[k, axis]) for k in range(len(problem.moves)) for axis in (0, 1)]
+    t0 = time.perf_counter()
+    bar = _bar(maxiter, progress)
+    fn = _Objective(problem, bands, objective, workers=workers, client=client, bar=bar)
+    history: list[float] = []
+
+    def callback(intermediate_result=None, *args):
+        history.append(fn.best)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"best {fn.best:.4g}")
+
+    x0 = np.concatenate([problem.bike.coords[problem.bike.index(n)] for n in problem.moves])
+    x0 = np.clip(x0, [b[0] for b in bounds], [b[1] for b in bounds])
+    try:
+        differential_evolution(fn, bounds, vectorized=True, updating="deferred", seed=int(seed), popsize=popsize,
+                               maxiter=maxiter, polish=polish, tol=1e-8, atol=0.0, init="sobol", x0=x0,
+                               callback=callback)
+    finally:
+        if bar is not None:
+            bar.close()
+    X = np.concatenate(fn.xs)
+    F = np.concatenate(fn.fs)
+    designs = _distinct_best(problem, bands, objective, X, F, top, workers=workers, client=client)
+    if not designs or not designs[0].meets:
+        raise InfeasibleError(f"{problem.bike.name}: " + closest_miss(bands, _join(fn.evs)))
+    return OptimizeResult(problem, tuple(bands), objective, designs, np.asarray(history), int(F.size),
+                          time.perf_counter() - t0)
+
+
+class InfeasibleError(UsageError):
+    """No candidate met every band (the message names the band and the closest value)."""
+
+
+def _join(evs) -> Evaluation:
+    values = {k: np.concatenate([e.values[k] for e in evs]) for k in evs[0].values}
+    return Evaluation(values, np.concatenate([e.reason for e in evs]))
+
+
+def _distinct_best(problem, bands, objective, X, F, top, *, workers, client) -> tuple:
+    """The ``top`` best archive entries at least 0.5 mm apart, rounded to 0.01 mm and measured again."""
+    order = np.argsort(F, kind="stable")
+    picked: list[int] = []
+    for i in order:  # a few more than asked for: rounding can push one at a band's edge out of it
+        if len(picked) >= 4 * top or F[i] >= INFEASIBLE:
+            break
+        if all(np.max(np.abs(X[i] - X[j])) >= 0.5 for j in picked):
+            picked.append(int(i))
+    if not picked:
+        return ()
+    xy = np.round(X[picked], DECIMALS)  # what a bike file holds; measured again as written
+    ev = evaluate_population(problem, xy, workers=workers, client=client)
+    out = []
+    for r, i in enumerate(picked):
+        values = {k: (v[r].tolist() if v.ndim > 1 else float(v[r])) for k, v in ev.values.items()}
+        meets = bool(ev.feasible[r]) and all(
+            float(np.max(b.miss(ev.values[b.metric.text][r]))) == 0.0 for b in bands)
+        pts = {n: (float(xy[r, k, 0]), float(xy[r, k, 1])) for k, n in enumerate(problem.moves)}
+        out.append(Design(pts, float(scores(_row(ev, r), bands, objective)[0]), values, meets))
+    return tuple(sorted(out, key=lambda d: (not d.meets, d.score))[:top])
+
+
+def _row(ev: Evaluation, r: int) -> Evaluation:
+    return Evaluation({k: v[r:r + 1] for k, v in ev.values.items()}, ev.reason[r:r + 1])
+
+
+def closest_miss(bands, ev: Evaluation) -> str:
+    """One line naming the band no candidate met and the closest value found."""
+    feas = ev.feasible
+    if not feas.any():
+        codes, counts = np.unique(ev.reason, return_counts=True)
+        return f"no candidate is feasible (most: {REASONS[int(codes[np.argmax(counts)])]})"
+    for b in bands:
+        v = ev.values[b.metric.text][feas]
+        m = b.miss(v)
+        m = m.max(axis=-1) if m.ndim > 1 else m
+        if np.all(m > 0):
+            vk = np.ravel(v[int(np.argmin(m))])
+            val = float(vk[int(np.argmax(b.miss(vk)))])
+            unit = f" {b.metric.unit}" if b.metric.unit else ""
+            return f"no candidate meets the band {b}{unit} (closest value found: {val:.4g}{unit})"
+    return "no candidate meets every band at once"
+
+
+def _bar(total, progress):
+    if progress is False:
+        return None
+    from tqdm import tqdm
+
+    tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return tqdm(total=total, desc="optimize", unit="gen", leave=False, disable=not (tty or progress),
+                file=sys.stderr)
+
+
+# ------------------------------------------------------------------ Pareto
+@dataclass(frozen=True)
+class ParetoResult:
+    """Non-dominated designs over two metrics.
+
+    Attributes
+    ----------
+    problem : Problem
+    axes : (str, str)
+        The two objectives, each ``min:METRIC`` or ``max:METRIC``.
+    points : ndarray, shape (P, k, 2)
+        The moved points of each non-dominated design (mm), sorted by the first metric.
+    values : dict of str -> ndarray, shape (P,)
+        Every metric of each.
+    evaluations : int
+    """
+
+    problem: Problem
+    axes: tuple
+    points: np.ndarray
+    values: dict
+    evaluations: int
+
+    def __repr__(self) -> str:
+        return f"ParetoResult({self.points.shape[0]} designs over {' / '.join(self.axes)})"
+
+    def to_json_dict(self) -> dict:
+        """Plain data (NaN as None)."""
+        from ..fileio import json_safe
+
+        return json_safe({"bike": self.problem.bike.name, "moves": list(self.problem.moves), "axes": list(self.axes),
+                          "evaluations": self.evaluations,
+                          "designs": [{"points": {n: self.points[i, k].tolist()
+                                                  for k, n in enumerate(self.problem.moves)},
+                                       "values": {m: float(v[i]) for m, v in self.values.items()}}
+                                      for i in range(self.points.shape[0])]})
+
+    def to_table(self) -> str:
+        """The front as aligned text."""
+        a, b = (t.partition(":")[2] for t in self.axes)
+        lines = [f"{self.problem.bike.name}: {self.points.shape[0]} non-dominated designs of "
+                 f"{self.evaluations} ({self.axes[0]} against {self.axes[1]})",
+                 f"  {a:>24} {b:>24}   " + "  ".join(self.problem.moves)]
+        for i in range(self.points.shape[0]):
+            pts = "  ".join(f"({x:.1f}, {y:.1f})" for x, y in self.points[i])
+            lines.append(f"  {self.values[a][i]:>24.4g} {self.values[b][i]:>24.4g}   {pts}")
+        return "\n".join(lines) + "\n"
+
+    def plot(self, *, ax=None):
+        """The front: one metric against the other; returns the axes."""
+        from ..plot import axes_for
+
+        ax = axes_for(ax)
+        a, b = (t.partition(":")[2] for t in self.axes)
+        ax.plot(self.values[a], self.values[b], "o-", ms=4)
+        ax.set_xlabel(a)
+        ax.set_ylabel(b)
+        ax.set_title(f"{self.problem.bike.name}: non-dominated designs")
+        ax.grid(True, alpha=0.3)
+        return ax
+
+
+def non_dominated(f: np.ndarray) -> np.ndarray:
+    """Mask of the rows of ``f`` (P, 2), both minimised, that no other row dominates."""
+    order = np.lexsort((f[:, 1], f[:, 0]))
+    keep = np.zeros(f.shape[0], dtype=bool)
+    best = math.inf
+    for i in order:
+        if f[i, 1] < best:
+            keep[i] = True
+            best = f[i, 1]
+    return keep
+
+
+def pareto(problem: Problem, bands, axes, *, samples: int = 4096, seed: int = 0, workers: int = 1,
+           client=None) -> ParetoResult:
+    """The non-dominated designs over two objectives, among ``samples`` quasi-random feasible designs."""
+    from scipy.stats import qmc
+
+    k = len(problem.moves)
+    lo = problem.bounds[:, :, 0].reshape(-1)
+    hi = problem.bounds[:, :, 1].reshape(-1)
+    sobol = qmc.Sobol(2 * k, scramble=True, seed=int(seed))
+    m = max(1, int(math.ceil(math.log2(max(int(samples), 2)))))
+    u = sobol.random_base2(m)[: int(samples)]
+    xy = (lo + u * (hi - lo)).reshape(-1, k, 2)
+    xy = np.concatenate([problem.bike.coords[[problem.bike.index(n) for n in problem.moves]][None], xy])
+    ev = evaluate_population(problem, xy, workers=workers, client=client)
+    ok = ev.feasible.copy()
+    for b in bands:
+        miss = b.miss(ev.values[b.metric.text])
+        ok &= (miss.max(axis=-1) if miss.ndim > 1 else miss) == 0
+    cols = []
+    for t in axes:
+        sense, _, text = t.partition(":")
+        v = ev.values[text]
+        if v.ndim > 1:
+            v = v.max(axis=-1) if sense == "min" else v.min(axis=-1)
+        cols.append(v if sense == "min" else -v)
+    f = np.stack(cols, axis=-1)
+    ok &= np.all(np.isfinite(f), axis=1)
+    if not ok.any():
+        raise InfeasibleError(f"{problem.bike.name}: among {xy.shape[0]} samples, " + closest_miss(bands, ev))
+    idx = np.flatnonzero(ok)
+    front = idx[non_dominated(f[idx])]
+    front = front[np.argsort(f[front, 0], kind="stable")]
+    names = [t.partition(":")[2] for t in axes]
+    values = {m: (ev.values[m][front] if ev.values[m].ndim == 1 else ev.values[m][front].max(axis=-1))
+              for m in dict.fromkeys([*names, *(b.metric.text for b in bands)])}
+    return ParetoResult(problem, tuple(axes), xy[front], values, int(xy.shape[0]))
+
+
+# ------------------------------------------------------------------ sweeps
+@dataclass(frozen=True)
+class SweepResult:
+    """Metrics of a full-factorial sweep.
+
+    Attributes
+    ----------
+    problem : Problem
+    points : ndarray, shape (M, k, 2)
+        The moved points of every combination (mm).
+    values : dict of str -> ndarray, shape (M,) or (M, ncogs)
+    reason : ndarray of int, shape (M,)
+        0 where feasible (see :data:`~linkage.synthesis.designs.REASONS`).
+    """
+
+    problem: Problem
+    points: np.ndarray
+    values: dict
+    reason: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Combinations that pass every check, shape (M,)."""
+        return self.reason == 0
+
+    def __repr__(self) -> str:
+        return f"SweepResult({self.points.shape[0]} combinations, {int(self.feasible.sum())} feasible)"
+
+
+def sweep_designs(problem: Problem, candidates, *, workers: int = 1, client=None, chunk: int = 20_000) -> SweepResult:
+    """Every combination of the candidate positions of each moved point (a list of (c_i, 2) arrays)."""
+    cands = [np.asarray(c, dtype=float).reshape(-1, 2) for c in candidates]
+    if len(cands) != len(problem.moves):
+        raise UsageError(f"give candidate positions for each of {', '.join(problem.moves)}")
+    mesh = np.meshgrid(*[np.arange(c.shape[0]) for c in cands], indexing="ij")
+    xy = np.stack([c[m.ravel()] for c, m in zip(cands, mesh)], axis=1)
+    chunks = [xy[a:a + chunk] for a in range(0, xy.shape[0], chunk)]
+    parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
+    values = {k: np.concatenate([p.values[k] for p in parts]) for k in parts[0].values}
+    return SweepResult(problem, xy, values, np.concatenate([p.reason for p in parts]))

@@ -1,0 +1,255 @@
+"""Synthesis: metrics of moved designs, packaging checks, the search, Pareto fronts, sweeps, the command."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import bikes
+from linkage import examples
+from linkage.analysis import analyze
+from linkage.errors import LinkageError, UsageError
+from linkage.pivots.regions import tyre_envelope
+from linkage.synthesis import (InfeasibleError, make_problem, optimize, pareto_front, parse_band, parse_metric,
+                               sweep)
+from linkage.synthesis.designs import evaluate_designs
+from linkage.synthesis.search import non_dominated
+
+HORST_MOVE = {"horst_pivot": (12.0, -15.0)}  # a known design: the Horst pivot moved by this (mm)
+
+
+def _known_design():
+    bike = examples.load("horst")
+    moved = {n: tuple(bike.point(n) + d) for n, d in HORST_MOVE.items()}
+    return bike, moved, analyze(bike.with_points(moved))
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "linkage", *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=300)
+
+
+# ------------------------------------------------------------------ metrics
+def test_metrics_of_a_moved_design_match_the_analysis_of_that_bike():
+    bike, moved, ref = _known_design()
+    texts = ["anti_squat@sag", "anti_rise", "leverage_ratio@end", "leverage_ratio@top", "travel", "progression",
+             "progression_end_ref", "kickback_end", "chain_growth@end", "anti_squat@sag:all_gears",
+             "anti_squat@gear=32x51", "leverage_ratio_min", "leverage_ratio_max"]
+    problem = make_problem(bike, list(moved), texts, steps=201)
+    ev = evaluate_designs(problem, np.array([list(moved.values())]))
+    assert ev.feasible[0]
+    v = {k: val[0] for k, val in ev.values.items()}
+    c, lr = ref.curves, ref.curves.leverage_ratio
+    assert v["anti_squat@sag"] == pytest.approx(ref.at_sag["anti_squat"], abs=1e-9)
+    assert v["anti_rise"] == pytest.approx(ref.at_sag["anti_rise"], abs=1e-9)
+    assert v["leverage_ratio@end"] == pytest.approx(lr[-1], abs=1e-12)
+    assert v["leverage_ratio@top"] == pytest.approx(lr[0], abs=1e-12)
+    assert v["travel"] == pytest.approx(c.wheel_travel[-1], abs=1e-9)
+    assert v["progression"] == pytest.approx(100 * (lr[0] - lr[-1]) / lr[0], abs=1e-9)
+    assert v["progression_end_ref"] == pytest.approx(100 * (lr[0] - lr[-1]) / lr[-1], abs=1e-9)
+    assert v["kickback_end"] == pytest.approx(c.pedal_kickback[-1], abs=1e-9)
+    assert v["chain_growth@end"] == pytest.approx(c.chain_growth[-1], abs=1e-9)
+    assert v["leverage_ratio_min"] == pytest.approx(lr.min(), abs=1e-12)
+    assert v["leverage_ratio_max"] == pytest.approx(lr.max(), abs=1e-12)
+    table = {tuple(r["gear"]): r["anti_squat"] for r in ref.gear_table}
+    ring = bike.gear(None)[0]
+    np.testing.assert_allclose(v["anti_squat@sag:all_gears"], [table[(ring, c)] for c in bike.drivetrain.cogs],
+                               atol=1e-9)
+    other = analyze(bike.with_points(moved), gear="32x51")
+    assert v["anti_squat@gear=32x51"] == pytest.approx(other.at_sag["anti_squat"], abs=1e-9)
+
+
+@pytest.mark.parametrize("text, msg", [
+    ("anti_squash", "unknown metric"), ("anti_squat@middle", "unknown qualifier"), ("travel@end", "whole-stroke"),
+    ("anti_squat@gear=32", "gear=RINGxCOG"), ("anti_squat@gear=33x51", "no 33-tooth chainring"),
+    ("anti_squat@gear=32x51:all_gears", "not both")])
+def test_bad_metrics_are_one_line_errors(text, msg):
+    with pytest.raises(LinkageError, match=msg):
+        parse_metric(text, examples.load("horst"))
+
+
+@pytest.mark.parametrize("text, msg", [("anti_squat", "METRIC=LO:HI"), ("anti_squat=1:x", "numbers"),
+                                       ("anti_squat=5:1", "LO must not exceed")])
+def test_bad_bands(text, msg):
+    with pytest.raises(UsageError, match=msg):
+        parse_band(text)
+
+
+def test_band_with_a_gear_keeps_its_equals_sign():
+    b = parse_band("anti_squat@gear=32x51=90:120")
+    assert b.metric.gear == (32, 51) and (b.lo, b.hi) == (90, 120)
+    open_end = parse_band("kickback_end=:12")
+    assert open_end.lo == -np.inf and open_end.hi == 12
+
+
+# ---------------------------------------------------------- packaging checks
+def test_tyre_keep_out_agrees_with_the_shapely_swept_envelope():
+    """A moved frame point is refused exactly where shapely's buffered axle path holds it."""
+    # a frame point no link uses (a mudguard mount): moving it leaves the kinematics alone
+    bike = bikes.bike("single_pivot", points={"mount": (-200.0, 250.0)},
+                      frame={"points": ["main_pivot", "shock_frame", "front_axle", "mount"]})
+    problem = make_problem(bike, ["mount"], ["travel"], span=450.0, min_spacing=0.0, steps=201)
+    env = tyre_envelope(bike, steps=201)
+    rng = np.random.default_rng(3)
+    xy = bike.point("rear_axle") + rng.uniform(-450, 450, size=(600, 2))
+    ev = evaluate_designs(problem, xy[:, None, :])
+    inside = shapely.contains_xy(env, xy[:, 0], xy[:, 1])
+    near = np.abs(shapely.distance(env.boundary, shapely.points(xy))) < 1.0  # polygonal buffer: 1 mm band
+    tyre = ev.reason == 5
+    checked = (ev.reason == 0) | tyre  # inside the search box, so the tyre check decided
+    assert tyre.sum() > 50 and ev.feasible.sum() > 50
+    assert np.array_equal(tyre[checked & ~near], inside[checked & ~near])
+
+
+def test_spacing_keep_out_and_lengths():
+    bike = examples.load("horst")
+    hp = bike.point("horst_pivot")
+    axle = bike.point("rear_axle")
+    towards = axle + 15.0 * (hp - axle) / np.linalg.norm(hp - axle)  # 15 mm from the axle
+    problem = make_problem(bike, ["horst_pivot"], ["travel"], span=80.0)
+    assert evaluate_designs(problem, towards[None, None]).reason[0] == 3
+    free = make_problem(bike, ["horst_pivot"], ["travel"], span=80.0, default_keep_out=False)
+    assert evaluate_designs(free, towards[None, None]).reason[0] in (0, 4)
+    d = float(np.linalg.norm(hp - bike.point("main_pivot")))
+    ranged = make_problem(bike, ["horst_pivot"], ["travel"], lengths=[("horst_pivot", "main_pivot", d + 1, d + 5)])
+    assert evaluate_designs(ranged, hp[None, None]).reason[0] == 2
+    outside = hp + [90.0, 0.0]  # beyond the +-80 mm square
+    assert evaluate_designs(problem, outside[None, None]).reason[0] == 1
+
+
+# ------------------------------------------------------------------ search
+def test_optimizer_meets_bands_a_known_design_meets_and_the_written_file_agrees(tmp_path):
+    bike, moved, ref = _known_design()
+    s, k = ref.at_sag["anti_squat"], ref.curves.pedal_kickback[-1]
+    lr_end = ref.curves.leverage_ratio[-1]
+    bands = [f"anti_squat@sag={s - 1.5}:{s + 1.5}", f"kickback_end={k - 0.5}:{k + 0.5}",
+             f"leverage_ratio@end={lr_end - 0.02}:{lr_end + 0.02}"]
+    out = tmp_path / "best.toml"
+    r = cli("optimize", str(bike.source), "--move", "horst_pivot", "--move", "main_pivot",
+            *itertools.chain.from_iterable(("--target", b) for b in bands), "--out", str(out), "--seed", "2",
+            "--format", "json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["designs"][0]["meets"]
+    a = cli("analyze", str(out), "--format", "json")
+    assert a.returncode == 0, a.stderr
+    got = json.loads(a.stdout)
+    assert s - 1.5 <= got["summary"]["at_sag"]["anti_squat"] <= s + 1.5
+    assert k - 0.5 <= got["curves"]["pedal_kickback"][-1] <= k + 0.5
+    assert lr_end - 0.02 <= got["curves"]["leverage_ratio"][-1] <= lr_end + 0.02
+    text = out.read_text()
+    assert "# chainstay to frame" in text  # the input's comments are kept
+    changed = [line for line in text.splitlines() if line not in bike.source.read_text().splitlines()]
+    assert all(line.startswith(("main_pivot", "horst_pivot")) for line in changed), changed
+
+
+def test_minimize_ranks_designs_that_meet_the_bands():
+    bike = examples.load("horst")
+    r = optimize(bike, moves=["horst_pivot"], targets=["anti_squat@sag=110:140"], minimize="kickback_end",
+                 seed=4, maxiter=25, progress=False, top=3)
+    assert all(d.meets for d in r.designs)
+    kicks = [d.values["kickback_end"] for d in r.designs]
+    assert kicks == sorted(kicks)
+    # no design in the archive that meets the band has less kickback than the best (within the polish)
+    base = analyze(bike).curves.pedal_kickback[-1]
+    assert kicks[0] < base
+
+
+def test_infeasible_bands_name_the_band_and_the_closest_value():
+    r = cli("optimize", "--move", "horst_pivot", "--target", "anti_squat@sag=400:410", "--maxiter", "5")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "anti_squat@sag=400:410" in lines[0] and "closest value found" in lines[0]
+    with pytest.raises(InfeasibleError):
+        optimize(examples.load("horst"), moves=["horst_pivot"], targets=["travel=1000:1100"], maxiter=3,
+                 progress=False)
+
+
+def test_same_seed_same_designs_on_one_two_workers_and_a_local_dask_cluster():
+    distributed = pytest.importorskip("dask.distributed")
+    bike = examples.load("horst")
+    kw = dict(moves=["horst_pivot", "rocker_pivot"], targets=["anti_squat@sag=115:125", "progression=10:20"],
+              seed=7, maxiter=8, popsize=10, progress=False, top=2)
+    one = optimize(bike, workers=1, **kw)
+    two = optimize(bike, workers=2, **kw)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        far = optimize(bike, client=client, **kw)
+    for res in (two, far):
+        assert [d.points for d in res.designs] == [d.points for d in one.designs]
+        assert [d.score for d in res.designs] == [d.score for d in one.designs]
+
+
+# ------------------------------------------------------------------ Pareto
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 20), st.integers(0, 20)), min_size=1, max_size=40))
+def test_non_dominated_matches_brute_force(rows):
+    f = np.array(rows, dtype=float)
+    keep = non_dominated(f)
+
+    def dominated(i):
+        return any(np.all(f[j] <= f[i]) and np.any(f[j] < f[i]) for j in range(len(f)))
+
+    for i in range(len(f)):
+        if keep[i]:
+            assert not dominated(i)
+    # every non-dominated value pair is represented (duplicates keep one)
+    want = {tuple(f[i]) for i in range(len(f)) if not dominated(i)}
+    assert {tuple(f[i]) for i in np.flatnonzero(keep)} == want
+
+
+def test_pareto_front_is_non_dominated_and_feasible(tmp_path):
+    bike = examples.load("single_pivot")
+    res = pareto_front(bike, moves=["main_pivot"], axes=["kickback_end", "max:anti_squat@sag"],
+                       targets=["anti_squat@sag=80:140"], samples=256, span=50.0)
+    k, a = res.values["kickback_end"], res.values["anti_squat@sag"]
+    assert np.all(np.diff(k) >= 0) and np.all(np.diff(a) > 0)  # trading one for the other
+    assert np.all((a >= 80) & (a <= 140))
+    r = cli("optimize", str(bike.source), "--move", "main_pivot", "--pareto", "kickback_end,max:anti_squat@sag",
+            "--samples", "64", "--plot", str(tmp_path / "front.png"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "front.png").stat().st_size > 1000 and "non-dominated" in r.stdout
+
+
+# ------------------------------------------------------------------ sweeps
+def test_full_factorial_sweep_local_and_on_a_cluster():
+    distributed = pytest.importorskip("dask.distributed")
+    bike = examples.load("horst")
+    hp, rp = bike.point("horst_pivot"), bike.point("rocker_pivot")
+    grid = {"horst_pivot": hp + np.array([[0, 0], [5, 0], [0, 5]]), "rocker_pivot": rp + np.array([[0, 0], [4, -4]])}
+    res = sweep(bike, ["horst_pivot", "rocker_pivot"], grid, ["anti_squat@sag", "travel"])
+    assert res.points.shape == (6, 2, 2)
+    for i in range(6):
+        moved = {"horst_pivot": tuple(res.points[i, 0]), "rocker_pivot": tuple(res.points[i, 1])}
+        ref = analyze(bike.with_points(moved))
+        assert res.values["travel"][i] == pytest.approx(ref.curves.wheel_travel[-1], abs=1e-6)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        far = sweep(bike, ["horst_pivot", "rocker_pivot"], grid, ["anti_squat@sag", "travel"], client=client)
+    np.testing.assert_array_equal(far.values["travel"], res.values["travel"])
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("args, msg", [
+    (["--move", "nowhere", "--target", "travel=1:2"], "unknown point"),
+    (["--move", "horst_pivot"], "at least one --target"),
+    (["--move", "horst_pivot", "--target", "travel=1:2", "--seed", "-1"], "seed"),
+    (["--move", "horst_pivot", "--target", "travel=1:2", "--region", "main_pivot=x.json"], "not moved"),
+    (["--move", "horst_pivot", "--target", "travel=1:2", "--out", "best.txt"], ".toml"),
+    (["--move", "horst_pivot", "--target", "travel=1:2", "--plot", "a.png"], "--pareto"),
+    (["--move", "horst_pivot", "--pareto", "travel"], "exactly two"),
+    (["--move", "horst_pivot", "--target", "travel=1:2", "--span", "-3"], "span"),
+])
+def test_command_bad_input_is_one_line(args, msg, tmp_path):
+    r = cli("optimize", *args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and msg in r.stderr, r.stderr
