@@ -16,8 +16,20 @@ from .bike import Bike, Body, Drivetrain, Shock, Wheels, load_bike
 from .errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
 from .kinematics.solver import BatchSolution, Solution, solve, solve_batch
 
+#: Names served lazily, so ``import linkage`` stays light (scipy.optimize is imported on first use).
+_LAZY = {"optimize": "synthesis", "sweep": "synthesis"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'linkage' has no attribute {name!r}")
+
+
 __all__ = [
     "__version__", "examples", "Analysis", "Curves", "CURVE_NAMES", "analyze", "Bike", "Body", "Drivetrain",
     "Shock", "Wheels", "load_bike", "Solution", "BatchSolution", "solve", "solve_batch", "LinkageError",
-    "BikeFileError", "GeometryError", "AssemblyError", "UsageError",
+    "BikeFileError", "GeometryError", "AssemblyError", "UsageError", "optimize", "sweep",
 ]

@@ -180,9 +180,9 @@ def test_out_to_an_impossible_place(capsys, tmp_path, where):
 
 
 def test_analyze_imports_neither_sympy_nor_matplotlib():
-    """The core command stays light: no sympy, matplotlib, scipy, shapely or viser on its path."""
+    """The core command stays light: no sympy, matplotlib, scipy, shapely, viser, dask or numba on its path."""
     code = ("import sys, linkage.cli; status = linkage.cli.main(['analyze', '--format', 'json']); "
-            "heavy = [m for m in ('sympy', 'matplotlib', 'scipy', 'shapely', 'viser') if m in sys.modules]; "
+            "heavy = [m for m in ('sympy', 'matplotlib', 'scipy', 'shapely', 'viser', 'dask', 'distributed', 'numba') if m in sys.modules]; "
             "print(heavy, file=sys.stderr); sys.exit(status)")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr

@@ -27,6 +27,7 @@ CELL_TIMEOUT = 120
 NOTEBOOK_BUDGET = 60.0
 #: The public modules a notebook may import from linkage.
 PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.pivots.regions", "linkage.plot",
+          "linkage.synthesis",
           "linkage.viewer"}
 
 
