@@ -261,9 +261,7 @@ def evaluate_population(problem: Problem, xy: np.ndarray, *, workers: int = 1, c
     n_chunks = max(1, workers if client is None else len(client.scheduler_info().get("workers", {})) or 1)
     size = min(CHUNK, max(1, math.ceil(G / n_chunks)))
     chunks = [xy[a:a + size] for a in range(0, G, size)]
-    parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
-    values = {k: np.concatenate([p.values[k] for p in parts]) for k in parts[0].values}
-    return Evaluation(values, np.concatenate([p.reason for p in parts]))
+    return _join(map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client))
 
 
 def search(problem: Problem, bands, *, objective: str | None = None, seed: int = 0, top: int = 3,
@@ -490,20 +488,23 @@ class SweepResult:
     problem : Problem
     points : ndarray, shape (M, k, 2)
         The moved points of every combination (mm).
-    values : dict of str -> ndarray, shape (M,) or (M, ncogs)
-    reason : ndarray of int, shape (M,)
-        0 where feasible (see :data:`~linkage.synthesis.designs.REASONS`).
+    evaluation : Evaluation
+        Every metric (shape (M,) or (M, ncogs)) and feasibility of each combination.
     """
 
     problem: Problem
     points: np.ndarray
-    values: dict
-    reason: np.ndarray
+    evaluation: Evaluation
+
+    @property
+    def values(self) -> dict:
+        """Every metric by name."""
+        return self.evaluation.values
 
     @property
     def feasible(self) -> np.ndarray:
         """Combinations that pass every check, shape (M,)."""
-        return self.reason == 0
+        return self.evaluation.feasible
 
     def __repr__(self) -> str:
         return f"SweepResult({self.points.shape[0]} combinations, {int(self.feasible.sum())} feasible)"
@@ -518,5 +519,4 @@ def sweep_designs(problem: Problem, candidates, *, workers: int = 1, client=None
     xy = np.stack([c[m.ravel()] for c, m in zip(cands, mesh)], axis=1)
     chunks = [xy[a:a + chunk] for a in range(0, xy.shape[0], chunk)]
     parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
-    values = {k: np.concatenate([p.values[k] for p in parts]) for k in parts[0].values}
-    return SweepResult(problem, xy, values, np.concatenate([p.reason for p in parts]))
+    return SweepResult(problem, xy, _join(parts))
