@@ -25,7 +25,7 @@ from .fileio import json_safe
 from .kinematics.instant_centre import instant_centre
 from .kinematics.solver import Solution, solve, stroke_grid
 
-__all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution"]
+__all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution", "leverage_extremes"]
 
 CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
                "chain_growth", "pedal_kickback", "anti_squat", "anti_rise")
@@ -137,16 +137,29 @@ class Analysis:
 
     @property
     def summary(self) -> dict:
-        """Travel, leverage ratio at start/sag/end, progression, values at sag, gear table."""
-        lr = self.curves.leverage_ratio
+        """Travel, the shock, the leverage curve's shape, progression both ways, values at sag, gear table.
+
+        ``progression = 100 (LR0 - LRend) / LR0`` (relative to the start
+        value) and ``progression_end_ref = 100 (LR0 - LRend) / LRend``
+        (relative to the end value).  ``leverage_ratio_min``/``_max`` and the
+        wheel travel and shock stroke where they occur come from
+        :func:`leverage_extremes`; ``leverage_ratio_monotonic`` says whether
+        the ratio only falls or only rises over the stroke.
+        """
+        c = self.curves
+        lr = c.leverage_ratio
+        ext = leverage_extremes(c.shock_stroke, c.wheel_travel, lr)
         return {
-            "wheel_travel": float(self.curves.wheel_travel[-1]),
+            "wheel_travel": float(c.wheel_travel[-1]),
             "shock_stroke": float(self.bike.shock.stroke),
+            "eye_to_eye": float(self.bike.shock.eye_to_eye),
             "sag": float(self.bike.shock.sag),
             "leverage_ratio_start": float(lr[0]),
             "leverage_ratio_sag": float(self.at_sag["leverage_ratio"]),
             "leverage_ratio_end": float(lr[-1]),
+            **{f"leverage_ratio_{k}": v for k, v in ext.items()},
             "progression": float(100.0 * (lr[0] - lr[-1]) / lr[0]),
+            "progression_end_ref": float(100.0 * (lr[0] - lr[-1]) / lr[-1]),
             "at_sag": dict(self.at_sag),
             "gears": [dict(row) for row in self.gear_table],
         }
@@ -254,6 +267,61 @@ def _gear_table(bike, sag_sol: Solution, top: Solution, attitude: str) -> list[d
     squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
     return [{"gear": [int(r), int(c)], "anti_squat": float(a), "pedal_kickback": float(k)}
             for r, c, a, k in zip(rings.ravel(), cogs.ravel(), squat, kick)]
+
+
+def leverage_extremes(stroke, travel, lr) -> dict:
+    """Minimum and maximum of a leverage curve, where they occur, and whether it is monotonic.
+
+    Parameters
+    ----------
+    stroke, travel, lr : ndarray, shape (N,)
+        Shock stroke (mm, increasing), wheel travel (mm) and leverage ratio
+        (its exact derivative ``d travel / d stroke``) at the samples.
+
+    Returns
+    -------
+    dict
+        ``min``, ``min_travel``, ``min_stroke``, ``max``, ``max_travel``,
+        ``max_stroke`` (ratio, mm, mm) and ``monotonic`` (bool).  An extreme
+        at an end sample is that sample; an interior one is the vertex of the
+        parabola through the extreme sample and its two neighbours, with the
+        wheel travel there from the cubic Hermite interpolant of travel and
+        its derivative.  Monotonic: no sample-to-sample change of the other
+        sign beyond 1e-12 of the largest ratio.
+    """
+    s, w, r = (np.asarray(a, dtype=float) for a in (stroke, travel, lr))
+    out: dict = {}
+    for name, k in (("min", int(np.argmin(r))), ("max", int(np.argmax(r)))):
+        value, at_s, at_w = float(r[k]), float(s[k]), float(w[k])
+        if 0 < k < r.size - 1:
+            at_s, value = _vertex(s[k - 1:k + 2], r[k - 1:k + 2])
+            j = k - 1 if at_s < s[k] else k
+            at_w = _hermite(s[j], s[j + 1], w[j], w[j + 1], r[j], r[j + 1], at_s)
+        out[name], out[f"{name}_travel"], out[f"{name}_stroke"] = value, at_w, at_s
+    d = np.diff(r)
+    tol = 1e-12 * float(np.max(np.abs(r)))
+    out["monotonic"] = bool(np.all(d <= tol) or np.all(d >= -tol))
+    return out
+
+
+def _vertex(x, y) -> tuple[float, float]:
+    """Vertex (x, y) of the parabola through three points; the middle point if they are collinear."""
+    (x0, x1, x2), (y0, y1, y2) = x, y
+    d0, d1 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
+    a = (d1 - d0) / (x2 - x0)
+    if a == 0.0:
+        return float(x1), float(y1)
+    b = d0 - a * (x0 + x1)
+    xv = float(np.clip(-b / (2 * a), x0, x2))
+    return xv, float(y0 + (xv - x0) * (d0 + a * (xv - x1)))
+
+
+def _hermite(x0, x1, y0, y1, m0, m1, x) -> float:
+    """Cubic Hermite interpolant of values y and slopes m at x0, x1, evaluated at x."""
+    h = x1 - x0
+    t = (x - x0) / h
+    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+    return float(h00 * y0 + h10 * h * m0 + h01 * y1 + h11 * h * m1)
 
 
 def _take(sol: Solution, index) -> Solution:

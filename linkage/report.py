@@ -11,6 +11,12 @@ def _fmt(x, spec=".1f"):
     return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
 
 
+def _shape(s) -> str:
+    if not s["leverage_ratio_monotonic"]:
+        return "not monotonic"
+    return "monotonic, " + ("falling" if s["leverage_ratio_end"] <= s["leverage_ratio_start"] else "rising")
+
+
 def summary_table(analysis) -> str:
     """Summary of an :class:`~linkage.analysis.Analysis` as aligned text."""
     s = analysis.summary
@@ -21,9 +27,16 @@ def summary_table(analysis) -> str:
         f"{b.name}  ({ring}x{cog}, {analysis.attitude} attitude, {len(analysis.curves.shock_stroke)} steps)",
         "",
         f"  wheel travel          {s['wheel_travel']:8.1f} mm   (shock stroke {s['shock_stroke']:g} mm)",
+        f"  shock                 {s['eye_to_eye']:8.1f} mm eye-to-eye at top-out x {s['shock_stroke']:g} mm stroke",
         f"  leverage ratio        {s['leverage_ratio_start']:8.3f} start  {s['leverage_ratio_sag']:.3f} sag  "
         f"{s['leverage_ratio_end']:.3f} end",
-        f"  progression           {s['progression']:8.1f} %",
+        f"                        {s['leverage_ratio_min']:8.3f} min at {s['leverage_ratio_min_travel']:.1f} mm travel "
+        f"(stroke {s['leverage_ratio_min_stroke']:.1f} mm)",
+        f"                        {s['leverage_ratio_max']:8.3f} max at {s['leverage_ratio_max_travel']:.1f} mm travel "
+        f"(stroke {s['leverage_ratio_max_stroke']:.1f} mm)",
+        f"                           {_shape(s)}",
+        f"  progression           {s['progression']:8.1f} %   100 (LR0 - LRend) / LR0",
+        f"  progression_end_ref   {s['progression_end_ref']:8.1f} %   100 (LR0 - LRend) / LRend",
         "",
         f"  at sag ({100 * s['sag']:.0f} % stroke = {sag['shock_stroke']:.1f} mm):",
         f"    wheel travel        {sag['wheel_travel']:8.1f} mm",
