@@ -1,20 +1,16 @@
-"""``linkage pivots``: torque maps of candidate pivots, and sensitivity maps of any point."""
+"""``linkage pivots``: torque maps of candidate pivots, and sensitivity maps of any point.
+
+Only option parsing: the grid, the region, the best candidate and the outputs
+are :mod:`linkage.pivots`'s.
+"""
 
 from __future__ import annotations
 
-from ..fileio import json_safe
+import sys
 
 from .analyze import add_bike_argument, emit, load_bike_argument
 
-#: Default torque-map grid: a 500 mm square around the BB (XMIN XMAX YMIN YMAX NX NY).
-DEFAULT_TORQUE_GRID = (-200.0, 300.0, -100.0, 400.0, 101, 101)
-#: Default sensitivity-map grid: the moved point +- this (mm), nodes per side.
-DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES = 40.0, 41
-#: Nodes per side of a grid laid over a region's bounding box.
-DEFAULT_REGION_NODES_TORQUE, DEFAULT_REGION_NODES_MOVE = 101, 41
-
 _TORQUE_METRICS = ("torque", "anti_squat", "anti_rise", "chain_growth_end", "kickback_end")
-_MOVE_METRICS = ("anti_squat", "anti_rise", "leverage_ratio", "progression", "kickback_end", "travel")
 
 
 def register(sub) -> None:
@@ -56,55 +52,14 @@ def register(sub) -> None:
                                                 "(default 100 for anti_squat/anti_rise, 0 for torque)")
     p.add_argument("--max-kickback", type=float, metavar="DEG",
                    help="best candidate only among |kickback at end of travel| <= DEG")
-    p.add_argument("--format", choices=("json", "csv"), default="json", help="output format (default json)")
+    p.add_argument("--format", choices=("table", "json", "csv"),
+                   help="output format (default: a table on a terminal, else JSON)")
     p.add_argument("--plot", metavar="PNG", help="also draw the map over the bike to this image")
     p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
     p.set_defaults(func=run)
 
 
 # ------------------------------------------------------------------ helpers
-def _region(args, bike, grid_rect):
-    """The region the candidates must lie in, or None."""
-    from pathlib import Path
-
-    from ..errors import UsageError
-    from ..pivots.regions import feasible_region, load_region, rectangle, region_from_bike, region_names
-
-    within = None
-
-    def meet(geom):
-        nonlocal within
-        within = geom if within is None else within.intersection(geom)
-
-    if args.region is not None:
-        path = Path(args.region)
-        if path.suffix.lower() in (".json", ".toml", ".csv") or path.exists():
-            meet(load_region(path))
-        elif args.region in region_names(bike):
-            meet(region_from_bike(bike, args.region))
-        else:
-            have = ", ".join(region_names(bike)) or "none"
-            raise UsageError(f"--region {args.region!r} is neither a polygon file nor a [regions.NAME] "
-                             f"table of the bike file (it has: {have})")
-    if args.feasible:
-        if args.move is None:
-            raise UsageError("--feasible needs --move POINT (or give --region NAME)")
-        meet(region_from_bike(bike, args.move))
-    lengths = {}
-    for name, lo, hi in args.length:
-        bike.point(name)  # names an unknown point
-        lengths[name] = (_num(lo, f"--length {name} MIN"), _num(hi, f"--length {name} MAX"))
-    keep = [load_region(f) for f in args.keep_out]
-    if lengths or keep or args.tyre_clearance is not None:
-        if within is None and not lengths:
-            within = rectangle(*grid_rect)
-        within = feasible_region(bike, lengths, within=within, keep_out=keep,
-                                 tyre_clearance=args.tyre_clearance)
-    if within is not None and (within.is_empty or not within.area > 0):
-        raise UsageError("the region is empty")
-    return within
-
-
 def _num(text, what):
     from ..errors import UsageError
 
@@ -115,57 +70,38 @@ def _num(text, what):
 
 
 def _grid(args, bike, default, nodes):
-    from ..pivots.regions import grid_over, make_grid
-
-    rect = tuple(args.grid[:4]) if args.grid else default[:4]
-    region = _region(args, bike, tuple(_num(v, w) for v, w in zip(rect, ("grid XMIN", "grid XMAX",
-                                                                         "grid YMIN", "grid YMAX"))))
-    if args.grid:
-        return make_grid(*args.grid, region=region)
-    if region is not None:
-        return grid_over(region, nodes, nodes)
-    return make_grid(*default)
-
-
-def _best(args, result, metric):
     from ..errors import UsageError
-    from ..pivots.regions import best_candidate
+    from ..pivots.regions import candidate_grid
 
-    if args.target is None and args.max_kickback is None:
-        return None, False
-    target = args.target
-    if target is None:
-        if metric in ("anti_squat", "anti_rise"):
-            target = 100.0
-        elif metric == "torque":
-            target = 0.0
-        else:
-            raise UsageError(f"give --target for metric {metric!r}")
-    return best_candidate(result, metric=metric, target=target, max_kickback=args.max_kickback), True
+    if args.feasible and args.move is None:
+        raise UsageError("--feasible needs --move POINT (or give --region NAME)")
+    lengths = {name: (_num(lo, f"--length {name} MIN"), _num(hi, f"--length {name} MAX"))
+               for name, lo, hi in args.length}
+    return candidate_grid(bike, grid=args.grid, default=default, nodes=nodes, region=args.region,
+                          feasible=args.move if args.feasible else None, lengths=lengths,
+                          keep_out=args.keep_out, tyre_clearance=args.tyre_clearance)
 
 
-def _csv(x, y, columns, units):
-    import csv
-    import io
-    import math
+def _format(args) -> str:
+    if args.format is not None:
+        return args.format
+    return "table" if args.out is None and getattr(sys.stdout, "isatty", lambda: False)() else "json"
 
-    import numpy as np
 
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["x (mm)", "y (mm)"] + [f"{c} ({units[c]})" if units.get(c) else c for c in columns])
-    xx, yy = np.meshgrid(x, y)
-    cols = [np.asarray(v).ravel() for v in columns.values()]
-    for k, (px, py) in enumerate(zip(xx.ravel(), yy.ravel())):
-        row = [repr(float(px)), repr(float(py))]
-        for c in cols:
-            v = c[k]
-            if isinstance(v, (bool, np.bool_)):
-                row.append("1" if v else "0")
-            else:
-                row.append(repr(float(v)) if math.isfinite(v) else "")
-        w.writerow(row)
-    return buf.getvalue()
+def _choice(args, result, metric, fmt):
+    """The best candidate: when asked for (--target, --max-kickback), or for a table when a default target exists."""
+    from ..errors import UsageError
+    from ..pivots.regions import choose, default_target
+
+    asked = args.target is not None or args.max_kickback is not None
+    if not asked:
+        if fmt != "table":
+            return None
+        try:
+            default_target(metric)
+        except UsageError:
+            return None
+    return choose(result, metric=metric, target=args.target, max_kickback=args.max_kickback)
 
 
 def _check_plot_path(path):
@@ -197,6 +133,13 @@ def _plot_backend():
     matplotlib.use("Agg")
 
 
+def _emit(args, result, choice, fmt, asked):
+    text = result.to_csv() if fmt == "csv" else getattr(result, f"to_{fmt}")(choice=choice)
+    emit(text, args.out)
+    if asked and choice is not None and choice.candidate is None:
+        print("linkage: note: no candidate meets the target's conditions", file=sys.stderr)
+
+
 # --------------------------------------------------------------------- run
 def run(args) -> int:
     from ..errors import UsageError
@@ -214,60 +157,29 @@ def run(args) -> int:
 
 def _run_torque(args, bike, metric):
     """Torque map; ``metric`` (None: plot torque, target anti-squat) is plotted and targeted."""
-    import json
-
-    import numpy as np
-
-    from ..pivots.maps import TORQUE_FIELDS, drive_state, torque_map
+    from ..pivots.maps import drive_state, torque_map
+    from ..pivots.regions import DEFAULT_REGION_NODES_TORQUE, DEFAULT_TORQUE_GRID
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
                         attitude=args.attitude)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
     res = torque_map(bike, grid, state=state)
-    best, wanted = _best(args, res, metric or "anti_squat")
-    x0, x1, y0, y1 = grid.bounds
-    ax_, ay_ = state.axle
-    seg = res.zero_line.segment(min(x0, ax_) - 1.0, max(x1, ax_) + 1.0, min(y0, ay_) - 1.0, max(y1, ay_) + 1.0)
-    if seg is None:  # pragma: no cover - the line runs through the axle, inside that box
-        seg = np.array([state.axle, state.axle + 1000.0 * res.zero_line.direction])
-    if args.format == "json":
-        doc = {"bike": bike.name, "kind": "torque", "stroke": state.stroke, "gear": list(state.gear),
-               "crank_torque": state.crank_torque, "attitude": state.attitude,
-               "units": {"x": "mm", "y": "mm", **TORQUE_FIELDS, "zero_line": "mm", "forces": "N"},
-               "x": res.x.tolist(), "y": res.y.tolist()}
-        for k in TORQUE_FIELDS:
-            doc[k] = getattr(res, k).tolist()
-        doc["zero_line"] = seg.tolist()
-        doc["zero_line_point"] = res.zero_line.point.tolist()
-        doc["zero_line_direction"] = res.zero_line.direction.tolist()
-        doc["axle"] = state.axle.tolist()
-        doc["forces"] = {"chain_tension": state.chain_tension, "traction": state.traction,
-                         "load_transfer": state.load_transfer, "resultant": state.resultant.tolist()}
-        if grid.region is not None:
-            doc["inside"] = grid.inside.tolist()
-        if wanted:
-            doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
-    else:
-        text = _csv(res.x, res.y, {k: getattr(res, k) for k in TORQUE_FIELDS}, TORQUE_FIELDS)
-    emit(text, args.out)
-    if wanted and best is None:
-        import sys
-
-        print("linkage: note: no candidate meets the target's conditions", file=sys.stderr)
+    fmt = _format(args)
+    choice = _choice(args, res, metric or "anti_squat", fmt)
+    _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
         from ..pivots.plot import plot_torque_map
 
-        _save_plot(plot_torque_map(res, bike, field=metric or "torque", best=best), args.plot)
+        _save_plot(plot_torque_map(res, bike, field=metric or "torque",
+                                   best=None if choice is None else choice.candidate), args.plot)
     return 0
 
 
 def _run_move(args, bike):
-    import json
-
     from ..errors import UsageError
     from ..pivots.maps import METRICS, sensitivity_map
+    from ..pivots.regions import DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES, DEFAULT_REGION_NODES_MOVE
 
     if args.move not in bike.point_names:
         raise UsageError(f"--move: unknown point {args.move!r} (the bike has {', '.join(bike.point_names)})")
@@ -279,33 +191,15 @@ def _run_move(args, bike):
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
                           attitude=args.attitude, steps=args.steps)
-    best, wanted = _best(args, res, metric)
-    if args.format == "json":
-        doc = {"bike": bike.name, "kind": "sensitivity", "point": args.move, "metric": metric,
-               "stroke": res.stroke, "steps": res.steps, "gear": list(res.gear), "attitude": res.attitude,
-               "units": {"x": "mm", "y": "mm", **METRICS}, "x": res.x.tolist(), "y": res.y.tolist()}
-        for k in METRICS:
-            doc[k] = res.metrics[k].tolist()
-        doc["valid"] = res.valid.tolist()
-        doc["failed"] = res.failed
-        doc["outside"] = res.outside
-        doc["current"] = {"x": float(px), "y": float(py), **res.current}
-        if wanted:
-            doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
-    else:
-        text = _csv(res.x, res.y, {"valid": res.valid, **res.metrics}, METRICS)
-    emit(text, args.out)
-    import sys
-
+    fmt = _format(args)
+    choice = _choice(args, res, metric, fmt)
     if res.failed:
         print(f"linkage: note: {res.failed} of {res.valid.size - res.outside} candidates do not assemble "
               "over the stroke (masked)", file=sys.stderr)
-    if wanted and best is None:
-        print("linkage: note: no candidate meets the target's conditions", file=sys.stderr)
+    _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
         from ..pivots.plot import plot_sensitivity_map
 
-        _save_plot(plot_sensitivity_map(res, bike, best=best), args.plot)
+        _save_plot(plot_sensitivity_map(res, bike, best=None if choice is None else choice.candidate), args.plot)
     return 0

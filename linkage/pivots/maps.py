@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import numpy as np
 
 from .. import anti_squat as _as
@@ -200,7 +200,7 @@ class PivotTorque:
 
 
 class _OnGrid:
-    """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
+    """Grid axes of a map result (``x`` (NX,) and ``y`` (NY,) in mm) and its outputs."""
 
     @property
     def x(self) -> np.ndarray:
@@ -210,8 +210,55 @@ class _OnGrid:
     def y(self) -> np.ndarray:
         return self.grid.y
 
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every field."""
+        return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
 
-@dataclass(frozen=True)
+    def to_json_dict(self, *, choice=None) -> dict:
+        """The JSON document of ``linkage pivots`` (NaN as None); ``choice`` (a
+        :class:`~linkage.pivots.regions.Choice`) adds ``best``."""
+        from .output import json_dict
+
+        return json_dict(self, choice)
+
+    def to_json(self, *, choice=None) -> str:
+        """:meth:`to_json_dict` as one line of JSON."""
+        from .output import to_json
+
+        return to_json(self, choice)
+
+    def to_csv(self) -> str:
+        """One row per grid node: x, y and every field; undefined values empty."""
+        from .output import to_csv
+
+        return to_csv(self)
+
+    def to_table(self, *, choice=None) -> str:
+        """A readable summary: state, grid, zero line, field ranges and the best candidate of ``choice``."""
+        from .output import to_table
+
+        return to_table(self, choice)
+
+    def write(self, path, *, format: str = "json", choice=None):
+        """Write JSON, CSV or the table to ``path`` atomically."""
+        from ..fileio import atomic_write_text
+
+        if format not in ("json", "csv", "table"):
+            raise UsageError(f"unknown format {format!r} (choose from json, csv, table)")
+        text = self.to_csv() if format == "csv" else getattr(self, f"to_{format}")(choice=choice)
+        return atomic_write_text(path, text)
+
+    def __repr__(self) -> str:
+        x0, x1, y0, y1 = self.grid.bounds
+        ny, nx = self.grid.shape
+        what = "state" if hasattr(self, "zero_line") else f"{self.metric} of {self.point!r}"
+        st = self.state.stroke if hasattr(self, "zero_line") else self.stroke
+        return (f"{type(self).__name__}({what}, {nx} x {ny} nodes over x {x0:g}..{x1:g}, y {y0:g}..{y1:g} mm, "
+                f"stroke {st:.1f} mm)")
+
+
+@dataclass(frozen=True, repr=False)
 class TorqueMap(_OnGrid, PivotTorque):
     """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
 
@@ -222,6 +269,7 @@ class TorqueMap(_OnGrid, PivotTorque):
     """
 
     grid: object = None
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> np.ndarray:
@@ -229,7 +277,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         return self.grid.inside
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SensitivityMap(_OnGrid):
     """A metric at sag as one point of the bike moves over a grid.
 
@@ -274,6 +322,7 @@ class SensitivityMap(_OnGrid):
     steps: int
     gear: tuple[int, int]
     attitude: str
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def points(self) -> np.ndarray:
@@ -431,7 +480,7 @@ def torque_map(bike, grid, **options) -> TorqueMap:
     """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
-    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
+    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, bike=bike, **masked)
 
 
 # ------------------------------------------------------- sensitivity maps
@@ -586,4 +635,4 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     vmask = np.zeros(grid.shape, dtype=bool)
     vmask[grid.inside] = valid[1:]
     return SensitivityMap(point, metric, grid, maps[metric], maps, vmask, int(G - valid[1:].sum()),
-                          int(grid.inside.size - G), current, s, int(steps), gear, attitude)
+                          int(grid.inside.size - G), current, s, int(steps), gear, attitude, bike=bike)

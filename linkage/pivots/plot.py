@@ -114,10 +114,20 @@ def _centred_mesh(ax, x, y, values, centre, label):
     return mesh
 
 
+def best_label(best) -> str:
+    """Legend text of a best candidate: its metric value with units and its coordinates (mm)."""
+    from .output import UNITS
+
+    unit = UNITS.get(best.metric, "")
+    value = f"{best.value:.1f}{' ' + unit if unit else ''}" if abs(best.value) >= 10 else \
+        f"{best.value:.3g}{' ' + unit if unit else ''}"
+    return (f"best: {best.metric} {value} (target {best.target:g}) "
+            f"at ({best.point[0]:.1f}, {best.point[1]:.1f}) mm")
+
+
 def _mark_best(ax, best):
     if best is not None:
-        ax.plot(*best.point, ls="none", marker="*", ms=16, mfc="gold", mec="k", zorder=7,
-                label=f"best: {best.metric} {best.value:.3g}")
+        ax.plot(*best.point, ls="none", marker="*", ms=16, mfc="gold", mec="k", zorder=7, label=best_label(best))
 
 
 def _limits(bike, pts, grid, extent):

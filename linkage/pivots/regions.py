@@ -40,13 +40,20 @@ import numpy as np
 
 from ..errors import UsageError
 
-__all__ = ["MAX_GRID", "Grid", "Candidate", "make_grid", "grid_over", "rectangle", "polygon", "annulus",
-           "load_region", "region_from_bike", "feasible_region", "tyre_envelope", "best_candidate"]
+__all__ = ["MAX_GRID", "DEFAULT_TORQUE_GRID", "Grid", "Candidate", "Choice", "make_grid", "grid_over", "rectangle",
+           "polygon", "annulus", "load_region", "region_from_bike", "feasible_region", "tyre_envelope",
+           "candidate_region", "candidate_grid", "best_candidate", "default_target", "choose"]
 
 #: Largest number of grid nodes along one axis.
 MAX_GRID = 1000
 #: Segments per quarter circle used for the annuli of :func:`feasible_region`.
 QUAD_SEGS = 64
+#: Default torque-map grid: a 500 mm square around the BB (XMIN XMAX YMIN YMAX NX NY).
+DEFAULT_TORQUE_GRID = (-200.0, 300.0, -100.0, 400.0, 101, 101)
+#: Default sensitivity-map grid: the moved point +- this (mm), nodes per side.
+DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES = 40.0, 41
+#: Nodes per side of a grid laid over a region's bounding box (torque map, sensitivity map).
+DEFAULT_REGION_NODES_TORQUE, DEFAULT_REGION_NODES_MOVE = 101, 41
 
 
 # --------------------------------------------------------------------- grids
@@ -395,6 +402,77 @@ def region_from_bike(bike, name: str):
                            tyre_clearance=None if clearance is None else _finite(clearance, "tyre_clearance"))
 
 
+def candidate_region(bike, *, region: str | Path | None = None, feasible: str | None = None,
+                     lengths: Mapping[str, Sequence[float]] | None = None, keep_out: Sequence = (),
+                     tyre_clearance: float | None = None, bounds: Sequence[float] | None = None):
+    """The region candidate pivots must lie in (the intersection of every option given), or None.
+
+    Parameters
+    ----------
+    bike : Bike
+    region : str or path, optional
+        A polygon file (.json/.toml/.csv) or the name of a ``[regions.NAME]`` table of the bike file.
+    feasible : str, optional
+        A point name: its ``[regions.POINT]`` table.
+    lengths : mapping point -> (min, max), optional
+        Link-length ranges (mm) from the candidate to points (annuli).
+    keep_out : sequence of paths
+        Polygon files of areas to exclude.
+    tyre_clearance : float, optional
+        Exclude the rear tyre's swept envelope plus this (mm).
+    bounds : (xmin, xmax, ymin, ymax), optional
+        The grid's rectangle, the region when only keep-outs are given.
+    """
+    within = None
+
+    def meet(geom):
+        nonlocal within
+        within = geom if within is None else within.intersection(geom)
+
+    if region is not None:
+        path = Path(region)
+        if path.suffix.lower() in (".json", ".toml", ".csv") or path.exists():
+            meet(load_region(path))
+        elif str(region) in region_names(bike):
+            meet(region_from_bike(bike, str(region)))
+        else:
+            have = ", ".join(region_names(bike)) or "none"
+            raise UsageError(f"--region {str(region)!r} is neither a polygon file nor a [regions.NAME] "
+                             f"table of the bike file (it has: {have})")
+    if feasible is not None:
+        meet(region_from_bike(bike, feasible))
+    lengths = dict(lengths or {})
+    for name in lengths:
+        bike.point(name)  # names an unknown point
+    keep = [load_region(f) for f in keep_out]
+    if lengths or keep or tyre_clearance is not None:
+        if within is None and not lengths:
+            if bounds is None:
+                raise UsageError("keep-out areas need a region or grid bounds to cut them from")
+            within = rectangle(*bounds)
+        within = feasible_region(bike, lengths, within=within, keep_out=keep, tyre_clearance=tyre_clearance)
+    if within is not None and (within.is_empty or not within.area > 0):
+        raise UsageError("the region is empty")
+    return within
+
+
+def candidate_grid(bike, *, grid: Sequence | None = None, default: Sequence, nodes: int, **region_options) -> Grid:
+    """The grid of candidates: ``grid`` (XMIN XMAX YMIN YMAX NX NY) or ``default``, masked by the region.
+
+    Without ``grid`` but with a region (see :func:`candidate_region` for
+    ``region_options``), the grid is laid over the region's bounding box with
+    ``nodes`` nodes a side.
+    """
+    rect = tuple(grid[:4]) if grid else tuple(default[:4])
+    bounds = tuple(_finite(v, w) for v, w in zip(rect, ("grid XMIN", "grid XMAX", "grid YMIN", "grid YMAX")))
+    region = candidate_region(bike, bounds=bounds, **region_options)
+    if grid:
+        return make_grid(*grid, region=region)
+    if region is not None:
+        return grid_over(region, nodes, nodes)
+    return make_grid(*default)
+
+
 def _thaw(value):
     if isinstance(value, (list, tuple)):
         return [_thaw(v) for v in value]
@@ -501,3 +579,39 @@ def best_candidate(result, *, metric: str = "anti_squat", target: float = 100.0,
     here = {k: float(np.asarray(v)[index]) for k, v in fields.items()}
     return Candidate(pts[index].copy(), tuple(int(i) for i in index), metric, target, float(value[index]),
                      here, count)
+
+
+def default_target(metric: str) -> float:
+    """The target a best candidate is chosen for when none is given: 100 % anti-squat/anti-rise, 0 N·m torque."""
+    if metric in ("anti_squat", "anti_rise"):
+        return 100.0
+    if metric == "torque":
+        return 0.0
+    raise UsageError(f"give --target for metric {metric!r}")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What was asked of :func:`choose` and its answer.
+
+    Attributes
+    ----------
+    metric : str
+    target : float
+    max_kickback : float or None
+        Degrees.
+    candidate : Candidate or None
+        None when no candidate meets the conditions.
+    """
+
+    metric: str
+    target: float
+    max_kickback: float | None
+    candidate: Candidate | None
+
+
+def choose(result, *, metric: str, target: float | None = None, max_kickback: float | None = None) -> Choice:
+    """The best candidate of a map for ``metric`` (default target from :func:`default_target`)."""
+    target = default_target(metric) if target is None else target
+    best = best_candidate(result, metric=metric, target=target, max_kickback=max_kickback)
+    return Choice(metric, float(target), None if max_kickback is None else float(max_kickback), best)
