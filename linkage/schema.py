@@ -381,7 +381,7 @@ class _Lines:
                 section, rest = path[:cut], [p for p in path[cut:] if isinstance(p, str)]
                 if any(not isinstance(p, str) for p in path[cut:]):
                     continue  # an entry of an inline array: fall back to its key's line
-                dotted = re.compile(r"^\s*" + _key_pattern([*rest, name]) + r"\s*=")
+                dotted = re.compile(r"^\s*" + _key_pattern([*rest, name]) + r"\s*[=.]")
                 inline = (re.compile(r"^\s*" + _key_pattern(rest) + r"\s*=.*[{,]\s*" + _key_pattern([name])
                                      + r"\s*=") if rest else None)
                 for i, (line, sec) in enumerate(zip(self.lines, self.section), 1):
@@ -610,7 +610,7 @@ class _Checker:
 
     def sub(self, spec: Table, path: tuple, value) -> None:
         if spec.array:
-            if not isinstance(value, list) or not value:
+            if not isinstance(value, (list, tuple)) or not value:
                 self.fail(f"{spec.header} must be an array of tables", path[:-1], path[-1])
             for i, entry in enumerate(value):
                 if not isinstance(entry, Mapping):
