@@ -411,3 +411,21 @@ def random_four_bar(draw) -> Bike:
     stroke = _largest_stroke(data, draw(st.floats(30.0, 60.0)))
     assume(stroke > 10.0)
     return Bike.from_dict(merge(data, {"shock": {"stroke": stroke}}))
+
+
+def packaging(bike: Bike, P, *, band: float = 1.0):
+    """Where a new frame pivot may go, by hand: (clear, maybe) masks over ``P`` (..., 2).
+
+    Not inside the rear tyre's swept circle anywhere on the axle path (101
+    strokes) and not within 25 mm of a point of the bike.  ``clear`` keeps
+    ``band`` mm outside the tyre, ``maybe`` allows ``band`` mm inside it (the
+    library's envelope is a polygon).
+    """
+    from linkage.kinematics.solver import solve
+
+    P = np.asarray(P, dtype=float)
+    path = solve(bike, np.linspace(0, bike.shock.stroke, 101))[bike.wheels.rear_axle]
+    to_path = np.min(np.linalg.norm(P[..., None, :] - path, axis=-1), axis=-1)
+    spaced = np.min(np.linalg.norm(P[..., None, :] - bike.coords, axis=-1), axis=-1) >= 25.0
+    r = bike.wheels.rear_radius
+    return (to_path > r + band) & spaced, (to_path > r - band) & spaced

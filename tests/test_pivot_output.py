@@ -11,11 +11,12 @@ import sys
 import numpy as np
 import pytest
 
+import bikes
 import linkage
 from linkage import examples
 from linkage.cli import main
 from linkage.pivots.maps import pivot_torque, sensitivity_map, torque_map
-from linkage.pivots.regions import choose, make_grid
+from linkage.pivots.regions import choose, make_grid, packaging_region
 
 HORST = examples.load("horst")
 
@@ -49,9 +50,17 @@ def test_table_is_the_default_on_a_terminal(capsys, monkeypatch):
     # the best candidate, found here by brute force over the map's arrays
     doc = json.loads(run([*GRID, "--format", "json"], capsys)[1])
     squat, kick = (np.array(doc[k], dtype=float) for k in ("anti_squat", "kickback_end"))
-    err_ = np.where(np.isfinite(squat) & (np.abs(kick) <= 10), np.abs(squat - 100.0), np.inf)
-    j, i = np.unravel_index(np.argmin(err_), err_.shape)
-    assert _parse_best(out) == (pytest.approx(doc["x"][i], abs=0.05), pytest.approx(doc["y"][j], abs=0.05))
+    # the default keep-out, by hand (tests/bikes.py)
+    X, Y = np.meshgrid(doc["x"], doc["y"])
+    clear, maybe = bikes.packaging(HORST, np.stack([X, Y], axis=-1))
+    base = np.isfinite(squat) & (np.abs(kick) <= 10)
+    err_clear = np.where(base & clear, np.abs(squat - 100.0), np.inf)
+    err_maybe = np.where(base & maybe, np.abs(squat - 100.0), np.inf)
+    bx, by = _parse_best(out)
+    i = int(np.argmin(np.abs(np.array(doc["x"]) - bx)))
+    j = int(np.argmin(np.abs(np.array(doc["y"]) - by)))
+    assert (doc["x"][i], doc["y"][j]) == (pytest.approx(bx, abs=0.05), pytest.approx(by, abs=0.05))
+    assert maybe[j, i] and err_maybe.min() <= err_maybe[j, i] <= err_clear.min()
     for name, unit in (("torque", "N*m"), ("anti_squat", "%"), ("kickback_end", "deg")):
         m = re.search(rf"\n    {name}\s+(-?[\d.]+) {re.escape(unit)}\n", out)
         assert float(m.group(1)) == pytest.approx(doc[name][j][i], abs=0.005), name
@@ -79,7 +88,7 @@ def test_zero_line_of_the_table_has_zero_torque(capsys, monkeypatch):
 def test_outputs_match_the_library(capsys, tmp_path):
     grid = make_grid(-200, 300, -100, 400, 21, 21)
     res = torque_map(HORST, grid)
-    choice = choose(res, metric="anti_squat", target=100.0)
+    choice = choose(res, metric="anti_squat", target=100.0, keep_out=packaging_region(HORST))
     code, out, _ = run(["--grid", "-200", "300", "-100", "400", "21", "21", "--target", "100"], capsys)
     assert out == res.to_json(choice=choice)
     code, out, _ = run(["--grid", "-200", "300", "-100", "400", "21", "21", "--format", "csv"], capsys)
@@ -89,7 +98,8 @@ def test_outputs_match_the_library(capsys, tmp_path):
     f = tmp_path / "t.txt"
     code, out, _ = run(["--grid", "-200", "300", "-100", "400", "21", "21", "--format", "table", "--out", str(f)],
                        capsys)
-    assert out == "" and f.read_text() == res.to_table(choice=choose(res, metric="anti_squat"))
+    assert out == "" and f.read_text() == res.to_table(
+        choice=choose(res, metric="anti_squat", keep_out=packaging_region(HORST)))
     assert len(repr(res)) < 200
 
 

@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
+import bikes
 import linkage
 from linkage import examples
 from linkage.analysis import curves_from_solution
@@ -556,5 +557,9 @@ def test_cli_torque_map_best_targets_anti_squat_by_default(capsys):
     assert b["metric"] == "anti_squat" and b["target"] == 100.0
     a = np.array(doc["anti_squat"], dtype=float)
     k = np.array(doc["kickback_end"], dtype=float)
+    X, Y = np.meshgrid(doc["x"], doc["y"])
+    clear, maybe = bikes.packaging(examples.load(), np.stack([X, Y], axis=-1))  # the default keep-out
     ok = np.isfinite(a) & (np.abs(k) <= 10.0)
-    assert b["value"] == pytest.approx(a[ok][np.argmin(np.abs(a[ok] - 100.0))], rel=1e-12)
+    err = np.abs(b["value"] - 100.0)
+    assert np.min(np.abs(a[ok & maybe] - 100.0)) <= err <= np.min(np.abs(a[ok & clear] - 100.0))
+    assert np.min(np.abs(a[ok] - 100.0)) < err  # the unconstrained best lies in the tyre or by a point

@@ -46,6 +46,10 @@ def register(sub) -> None:
                         "region is the intersection of these annuli")
     p.add_argument("--keep-out", action="append", default=[], metavar="FILE",
                    help="polygon file of an area candidates may not occupy (repeatable)")
+    p.add_argument("--min-spacing", type=float, default=25.0, metavar="MM",
+                   help="the best candidate keeps this far from every other point (default 25)")
+    p.add_argument("--no-default-keep-out", action="store_true",
+                   help="let the best candidate lie inside the rear tyre's swept envelope or near another point")
     p.add_argument("--tyre-clearance", type=float, metavar="MM",
                    help="keep candidates out of the rear tyre's swept envelope plus MM")
     p.add_argument("--target", type=float, help="report the candidate whose metric is closest to this "
@@ -88,7 +92,7 @@ def _format(args) -> str:
     return "table" if args.out is None and getattr(sys.stdout, "isatty", lambda: False)() else "json"
 
 
-def _choice(args, result, metric, fmt):
+def _choice(args, bike, result, metric, fmt):
     """The best candidate: when asked for (--target, --max-kickback), or for a table when a default target exists."""
     from ..errors import UsageError
     from ..pivots.regions import choose, default_target
@@ -101,7 +105,13 @@ def _choice(args, result, metric, fmt):
             default_target(metric)
         except UsageError:
             return None
-    return choose(result, metric=metric, target=args.target, max_kickback=args.max_kickback)
+    keep = None
+    if not args.no_default_keep_out:
+        from ..pivots.regions import packaging_region
+
+        keep = packaging_region(bike, moved=args.move, min_spacing=args.min_spacing,
+                                tyre_clearance=args.tyre_clearance or 0.0)
+    return choose(result, metric=metric, target=args.target, max_kickback=args.max_kickback, keep_out=keep)
 
 
 def _check_plot_path(path):
@@ -165,7 +175,7 @@ def _run_torque(args, bike, metric):
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
     res = torque_map(bike, grid, state=state)
     fmt = _format(args)
-    choice = _choice(args, res, metric or "anti_squat", fmt)
+    choice = _choice(args, bike, res, metric or "anti_squat", fmt)
     _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
@@ -192,7 +202,7 @@ def _run_move(args, bike):
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
                           attitude=args.attitude, steps=args.steps)
     fmt = _format(args)
-    choice = _choice(args, res, metric, fmt)
+    choice = _choice(args, bike, res, metric, fmt)
     if res.failed:
         print(f"linkage: note: {res.failed} of {res.valid.size - res.outside} candidates do not assemble "
               "over the stroke (masked)", file=sys.stderr)

@@ -516,7 +516,7 @@ class Candidate:
 
 
 def best_candidate(result, *, metric: str = "anti_squat", target: float = 100.0, region=None,
-                   max_kickback: float | None = None, limits: Mapping[str, tuple] | None = None):
+                   max_kickback: float | None = None, limits: Mapping[str, tuple] | None = None, avoid=None):
     """The candidate of a map whose ``metric`` is closest to ``target``.
 
     Parameters
@@ -533,6 +533,8 @@ def best_candidate(result, *, metric: str = "anti_squat", target: float = 100.0,
         Only candidates with ``|kickback_end| <= max_kickback`` (degrees).
     limits : mapping name -> (lo, hi), optional
         Only candidates with ``lo <= field <= hi`` (either may be None).
+    avoid : shapely geometry, optional
+        No candidate strictly inside it (e.g. :func:`packaging_region`).
 
     Returns
     -------
@@ -570,6 +572,10 @@ def best_candidate(result, *, metric: str = "anti_squat", target: float = 100.0,
         import shapely
 
         ok &= shapely.intersects_xy(_check_region(region), pts[..., 0], pts[..., 1])
+    if avoid is not None:
+        import shapely
+
+        ok &= ~shapely.contains_xy(avoid, pts[..., 0], pts[..., 1])
     count = int(ok.sum())
     if count == 0:
         return None
@@ -610,8 +616,49 @@ class Choice:
     candidate: Candidate | None
 
 
-def choose(result, *, metric: str, target: float | None = None, max_kickback: float | None = None) -> Choice:
-    """The best candidate of a map for ``metric`` (default target from :func:`default_target`)."""
+#: Default minimum distance (mm) of a candidate from every other point of the bike.
+DEFAULT_MIN_SPACING = 25.0
+
+
+def packaging_region(bike, *, moved: str | None = None, min_spacing: float = DEFAULT_MIN_SPACING,
+                     tyre_clearance: float = 0.0, steps: int = 101):
+    """Where no real frame can put a pivot: the default keep-out of a best candidate, as a shapely geometry.
+
+    The rear tyre's swept envelope over the bike's travel (plus
+    ``tyre_clearance``) for a point fixed to the frame (a new pivot, or a
+    moved frame point), and a disc of ``min_spacing`` around every point of
+    the bike (except ``moved`` and the points drawn concentric with it).
+
+    Parameters
+    ----------
+    bike : Bike
+    moved : str, optional
+        The point a sensitivity map moves; None for a new pivot (torque maps).
+    min_spacing, tyre_clearance : float
+        mm.
+    steps : int
+        Stroke samples of the axle path.
+    """
+    from shapely import union_all
+
+    spacing = _finite(min_spacing, "min spacing")
+    on_frame = moved is None or moved in bike.frame.points
+    parts = [tyre_envelope(bike, clearance=tyre_clearance, steps=steps)] if on_frame else []
+    at = None if moved is None else bike.point(moved)
+    for name, xy in zip(bike.point_names, bike.coords):
+        if name == moved or (at is not None and np.hypot(*(xy - at)) <= 1e-6) or spacing <= 0:
+            continue
+        parts.append(annulus(xy, 0.0, spacing))
+    return union_all(parts)
+
+
+def choose(result, *, metric: str, target: float | None = None, max_kickback: float | None = None,
+           keep_out=None) -> Choice:
+    """The best candidate of a map for ``metric`` (default target from :func:`default_target`).
+
+    ``keep_out``: a shapely geometry no candidate may lie strictly inside
+    (see :func:`packaging_region`).
+    """
     target = default_target(metric) if target is None else target
-    best = best_candidate(result, metric=metric, target=target, max_kickback=max_kickback)
+    best = best_candidate(result, metric=metric, target=target, max_kickback=max_kickback, avoid=keep_out)
     return Choice(metric, float(target), None if max_kickback is None else float(max_kickback), best)
