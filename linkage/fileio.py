@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .errors import UsageError
 
-__all__ = ["read_text", "atomic_write_text", "atomic_write_bytes", "json_safe", "report_freshness"]
+__all__ = ["read_text", "atomic_write_text", "atomic_write_bytes", "json_safe"]
 
 
 def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageError) -> str:
@@ -70,13 +70,3 @@ def json_safe(value):
     if isinstance(value, (list, tuple)):
         return [json_safe(v) for v in value]
     return value
-
-
-def report_freshness(path: Path, source: str) -> int:
-    """Print whether the generated module at ``path`` holds exactly ``source``; 0 if so, else 1."""
-    try:
-        fresh = path.read_text(encoding="utf-8") == source
-    except FileNotFoundError:
-        fresh = False
-    print(f"{path.name} is {'up to date' if fresh else 'stale'}")
-    return 0 if fresh else 1

@@ -23,6 +23,7 @@ from hypothesis import HealthCheck, given, settings
 import bikes
 from linkage import examples
 from linkage import symbolic as sym
+from linkage.symbolic import batch, generate
 from linkage.analysis import analyze
 from linkage.bike import Bike
 from linkage.errors import AssemblyError, UsageError
@@ -135,8 +136,8 @@ def test_batch_blocks_and_threads_do_not_change_results(monkeypatch):
     coords = bike.coords[None] + rng.normal(0.0, 2.0, (9, *bike.coords.shape))
     s = np.linspace(0.0, bike.shock.stroke, 13)
     whole = sym.four_bar_batch(bike, coords, s)
-    monkeypatch.setattr(sym, "_BLOCK", 5)
-    monkeypatch.setattr(sym, "_THREADS", 2)
+    monkeypatch.setattr(batch, "_BLOCK", 5)
+    monkeypatch.setattr(batch, "_THREADS", 2)
     blocked = sym.four_bar_batch(bike, coords, s)
     np.testing.assert_array_equal(whole.leverage_ratio, blocked.leverage_ratio)
     np.testing.assert_array_equal(whole.ic, blocked.ic)
@@ -209,7 +210,7 @@ def _mp_reference(data, strokes, dps=40):
     continuation from the drawn configuration.  LR by ``mpmath.diff`` of the
     closed axle height; IC by intersecting the lines of the two frame-pinned
     links; the chain line by solving for its unit normal; anti-squat by the
-    line construction of definitions.md (level attitude).
+    line construction of docs/definitions.md (level attitude).
     """
     import mpmath as mp
 
@@ -306,7 +307,7 @@ def write_reference():
                  "configuration; leverage ratio = mpmath.diff of the closed axle height; IC = intersection "
                  "of the lines of the two frame-pinned links (chainstay, rocker); chain line = tangent whose "
                  "upward unit normal n satisfies n.axle = r_ring - r_cog (pitch radii, 12.7 mm chain); "
-                 "anti-squat = line construction of shared/definitions.md, level attitude. "
+                 "anti-squat = line construction of docs/definitions.md, level attitude. "
                  "Regenerate: python tests/test_symbolic.py --write-reference. Units: mm, %."),
         "bike": {k: v for k, v in data.items()},
         "gear": gear,
@@ -376,8 +377,8 @@ def test_expressions_are_sympy_in_s_and_parameters():
 
 # ------------------------------------------------------------ code generation
 def test_generated_module_is_up_to_date():
-    text = (Path(sym.__file__).with_name("_generated_kernels.py")).read_text(encoding="utf-8")
-    assert sym.generate_source() == text, "run: python -m linkage.symbolic --regenerate"
+    assert generate.GENERATED.read_text(encoding="utf-8") == sym.generate_source(), \
+        "run: python -m linkage.symbolic --regenerate"
 
 
 def test_regeneration_does_not_depend_on_hash_seed():

@@ -1,4 +1,7 @@
-"""The five-coordinate planar bike-rider vibration model (seed 000, section 3).
+"""The five-coordinate planar bike-rider vibration model.
+
+After section 3 of "Design of a bicycle rear suspension system" (the
+engineering report this project follows for the vibration model).
 
 Generalised coordinates, all measured from static equilibrium at sag, SI
 units (m, rad), positive up / nose-up::
@@ -27,13 +30,13 @@ truth; its matrices are written once as plain numpy code to
 ``--check`` tells whether it is stale), which :func:`build_model` uses, so
 building and riding a model never imports sympy.
 
-The seed's printed MATLAB state matrix ``[zeros eye; -M\\K  M\\C]`` has the
+The report's printed MATLAB state matrix ``[zeros eye; -M\\K  M\\C]`` has the
 damping term's sign wrong (it must be ``-M\\C``: with ``+`` every damper
 feeds energy in and the response grows); :meth:`RideModel.state_space` uses
-``[[0, I], [-M^-1 K, -M^-1 C]]``.  The seed's printed K is also not symmetric,
+``[[0, I], [-M^-1 K, -M^-1 C]]``.  The report's printed K is also not symmetric,
 which a Lagrangian model's stiffness matrix must be.
 
-Limitations (inherited from the seed's model, stated plainly): no feet on the
+Limitations (inherited from the report's model, stated plainly): no feet on the
 pedals (the rider's weight is shared between saddle and bar in proportion to
 their stiffness and the frame pitch), no rider pitch, point-contact tyres.
 """
@@ -140,7 +143,8 @@ def derive_equations():
     Mq = Mq.subs(th, 0)
     f = lm.forcing
     qdd = [sp.diff(x, t) for x in qd]
-    assert all(not f.has(x) for x in qdd)
+    if any(f.has(x) for x in qdd):  # pragma: no cover - guards the derivation
+        raise RuntimeError("the forcing term of the ride model depends on accelerations")
     # plain symbols instead of functions of t make the Jacobians fast
     Q = sp.symbols("q0:5")
     QD = sp.symbols("qd0:5")
@@ -155,7 +159,8 @@ def derive_equations():
     Cu = f.jacobian(UD)
     # the model is linear: the residual must vanish
     resid = (f - (-K * sp.Matrix(Q) - C * sp.Matrix(QD) + Ku * sp.Matrix(U) + Cu * sp.Matrix(UD))).applyfunc(sp.expand)
-    assert resid == sp.zeros(5, 1), resid
+    if resid != sp.zeros(5, 1):  # pragma: no cover - guards the derivation
+        raise RuntimeError(f"the ride model is not linear in its coordinates: residual {resid}")
     mats = {"M": Mq, "C": C, "K": K, "Ku": Ku, "Cu": Cu}
     fn = sp.lambdify(syms, [mats[k] for k in ("M", "C", "K", "Ku", "Cu")], modules="numpy")
 
@@ -190,10 +195,10 @@ def generate_source() -> str:
     printer, whose term order does not depend on ``PYTHONHASHSEED``.
     """
     import sympy as sp
-    from sympy.printing.numpy import NumPyPrinter
 
-    printer = NumPyPrinter({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
-                            "user_functions": {}})
+    from ..codegen import numpy_printer
+
+    printer = numpy_printer()
     mats = derive_equations().symbolic
     names = ", ".join(PARAMETERS)
     shapes = {k: tuple(mats[k].shape) for k in MATRICES}
@@ -237,9 +242,9 @@ def generate_source() -> str:
 
 def regenerate(path: str | Path | None = None) -> Path:
     """Rewrite the generated module (atomically); returns its path."""
-    from ..fileio import atomic_write_text
+    from ..codegen import write_module
 
-    return atomic_write_text(_GENERATED if path is None else path, generate_source())
+    return write_module(_GENERATED if path is None else path, generate_source())
 
 
 @functools.cache
@@ -475,7 +480,7 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        from ..fileio import report_freshness
+        from ..codegen import report_freshness
 
         return report_freshness(_GENERATED, generate_source())
     import sympy as sp
