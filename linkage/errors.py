@@ -7,7 +7,8 @@ with status 2.
 
 from __future__ import annotations
 
-__all__ = ["LinkageError", "BikeFileError", "GeometryError", "AssemblyError", "UsageError"]
+__all__ = ["LinkageError", "BikeFileError", "GeometryError", "AssemblyError", "UsageError",
+           "GeneratedCodeError"]
 
 
 class LinkageError(ValueError):
@@ -41,3 +42,7 @@ class AssemblyError(GeometryError):
 
 class UsageError(LinkageError):
     """A command-line or API option is out of range or unknown."""
+
+
+class GeneratedCodeError(LinkageError):
+    """A generated numpy module of the package is missing or does not match the code that calls it."""

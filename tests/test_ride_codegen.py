@@ -14,6 +14,7 @@ from hypothesis import given, settings, strategies as st
 from linkage.ride import _generated_model as gen
 from linkage.ride import model as rm
 from linkage.ride.model import RideGeometry, build_model
+from linkage.errors import GeneratedCodeError
 from linkage.ride.params import DEFAULTS
 
 GENERATED = Path(rm.__file__).with_name("_generated_model.py")
@@ -26,20 +27,33 @@ PARAMETER_SETS = st.tuples(*(ARM if name.startswith("a_") else POSITIVE for name
 
 
 # ------------------------------------------------------------ the committed file
-def test_generated_module_is_up_to_date():
-    assert rm.generate_source() == GENERATED.read_text(encoding="utf-8"), "run: python -m linkage.ride --regenerate"
+def test_generated_module_gives_the_matrices_of_the_derivation():
+    fresh = rm.check()
+    assert fresh.fresh, f"{fresh} -- run: python -m linkage.ride --regenerate"
 
 
-def test_regenerate_writes_exactly_the_committed_file(tmp_path):
+def test_regenerate_writes_a_fresh_module(tmp_path):
     out = rm.regenerate(tmp_path / "gen.py")
-    assert out.read_bytes() == GENERATED.read_bytes()
+    assert out.read_text(encoding="utf-8") == rm.generate_source()
+    assert rm.check(out).fresh
+    import sympy
+
+    if f"(sympy {sympy.__version__})" in GENERATED.read_text(encoding="utf-8").splitlines()[3]:
+        assert out.read_bytes() == GENERATED.read_bytes()  # same sympy: the very same text
 
 
 @pytest.mark.parametrize("seed", ["0", "12345"])
 def test_regeneration_does_not_depend_on_hash_seed(seed):
     env = dict(os.environ, PYTHONHASHSEED=seed)
-    proc = subprocess.run([sys.executable, "-m", "linkage.ride", "--check"], env=env, capture_output=True,
-                          text=True, timeout=300)
+    code = "import sys; from linkage.ride import model; sys.stdout.write(model.generate_source())"
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == rm.generate_source()
+
+
+def test_check_command_reports_up_to_date():
+    proc = subprocess.run([sys.executable, "-m", "linkage.ride", "--check"], capture_output=True, text=True,
+                          timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "up to date" in proc.stdout
 
@@ -107,14 +121,30 @@ def test_build_model_uses_the_generated_module():
         assert not getattr(m, name).flags.writeable
 
 
-def test_stale_generated_module_falls_back_to_the_derivation(monkeypatch):
+def test_stale_generated_module_is_an_error(monkeypatch):
     fake = types.ModuleType("linkage.ride._generated_model")
     fake.PARAMETERS = rm.PARAMETERS[:-1]
     fake.OUTPUTS = rm.MATRICES
     fake.matrices = None
     monkeypatch.setitem(sys.modules, "linkage.ride._generated_model", fake)
     monkeypatch.setattr(sys.modules["linkage.ride"], "_generated_model", fake)
-    assert rm.numeric.__wrapped__() is rm.derive_equations().numeric
+    with pytest.raises(GeneratedCodeError, match="stale .*PARAMETERS.*python -m linkage.ride --regenerate"):
+        rm.numeric.__wrapped__()
+
+
+def test_missing_generated_module_is_a_one_line_command_error(monkeypatch, capsys):
+    from linkage.cli import main
+
+    monkeypatch.setitem(sys.modules, "linkage.ride._generated_model", None)  # import fails
+    rm.numeric.cache_clear()
+    try:
+        status = main(RIDE_ARGS)
+    finally:
+        rm.numeric.cache_clear()
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.count("\n") == 1 and err.startswith("linkage: error: generated module linkage.ride._generated_model")
+    assert "is missing: run python -m linkage.ride --regenerate" in err
 
 
 # ------------------------------------------------------------ the run-time path never imports sympy

@@ -23,10 +23,10 @@ from hypothesis import HealthCheck, given, settings
 import bikes
 from linkage import examples
 from linkage import symbolic as sym
-from linkage.symbolic import batch, generate
+from linkage.symbolic import batch, generate, runtime
 from linkage.analysis import analyze
 from linkage.bike import Bike
-from linkage.errors import AssemblyError, UsageError
+from linkage.errors import AssemblyError, GeneratedCodeError, UsageError
 from linkage.kinematics.solver import solve, solve_batch
 
 REFERENCE = Path(__file__).parent / "data" / "symbolic_reference.json"
@@ -376,16 +376,65 @@ def test_expressions_are_sympy_in_s_and_parameters():
 
 
 # ------------------------------------------------------------ code generation
-def test_generated_module_is_up_to_date():
-    assert generate.GENERATED.read_text(encoding="utf-8") == sym.generate_source(), \
-        "run: python -m linkage.symbolic --regenerate"
+def test_generated_module_gives_the_numbers_of_the_derivation():
+    fresh = generate.check()
+    assert fresh.fresh, f"{fresh} -- run: python -m linkage.symbolic --regenerate"
+    assert all(len(generate.reference_inputs(name)) >= 1 for name in sym.KERNEL_OUTPUTS)
 
 
-def test_regeneration_does_not_depend_on_hash_seed():
+def test_check_catches_a_changed_kernel_and_a_missing_module(tmp_path, capsys):
+    text = generate.GENERATED.read_text(encoding="utf-8")
+    start = text.index("def _four_bar_anti_squat_stroke(")
+    line = text.index("    x0 = ", start)
+    stale = tmp_path / "_generated_kernels.py"
+    stale.write_text(text[:line] + "    x0 = 1.000001*" + text[line + len("    x0 = "):], encoding="utf-8")
+    result = generate.check(stale)
+    assert not result.fresh and "four_bar_anti_squat anti_squat" in str(result)
+    assert generate.check(tmp_path / "missing.py").problems == ("it is missing",)
+    renamed = tmp_path / "renamed.py"
+    renamed.write_text(text.replace("'four_bar_anti_squat': ('anti_squat',)", "'four_bar_anti_squat': ('as',)"),
+                       encoding="utf-8")
+    assert "OUTPUTS" in str(generate.check(renamed))
+
+
+def test_regeneration_is_fresh_and_does_not_depend_on_hash_seed(tmp_path):
+    here = generate.generate_source()
+    code = "import sys, linkage.symbolic as s; sys.stdout.write(s.generate_source())"
     env = dict(os.environ, PYTHONHASHSEED="12345")
-    proc = subprocess.run([sys.executable, "-m", "linkage.symbolic", "--check"], env=env,
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == here
+    out = sym.regenerate(tmp_path / "_generated_kernels.py")
+    assert out.read_text(encoding="utf-8") == here and generate.check(out).fresh
+
+
+def test_missing_generated_module_is_a_one_line_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "linkage.symbolic._generated_kernels", None)  # import fails
+    runtime.kernels.cache_clear()
+    try:
+        with pytest.raises(GeneratedCodeError) as err:
+            sym.evaluate(bikes.bike("horst"))
+    finally:
+        runtime.kernels.cache_clear()
+    message = str(err.value)
+    assert "\n" not in message and "_generated_kernels is missing" in message
+    assert "python -m linkage.symbolic --regenerate" in message
+
+
+def test_generated_module_for_other_kernels_is_an_error(monkeypatch):
+    import types
+
+    fake = types.ModuleType("linkage.symbolic._generated_kernels")
+    fake.OUTPUTS = {"four_bar_kinematics": ("x_E",)}
+    monkeypatch.setitem(sys.modules, "linkage.symbolic._generated_kernels", fake)
+    monkeypatch.setattr(sys.modules["linkage.symbolic"], "_generated_kernels", fake, raising=False)
+    with pytest.raises(GeneratedCodeError, match="stale"):
+        runtime.kernels.__wrapped__()
+
+
+def test_command_line_check(capsys):
+    assert sym.main(["--check"]) == 0
+    assert "up to date" in capsys.readouterr().out
 
 
 def test_lambdified_in_process_equals_generated():

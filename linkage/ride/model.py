@@ -55,7 +55,7 @@ from ..errors import UsageError
 from .params import GRAVITY, RideParameters
 
 __all__ = ["RideGeometry", "RideModel", "Modes", "build_model", "derive_equations", "symbolic", "numeric",
-           "generate_source", "regenerate", "COORDINATES", "PARAMETERS", "MATRICES"]
+           "generate_source", "regenerate", "check", "reference_inputs", "COORDINATES", "PARAMETERS", "MATRICES"]
 
 #: Names of the generalised coordinates, in order.
 COORDINATES = ("rider_heave", "frame_heave", "frame_pitch", "front_unsprung_heave", "rear_unsprung_heave")
@@ -247,23 +247,64 @@ def regenerate(path: str | Path | None = None) -> Path:
     return write_module(_GENERATED if path is None else path, generate_source())
 
 
+def reference_inputs(count: int = 16) -> list[tuple[float, ...]]:
+    """Reference parameter sets for :func:`check`, in :data:`PARAMETERS` order.
+
+    The default parameters on the default geometry, then ``count - 1``
+    seeded draws: masses, stiffnesses and dampings log-uniform over
+    ``1e-2 .. 1e5`` (SI), arms uniform over -1.5 .. 1.5 m.
+    """
+    from .params import DEFAULTS
+
+    p = DEFAULTS
+    first = dict(m_r=p.rider_mass, m_b=p.frame_mass, J_b=p.frame_pitch_inertia, m_f=p.front_unsprung_mass,
+                 m_u=p.rear_unsprung_mass, k_s=p.saddle_stiffness, c_s=p.saddle_damping,
+                 k_h=p.handlebar_stiffness, c_h=p.handlebar_damping, k_fk=p.fork_stiffness, c_fk=p.fork_damping,
+                 k_w=10000.0, c_w=500.0, k_tf=p.front_tyre_stiffness, c_tf=p.front_tyre_damping,
+                 k_tr=p.rear_tyre_stiffness, c_tr=p.rear_tyre_damping, a_s=-0.2, a_h=0.4, a_f=0.7, a_r=-0.45)
+    out = [tuple(float(first[n]) for n in PARAMETERS)]
+    rng = np.random.default_rng(0)
+    for _ in range(count - 1):
+        out.append(tuple(float(rng.uniform(-1.5, 1.5)) if n.startswith("a_") else float(10 ** rng.uniform(-2, 5))
+                         for n in PARAMETERS))
+    return out
+
+
+def check(path: str | Path | None = None):
+    """Whether the generated module gives the matrices of the derivation (imports sympy).
+
+    ``matrices`` is compared on :func:`reference_inputs` with the derivation
+    lambdified now (:func:`derive_equations`), so the check does not depend
+    on the sympy version that wrote the module.
+
+    Returns
+    -------
+    linkage.codegen.Freshness
+    """
+    from ..codegen import check as check_module
+
+    return check_module(_GENERATED if path is None else path, expected={"PARAMETERS": PARAMETERS, "OUTPUTS": MATRICES},
+                        functions={"matrices": (derive_equations().numeric, reference_inputs(), MATRICES)})
+
+
 @functools.cache
 def numeric():
-    """The numeric matrix function: ``f(*values) -> (M, C, K, Ku, Cu)`` (never imports sympy when fresh).
+    """The numeric matrix function: ``f(*values) -> (M, C, K, Ku, Cu)`` (never imports sympy).
 
-    ``values`` in :data:`PARAMETERS` order.  Comes from the generated module
-    :mod:`linkage.ride._generated_model`; falls back to the lambdified
-    derivation if that module is missing or does not match
-    :data:`PARAMETERS` / :data:`MATRICES`.
+    ``values`` in :data:`PARAMETERS` order.  It is ``matrices`` of the
+    generated module :mod:`linkage.ride._generated_model`.
+
+    Raises
+    ------
+    GeneratedCodeError
+        If that module is missing or does not match :data:`PARAMETERS` /
+        :data:`MATRICES` (``python -m linkage.ride --regenerate`` rewrites it).
     """
-    try:
-        from . import _generated_model as gen
+    from ..codegen import load_generated
 
-        if tuple(gen.PARAMETERS) == PARAMETERS and tuple(gen.OUTPUTS) == MATRICES:
-            return gen.matrices
-    except ImportError:  # pragma: no cover - only while regenerating
-        pass
-    return derive_equations().numeric
+    gen = load_generated("linkage.ride._generated_model", expected={"PARAMETERS": PARAMETERS, "OUTPUTS": MATRICES},
+                         command="python -m linkage.ride")
+    return gen.matrices
 
 
 @dataclass(frozen=True)
@@ -472,7 +513,8 @@ def main(argv=None) -> int:
                                      description="Code generation of the ride model's matrices.")
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--regenerate", action="store_true", help=f"rewrite linkage/ride/{_GENERATED.name}")
-    group.add_argument("--check", action="store_true", help="exit 1 if the generated module is stale")
+    group.add_argument("--check", action="store_true",
+                       help="exit 1 if the generated module does not give the matrices of the derivation")
     group.add_argument("--print", choices=MATRICES, metavar="MATRIX", dest="matrix",
                        help="print one symbolic matrix (" + ", ".join(MATRICES) + ")")
     args = parser.parse_args(argv)
@@ -480,9 +522,9 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        from ..codegen import report_freshness
+        from ..codegen import report
 
-        return report_freshness(_GENERATED, generate_source())
+        return report(check())
     import sympy as sp
 
     print(sp.pretty(symbolic()[args.matrix], use_unicode=False, wrap_line=False))

@@ -10,7 +10,7 @@ that broadcast over strokes and over batches of geometries.
 * :func:`kernels` -- the numpy kernels (the generated module
   :mod:`linkage.symbolic._generated_kernels`, so that using them never
   imports sympy; ``python -m linkage.symbolic --regenerate`` rewrites it,
-  ``--check`` tells whether it is stale).
+  ``--check`` tells whether it still gives the numbers of the derivation).
 * :func:`evaluate` -- adapter: a :class:`~linkage.bike.Bike` whose topology
   is a single pivot or a four-bar -> axle path, IC, leverage ratio and
   anti-squat (level attitude) at strokes ``s``.
@@ -27,7 +27,7 @@ length; ``sigma_1``, ``sigma_2`` (+-1) pick the assembly branch drawn in the
 bike file.
 
 Modules: :mod:`~linkage.symbolic.derive` (the sympy models),
-:mod:`~linkage.symbolic.generate` (code generation),
+:mod:`~linkage.symbolic.generate` (code generation and its freshness check),
 :mod:`~linkage.symbolic.runtime` (the generated kernels),
 :mod:`~linkage.symbolic.adapter` (bike -> kernel parameters),
 :mod:`~linkage.symbolic.evaluation` and :mod:`~linkage.symbolic.batch`

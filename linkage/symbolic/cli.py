@@ -15,7 +15,8 @@ def main(argv: list[str] | None = None) -> int:
                                      description="Symbolic single-pivot and four-bar kernels.")
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--regenerate", action="store_true", help="rewrite linkage/symbolic/_generated_kernels.py")
-    group.add_argument("--check", action="store_true", help="exit 1 if the generated module is stale")
+    group.add_argument("--check", action="store_true",
+                       help="exit 1 if the generated module does not give the numbers of the derivation")
     group.add_argument("--latex", choices=sorted(PARAMETERS), help="print a model's LaTeX")
     args = parser.parse_args(argv)
     from . import generate
@@ -24,9 +25,9 @@ def main(argv: list[str] | None = None) -> int:
         print(generate.regenerate())
         return 0
     if args.check:
-        from ..codegen import report_freshness
+        from ..codegen import report
 
-        return report_freshness(generate.GENERATED, generate.generate_source())
+        return report(generate.check())
     from .derive import model
 
     for key, text in model(args.latex).latex().items():

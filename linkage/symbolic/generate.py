@@ -3,7 +3,7 @@
 Each kernel is evaluated in two stages: the sub-expressions free of the
 stroke ``s`` once per geometry, then the rest per geometry x stroke.  The
 generated module holds the ``lambdify(..., cse=True)`` code of both stages;
-``python -m linkage.symbolic --check`` tells whether it is stale.
+:func:`check` tells whether it still gives the numbers of the derivation.
 """
 
 from __future__ import annotations
@@ -11,11 +11,14 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-from ..codegen import numpy_printer, write_module
+import numpy as np
+
+from ..codegen import Freshness, check as check_module, numpy_printer, write_module
+from ..errors import UsageError
 from . import derive
 from .spec import DRIVE_PARAMETERS, KERNEL_OUTPUTS, PARAMETERS, split_kernel_name
 
-__all__ = ["GENERATED", "lambdified", "generate_source", "regenerate"]
+__all__ = ["GENERATED", "lambdified", "generate_source", "regenerate", "reference_inputs", "check"]
 
 #: The generated module.
 GENERATED = Path(__file__).with_name("_generated_kernels.py")
@@ -133,3 +136,56 @@ def regenerate(path: str | Path | None = None) -> Path:
     """Rewrite the generated kernel module (atomically); returns its path."""
     return write_module(GENERATED if path is None else path, generate_source())
 
+
+def reference_inputs(name: str) -> list[tuple]:
+    """Reference inputs of kernel ``name`` for :func:`check`.
+
+    Every bundled example of the kernel's layout, as drawn and with its
+    points moved by a few millimetres (8 seeded geometries), at 21 strokes
+    over its travel: argument tuples ``(s, *parameters)`` of shapes (1, 21)
+    and (9, 1), in the kernel's argument order.
+    """
+    from .. import examples
+    from .adapter import drive_parameters, parameters, topology
+
+    model_name, kind = split_kernel_name(name)
+    rng = np.random.default_rng(0)
+    out = []
+    for example in examples.names():
+        bike = examples.load(example)
+        try:
+            topo = topology(bike)
+        except UsageError:
+            continue
+        if topo.kind != model_name:
+            continue
+        moved = rng.normal(0.0, 3.0, (8, *bike.coords.shape))
+        coords = bike.coords[None] + np.concatenate([np.zeros((1, *bike.coords.shape)), moved])
+        params = parameters(topo, coords, bike.shock.eye_to_eye)
+        args = [np.linspace(0.0, bike.shock.stroke, 21)[None, :]]
+        args += [params[n][:, None] for n in PARAMETERS[model_name]]
+        if kind == "anti_squat":
+            drive = drive_parameters(bike)
+            args += [drive[n] for n in DRIVE_PARAMETERS]
+        out.append(tuple(args))
+    return out
+
+
+def check(path: str | Path | None = None) -> Freshness:
+    """Whether the generated module gives the numbers of the derivation (imports sympy).
+
+    Each generated kernel is compared on :func:`reference_inputs` with the
+    model's fully substituted expressions lambdified now (no staging, no
+    custom printer), so the check is independent of the sympy version that
+    wrote the module.
+    """
+    import sympy as sp
+
+    functions = {}
+    for name in KERNEL_OUTPUTS:
+        model_name, kind = split_kernel_name(name)
+        model = derive.model(model_name)
+        reference = sp.lambdify(model.arguments(kind), model.kernel_expressions(kind), modules="numpy", cse=True)
+        functions[name] = (reference, reference_inputs(name), KERNEL_OUTPUTS[name])
+    return check_module(GENERATED if path is None else path, expected={"OUTPUTS": KERNEL_OUTPUTS},
+                        functions=functions)

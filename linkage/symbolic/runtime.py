@@ -1,4 +1,4 @@
-"""The generated kernels at run time (numpy only when the generated module is fresh)."""
+"""The generated kernels at run time (numpy only: never imports sympy)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from ..codegen import load_generated
 from .spec import DRIVE_PARAMETERS, KERNEL_OUTPUTS, PARAMETERS, split_kernel_name
 
 __all__ = ["kernels", "call"]
@@ -22,19 +23,16 @@ def kernels() -> Mapping[str, Callable[..., Any]]:
     :data:`~linkage.symbolic.DRIVE_PARAMETERS`) as arrays that broadcast
     together, and returns the list of its outputs.
 
-    Falls back to :func:`~linkage.symbolic.lambdified` (deriving with sympy)
-    if the generated module is missing or stale.
+    Raises
+    ------
+    GeneratedCodeError
+        If :mod:`linkage.symbolic._generated_kernels` is missing or was
+        generated for other kernels (``python -m linkage.symbolic
+        --regenerate`` rewrites it).
     """
-    try:
-        from . import _generated_kernels as gen
-
-        if gen.OUTPUTS == KERNEL_OUTPUTS:
-            return MappingProxyType({name: getattr(gen, name) for name in KERNEL_OUTPUTS})
-    except ImportError:  # pragma: no cover - only while regenerating
-        pass
-    from .generate import lambdified
-
-    return MappingProxyType({name: lambdified(name) for name in KERNEL_OUTPUTS})
+    gen = load_generated("linkage.symbolic._generated_kernels", expected={"OUTPUTS": KERNEL_OUTPUTS},
+                         command="python -m linkage.symbolic")
+    return MappingProxyType({name: getattr(gen, name) for name in KERNEL_OUTPUTS})
 
 
 def call(name: str, s, params: Mapping[str, Any], drive: Mapping[str, Any] | None = None) -> dict[str, np.ndarray]:
