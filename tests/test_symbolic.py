@@ -408,6 +408,22 @@ def test_regeneration_is_fresh_and_does_not_depend_on_hash_seed(tmp_path):
     assert out.read_text(encoding="utf-8") == here and generate.check(out).fresh
 
 
+def test_freshness_does_not_depend_on_the_text(tmp_path, monkeypatch):
+    """Another printer (as another sympy version would give) writes other text, with the same numbers: fresh."""
+    from linkage.codegen import numpy_printer
+
+    text = generate.GENERATED.read_text(encoding="utf-8")
+    monkeypatch.setattr(generate, "numpy_printer", lambda **_: numpy_printer(products=False))
+    generate._lambdified_parts.cache_clear()
+    try:
+        other = generate.generate_source().replace("(sympy ", "(sympy 0.0 instead of ")
+    finally:
+        generate._lambdified_parts.cache_clear()
+    assert other != text
+    (tmp_path / "other.py").write_text(other, encoding="utf-8")
+    assert generate.check(tmp_path / "other.py").fresh
+
+
 def test_missing_generated_module_is_a_one_line_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "linkage.symbolic._generated_kernels", None)  # import fails
     runtime.kernels.cache_clear()
