@@ -66,7 +66,8 @@ def main(argv=None) -> None:
     both = res.valid & sol.valid
     agree = np.nanmax(np.abs(res.leverage_ratio[both] / lr[both] - 1.0))
     print(f"batch: {G} geometries x {N} stroke steps = {G * N:,} configurations "
-          f"({int(res.valid.sum())} valid symbolic, {int(sol.valid.sum())} generic), {os.cpu_count()} cores, load average "
+          f"({int(res.valid.sum())} valid symbolic, {int(sol.valid.sum())} generic), {os.cpu_count()} cores, "
+          f"load average "
           f"{os.getloadavg()[0]:.2f}")
     print(f"max relative leverage-ratio difference symbolic vs generic: {agree:.2e}")
     w, c = best(symbolic, args.repeat)

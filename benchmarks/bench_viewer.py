@@ -56,7 +56,8 @@ def main(argv=None) -> int:
 
     def fmt(v):
         v = sorted(v)
-        return f"median {statistics.median(v):6.2f} ms   p95 {v[int(0.95 * (len(v) - 1))]:6.2f} ms   max {v[-1]:6.2f} ms"
+        p95 = v[int(0.95 * (len(v) - 1))]
+        return f"median {statistics.median(v):6.2f} ms   p95 {p95:6.2f} ms   max {v[-1]:6.2f} ms"
 
     print(f"linkage view drag latency: {bike.name}, point {args.point}, {args.steps} steps, {args.repeat} updates")
     print(f"  drag update -> scene + plots   {fmt(total)}")

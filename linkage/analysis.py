@@ -14,6 +14,7 @@ import json
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from .errors import UsageError
 from .fileio import json_safe
 from .kinematics.instant_centre import instant_centre
 from .kinematics.solver import Solution, solve, stroke_grid
+
+if TYPE_CHECKING:
+    from .bike import Bike
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution"]
 
@@ -127,7 +131,7 @@ class Analysis:
         for every chainring x cog.
     """
 
-    bike: object
+    bike: Bike
     gear: tuple[int, int]
     attitude: str
     solution: Solution
@@ -159,6 +163,7 @@ class Analysis:
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
     def to_json(self) -> str:
+        """The analysis as JSON text (``null`` where a value is undefined)."""
         return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
 
     def to_csv(self) -> str:

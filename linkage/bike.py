@@ -17,7 +17,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, Mapping, NoReturn
 
 import numpy as np
 
@@ -345,7 +345,8 @@ class _Validator:
                     return i
         return found
 
-    def fail(self, message: str, table: str | None = None, key: str | None = None, index: int | None = None):
+    def fail(self, message: str, table: str | None = None, key: str | None = None,
+             index: int | None = None) -> NoReturn:
         raise BikeFileError(f"{self.where(table, key, index)}{message}")
 
     def table(self, name: str, *, required: bool = True) -> Mapping:
@@ -404,14 +405,14 @@ class _Validator:
         points_t = self.table("points")
         if not points_t:
             self.fail("[points] is empty", "points")
-        names, coords = [], []
+        names, xys = [], []
         for pname, value in points_t.items():
             try:
-                coords.append(_xy(value, f"point {pname!r}"))
+                xys.append(_xy(value, f"point {pname!r}"))
             except BikeFileError as exc:
                 self.fail(str(exc), "points", pname)
             names.append(pname)
-        coords = np.array(coords, dtype=float).reshape(-1, 2)
+        coords = np.array(xys, dtype=float).reshape(-1, 2)
         coords.setflags(write=False)
 
         frame_t = self.table("frame")

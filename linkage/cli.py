@@ -33,6 +33,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``linkage`` argument parser, with every sub-command registered."""
     parser = _Parser(prog="linkage", description="Bicycle rear-suspension linkage kinematics and pivot analysis.")
     from . import __version__
 

@@ -360,7 +360,10 @@ def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
 
 # -------------------------------------------------------- hypothesis bikes
 def _largest_stroke(data: dict, wanted: float) -> float:
-    """A stroke up to ``wanted`` with margin: the bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke."""
+    """A stroke up to ``wanted`` with margin.
+
+    The bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke.
+    """
     from linkage.kinematics.solver import solve
 
     try:

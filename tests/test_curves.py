@@ -204,7 +204,10 @@ def construction(bike, pts, gear, attitude):
     x = intersect(line.cog_point, line.direction, axle, towards)
     squat = 100.0 * height_at_front(x) / h_cg
     bc, bdir = pole(bike, pts, bike.brake_link)
-    rise = 100.0 * height_at_front(bc) / h_cg if bc is not None else 100.0 * (bdir @ normal) / (bdir @ along) * wb / h_cg
+    if bc is not None:
+        rise = 100.0 * height_at_front(bc) / h_cg
+    else:
+        rise = 100.0 * (bdir @ normal) / (bdir @ along) * wb / h_cg
     return squat, rise
 
 

@@ -42,11 +42,12 @@ def test_three_variable_surface_over_seed_equation_5():
 @given(coef=st.lists(st.floats(-5, 5), min_size=6, max_size=6))
 def test_fit_recovers_any_quadratic(coef):
     c0, c1, c2, c11, c12, c22 = coef
-    f = lambda x: c0 + c1 * x[0] + c2 * x[1] + c11 * x[0] ** 2 + c12 * x[0] * x[1] + c22 * x[1] ** 2  # noqa: E731
+    f = lambda x: c0 + c1 * x[0] + c2 * x[1] + c11 * x[0] ** 2 + c12 * x[0] * x[1] + c22 * x[1] ** 2
     bounds = [(-3.0, 7.0), (10.0, 14.0)]
     X = design_points(bounds)
     surf = fit_response_surface(X, [f(x) for x in X], bounds=bounds)
-    np.testing.assert_allclose(surf.coefficients, [c0, c1, c2, c11, c12, c22], atol=1e-7 * (1 + max(map(abs, coef))) * 200)
+    np.testing.assert_allclose(surf.coefficients, [c0, c1, c2, c11, c12, c22],
+                               atol=1e-7 * (1 + max(map(abs, coef))) * 200)
     opt = minimise_surface(surf)
     # no design point is lower than the constrained optimum
     grid = design_points(bounds, kind="grid", levels=21)
@@ -54,7 +55,7 @@ def test_fit_recovers_any_quadratic(coef):
 
 
 def test_surface_versus_direct_on_a_non_quadratic_metric():
-    f = lambda x: (x[0] - 1.2) ** 4 + np.cosh(x[1] - 0.4) + 0.3 * x[0] * x[1]  # noqa: E731
+    f = lambda x: (x[0] - 1.2) ** 4 + np.cosh(x[1] - 0.4) + 0.3 * x[0] * x[1]
     res = study(f, [(-2, 3), (-2, 3)], design="grid", levels=5)
     assert res.direct_optimum.value <= res.true_value_at_surface_optimum + 1e-9
     assert res.surface.r_squared < 1.0

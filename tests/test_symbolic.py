@@ -246,7 +246,6 @@ def _mp_reference(data, strokes, dps=40):
     x0 = [c for name in free for c in pts[name]]
     a0, b0 = pts[e1], pts[e2]
     drawn_s = e2e - mp.sqrt((a0[0] - b0[0]) ** 2 + (a0[1] - b0[1]) ** 2)
-    cache = {}
 
     def close(s):
         s = mp.mpf(s)
@@ -257,7 +256,7 @@ def _mp_reference(data, strokes, dps=40):
         return unpack(x)
 
     axle = data["wheels"]["rear_axle"]
-    ring_r = lambda n: mp.mpf("12.7") / (2 * mp.sin(mp.pi / n))  # noqa: E731
+    ring_r = lambda n: mp.mpf("12.7") / (2 * mp.sin(mp.pi / n))
     pinned = [ln["points"] for ln in data["links"] if any(p in frame for p in ln["points"])]
     results = []
     for s in strokes:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import difflib
-import shutil
 import subprocess
 import sys
 import time
@@ -21,9 +20,9 @@ from linkage.kinematics.solver import solve
 
 pytest.importorskip("viser")
 
-from linkage.viewer.app import PLOTS, ViewerApp  # noqa: E402
-from linkage.viewer.scene import SCALE  # noqa: E402
-from linkage.viewer.state import EditorState  # noqa: E402
+from linkage.viewer.app import PLOTS, ViewerApp
+from linkage.viewer.scene import SCALE
+from linkage.viewer.state import EditorState
 
 
 #: A Horst four-bar with comments (a frozen copy, so the text checks do not follow the examples).
@@ -197,7 +196,7 @@ def test_impossible_drag_keeps_the_last_valid_geometry(app):
 
 def test_one_drag_is_one_undo_step_and_reset(app, horst_file):
     original = load_bike(horst_file)
-    pos = lambda xy: (xy[0] * SCALE, xy[1] * SCALE, 0.0)  # noqa: E731
+    pos = lambda xy: (xy[0] * SCALE, xy[1] * SCALE, 0.0)
     app.drag("horst_pivot", pos((-390, 10)), "start")
     for x in (-388.0, -386.0, -384.0):
         app.drag("horst_pivot", pos((x, 12.0)), "update")

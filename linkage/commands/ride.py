@@ -49,7 +49,10 @@ def run(args: argparse.Namespace) -> int:
     setup = build_setup(args)
     result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
                       nonlinear=not args.linear)
-    text = json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False) + "\n" if args.format == "json" else result.to_table()
+    if args.format == "json":
+        text = json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False) + "\n"
+    else:
+        text = result.to_table()
     if args.plot:
         _write_plot(result, args.plot)
     emit(text, args.out)

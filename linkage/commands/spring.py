@@ -16,7 +16,8 @@ def _spring_arguments(p) -> None:
     p.add_argument("--sag", type=float, default=None, metavar="FRACTION",
                    help="target sag as a fraction of the shock stroke (default: the bike file's)")
     kind = p.add_mutually_exclusive_group()
-    kind.add_argument("--coil", action="store_true", help="size a coil spring (the default unless [ride] air_volume is set)")
+    kind.add_argument("--coil", action="store_true",
+                      help="size a coil spring (the default unless [ride] air_volume is set)")
     kind.add_argument("--air", type=float, default=None, metavar="VOLUME",
                       help="size an air spring of VOLUME cm^3 (positive chamber at top-out)")
     p.add_argument("--piston-diameter", type=float, default=None, metavar="MM",
@@ -94,6 +95,9 @@ def run(args: argparse.Namespace) -> int:
 
     setup = build_setup(args)
     summary = setup.spring_summary()
-    text = json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n" if args.format == "json" else format_spring(summary)
+    if args.format == "json":
+        text = json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n"
+    else:
+        text = format_spring(summary)
     emit(text, args.out)
     return 0

@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
-from .topology import Dyad, Plan, Rigid, Rotate, plan_for
+from .topology import Dyad, Plan, Rotate, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
 
@@ -82,7 +83,7 @@ class BatchSolution(Solution):
         others hold NaN and are counted by the caller, never silently used.
     """
 
-    valid: np.ndarray = None
+    valid: np.ndarray | None = None
 
 
 def stroke_grid(bike, steps: int) -> np.ndarray:
@@ -121,10 +122,10 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
     checks : list of (ndarray (..., N) relative half-chord squared, Dyad)
     """
     n = ref.shape[-2]
-    px = [None] * n
-    py = [None] * n
-    vx = [None] * n  # None: a fixed (frame) point, zero velocity
-    vy = [None] * n
+    px: list[Any] = [None] * n
+    py: list[Any] = [None] * n
+    vx: list[Any] = [None] * n  # None: a fixed (frame) point, zero velocity
+    vy: list[Any] = [None] * n
     zeros = np.zeros(np.broadcast_shapes(q.shape, ref.shape[:-2] + (1,)))
     omega = [zeros] * len(plan.body_names)
     rx = [ref[..., i, 0][..., None] for i in range(n)]  # (..., 1) each

@@ -44,6 +44,8 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from .. import anti_squat as _as
@@ -51,6 +53,9 @@ from ..chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
 from ..errors import UsageError
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
+
+if TYPE_CHECKING:
+    from .regions import Grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -202,6 +207,8 @@ class PivotTorque:
 class _OnGrid:
     """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
 
+    grid: Any
+
     @property
     def x(self) -> np.ndarray:
         return self.grid.x
@@ -221,7 +228,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         Nodes outside ``grid.region`` hold NaN.
     """
 
-    grid: object = None
+    grid: Any = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -263,7 +270,7 @@ class SensitivityMap(_OnGrid):
 
     point: str
     metric: str
-    grid: object
+    grid: Grid
     values: np.ndarray
     metrics: dict
     valid: np.ndarray
@@ -336,7 +343,7 @@ def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
     """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
     pts, forces = state.forces()
     mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
-    return -mz / 1000.0
+    return np.asarray(-mz / 1000.0)
 
 
 def _zero_line(state: DriveState) -> ZeroLine:
@@ -428,7 +435,10 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`).
+
+    NaN outside the grid's region.
+    """
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
     return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)

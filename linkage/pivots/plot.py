@@ -32,7 +32,7 @@ def _axes(ax, limits=None):
 
 def joint_names(bike) -> list[str]:
     """Points joining two bodies, and the shock eyes: the pivots a designer moves."""
-    count = {}
+    count: dict[str, int] = {}
     for body in bike.bodies:
         for p in body.points:
             count[p] = count.get(p, 0) + 1

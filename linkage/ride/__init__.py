@@ -1,11 +1,14 @@
-"""Ride: spring and damper sizing through the linkage, the seeds' bike-rider
-vibration model, road inputs, ISO 2631-1 comfort and response surfaces.
+"""Ride: springs and dampers, the bike-rider vibration model, roads, comfort.
+
+Spring and damper sizing through the linkage, the bike-rider vibration model
+of the source documents, road inputs, ISO 2631-1 comfort and response
+surfaces.
 
 Modules
 -------
 :mod:`~linkage.ride.spring`
     Wheel rate, coil/air sizing for a sag, mass split, damping, the first
-    seed's K4/C4 reproduction.
+    source's K4/C4 reproduction.
 :mod:`~linkage.ride.model`
     The five-coordinate Lagrange model (derived with sympy; run time uses the
     generated numpy code in :mod:`~linkage.ride._generated_model`).
@@ -17,7 +20,7 @@ Modules
 :mod:`~linkage.ride.iso2631`
     Wk/Wd weightings, a_w, VDV, crest factor, comfort wording.
 :mod:`~linkage.ride.response_surface`
-    Quadratic response surfaces and constrained optima (the second seed).
+    Quadratic response surfaces and constrained optima (the second source).
 :mod:`~linkage.ride.setup`
     From a bike to a sized suspension and a model (:func:`from_bike`).
 

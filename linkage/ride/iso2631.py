@@ -86,7 +86,7 @@ def weighting_zpk(name: str):
     from scipy import signal
 
     p = _params(name)
-    w = lambda f: 2 * math.pi * f  # noqa: E731
+    w = lambda f: 2 * math.pi * f
     num = np.poly1d([1.0])
     den = np.poly1d([1.0])
     w1, w2 = w(p.f1), w(p.f2)
@@ -192,6 +192,7 @@ class ComfortResult:
     weighted: np.ndarray
 
     def as_dict(self) -> dict:
+        """The scalar results by name (no time series)."""
         return {"weighting": self.weighting, "av": self.av, "vdv": self.vdv, "crest_factor": self.crest_factor,
                 "peak": self.peak, "rms": self.rms, "duration": self.duration, "comfort": self.comfort}
 

@@ -1,4 +1,4 @@
-"""The five-coordinate planar bike-rider vibration model.
+r"""The five-coordinate planar bike-rider vibration model.
 
 After section 3 of "Design of a bicycle rear suspension system" (the
 engineering report this project follows for the vibration model).
@@ -30,8 +30,8 @@ truth; its matrices are written once as plain numpy code to
 ``--check`` tells whether it is stale), which :func:`build_model` uses, so
 building and riding a model never imports sympy.
 
-The report's printed MATLAB state matrix ``[zeros eye; -M\\K  M\\C]`` has the
-damping term's sign wrong (it must be ``-M\\C``: with ``+`` every damper
+The report's printed MATLAB state matrix ``[zeros eye; -M\K  M\C]`` has the
+damping term's sign wrong (it must be ``-M\C``: with ``+`` every damper
 feeds energy in and the response grows); :meth:`RideModel.state_space` uses
 ``[[0, I], [-M^-1 K, -M^-1 C]]``.  The report's printed K is also not symmetric,
 which a Lagrangian model's stiffness matrix must be.

@@ -111,6 +111,7 @@ class TimeResponse:
 
     @property
     def fs(self) -> float:
+        """Sample rate (Hz)."""
         return 1.0 / (self.t[1] - self.t[0])
 
 
@@ -403,10 +404,12 @@ class FrequencyResponse:
 
     @property
     def saddle_transmissibility(self) -> np.ndarray:
+        """``|saddle|``: the saddle's displacement (= acceleration) transmissibility."""
         return np.abs(self.saddle)
 
     @property
     def handlebar_transmissibility(self) -> np.ndarray:
+        """``|handlebar|``: the handlebar's displacement (= acceleration) transmissibility."""
         return np.abs(self.handlebar)
 
 
@@ -462,6 +465,7 @@ class CriticalSpeeds:
 
     @property
     def speeds_kmh(self) -> np.ndarray:
+        """The critical speeds in km/h."""
         return self.speeds * 3.6
 
 
@@ -499,6 +503,7 @@ class PointComfort:
     comfort: str
 
     def as_dict(self) -> dict:
+        """The results by name (nested ``vertical`` and ``horizontal``)."""
         return {"vertical": self.vertical.as_dict(), "horizontal": self.horizontal.as_dict(),
                 "total": self.total, "comfort": self.comfort}
 
@@ -512,6 +517,7 @@ class RideComfort:
     discard: float
 
     def as_dict(self) -> dict:
+        """The results by name (nested ``saddle`` and ``handlebar``)."""
         return {"saddle": self.saddle.as_dict(), "handlebar": self.handlebar.as_dict(), "discard": self.discard}
 
 

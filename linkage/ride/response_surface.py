@@ -63,7 +63,7 @@ def _check_bounds(bounds) -> np.ndarray:
 
 
 def _terms(d: int) -> list[tuple[int, ...]]:
-    out = [()] + [(i,) for i in range(d)]
+    out: list[tuple[int, ...]] = [()] + [(i,) for i in range(d)]
     out += [(i, j) for i in range(d) for j in range(i, d)]
     return out
 
@@ -130,6 +130,7 @@ class ResponseSurface:
             return None
 
     def describe(self) -> str:
+        """The fitted polynomial as one line of text."""
         parts = []
         for t, c in zip(self.terms, self.coefficients):
             name = "*".join(self.names[i] for i in t) if t else ""
@@ -142,14 +143,14 @@ def design_points(bounds, *, kind: str = "ccd", levels: int = 5) -> np.ndarray:
     b = _check_bounds(bounds)
     d = b.shape[0]
     if kind == "ccd":
-        Z = [np.array(c, float) for c in itertools.product((-1.0, 1.0), repeat=d)]
+        rows = [np.array(c, float) for c in itertools.product((-1.0, 1.0), repeat=d)]
         for i in range(d):
             for s in (-1.0, 1.0):
                 z = np.zeros(d)
                 z[i] = s
-                Z.append(z)
-        Z.append(np.zeros(d))
-        Z = np.array(Z)
+                rows.append(z)
+        rows.append(np.zeros(d))
+        Z = np.array(rows)
     elif kind == "grid":
         if levels < 3:
             raise UsageError(f"a grid needs at least 3 levels for a quadratic, not {levels}")

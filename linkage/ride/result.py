@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .model import Modes
 from .response import (CriticalSpeeds, FrequencyResponse, RideComfort, TimeResponse, critical_speeds,
                        frequency_response, ride_comfort, simulate)
-from .roads import SineRoad, road_input
+from .roads import BumpRoad, ISO8608Road, SineRoad, road_input
+
+if TYPE_CHECKING:
+    from .setup import RideSetup
 
 __all__ = ["RideResult", "run_ride"]
 
@@ -35,8 +39,8 @@ class RideResult:
         Hz, sine roads.
     """
 
-    setup: object
-    road: object
+    setup: RideSetup
+    road: SineRoad | BumpRoad | ISO8608Road
     speed: float
     modes: Modes
     response: TimeResponse
@@ -46,6 +50,7 @@ class RideResult:
     excitation_frequency: float | None
 
     def to_dict(self) -> dict:
+        """The result as plain data (JSON-ready after :func:`~linkage.fileio.json_safe`)."""
         r = self.response
         out = {
             "bike": self.setup.name, "road": self.road.describe(), "speed_m_per_s": self.speed,
@@ -65,6 +70,7 @@ class RideResult:
         return out
 
     def to_table(self) -> str:
+        """The result as a text table for the terminal."""
         d = self.to_dict()
         s = d["spring"]
         lines = [f"{d['bike']}: {d['road']} at {self.speed:g} m/s ({self.speed * 3.6:.1f} km/h), "

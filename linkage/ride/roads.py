@@ -72,6 +72,7 @@ class SineRoad:
         return self.amplitude * np.sin(2 * np.pi * np.asarray(x, dtype=float) / self.wavelength)
 
     def slope(self, x) -> np.ndarray:
+        """Road slope ``dh/dx`` at ``x`` (mm/mm)."""
         k = 2 * np.pi / self.wavelength
         return self.amplitude * k * np.cos(k * np.asarray(x, dtype=float))
 
@@ -80,6 +81,7 @@ class SineRoad:
         return speed * 1000.0 / self.wavelength
 
     def describe(self) -> str:
+        """The road as a short phrase."""
         return f"sine, amplitude {self.amplitude:g} mm, wavelength {self.wavelength:g} mm"
 
 
@@ -106,11 +108,13 @@ class BumpRoad:
         return np.where(inside, 0.5 * self.height * (1 - np.cos(2 * np.pi * xi)), 0.0)
 
     def slope(self, x) -> np.ndarray:
+        """Road slope ``dh/dx`` at ``x`` (mm/mm)."""
         xi = (np.asarray(x, dtype=float) - self.start) / self.length
         inside = (xi >= 0) & (xi <= 1)
         return np.where(inside, 0.5 * self.height * 2 * np.pi / self.length * np.sin(2 * np.pi * xi), 0.0)
 
     def describe(self) -> str:
+        """The road as a short phrase."""
         return f"bump, height {self.height:g} mm, length {self.length:g} mm"
 
 
@@ -144,6 +148,7 @@ class ISO8608Road:
         return ISO8608_CLASSES[self.road_class]
 
     def psd(self, n) -> np.ndarray:
+        """Displacement PSD ``Gd(n)`` (m^3) at spatial frequencies ``n`` (cycles/m)."""
         return iso8608_psd(self.road_class, n)
 
     def profile(self, length: float, *, dx: float | None = None):
@@ -175,6 +180,7 @@ class ISO8608Road:
         return x[keep] * 1000.0, h[keep] * 1000.0
 
     def describe(self) -> str:
+        """The road as a short phrase."""
         return f"ISO 8608 class {self.road_class} (Gd(n0) = {self.gd0 * 1e6:g}e-6 m^3, seed {self.seed})"
 
 
@@ -213,6 +219,7 @@ class RoadInput:
 
     @property
     def fs(self) -> float:
+        """Sample rate (Hz)."""
         return 1.0 / (self.t[1] - self.t[0])
 
     @property

@@ -30,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import UsageError
 from .model import RideGeometry, RideModel, build_model
 from .params import RideParameters, parameters_from_section
 from .response import RearSuspension
-from .spring import (LeverageCurve, MassSplit, SpringSizing, DamperSizing, mass_split, size_air, size_coil,
+from .spring import (CoilSpring, LeverageCurve, MassSplit, SpringSizing, DamperSizing, mass_split, size_air, size_coil,
                      size_damper)
 
 __all__ = ["AirSpec", "RideSetup", "ride_setup", "from_bike", "ride_geometry"]
@@ -106,7 +107,7 @@ class RideSetup:
             "rear_natural_frequency_Hz": s.natural_frequency, "damping_ratio": self.damper.damping_ratio,
             "wheel_damping_Ns_per_m": self.damper.wheel_damping, "shock_damping_Ns_per_m": self.damper.shock_damping,
         }
-        if s.kind == "coil":
+        if isinstance(s.spring, CoilSpring):
             out |= {"spring_rate_N_per_mm": s.spring.rate, "spring_rate_lb_per_in": s.spring.rate_lb_per_in}
         else:
             a = s.spring
@@ -220,6 +221,8 @@ def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None
         air = AirSpec(volume=float(air), piston_diameter=float(section.get("air_piston_diameter", 30.0)),
                       spacers=float(section.get("air_spacers", 0.0)),
                       polytropic_index=float(section.get("polytropic_index", 1.0)))
+    if air is not None and not isinstance(air, AirSpec):
+        raise UsageError(f"air must be an AirSpec or a volume in cm^3, not {air!r}")
     if analysis is None:
         analysis = analyze(bike, steps=steps)
     c = analysis.curves

@@ -88,10 +88,12 @@ class LeverageCurve:
 
     @property
     def max_stroke(self) -> float:
+        """Full shock stroke (mm)."""
         return float(self.stroke[-1])
 
     @property
     def max_travel(self) -> float:
+        """Full wheel travel (mm)."""
         return float(self.wheel_travel[-1] - self.wheel_travel[0])
 
     def ratio_at(self, stroke) -> np.ndarray:
@@ -135,10 +137,12 @@ class MassSplit:
 
     @property
     def rear_sprung_mass(self) -> float:
+        """kg."""
         return self.rear_sprung_load / GRAVITY
 
     @property
     def front_sprung_mass(self) -> float:
+        """kg."""
         return self.front_sprung_load / GRAVITY
 
 
@@ -186,6 +190,7 @@ class CoilSpring:
 
     @property
     def rate_lb_per_in(self) -> float:
+        """The rate in lb/in."""
         return self.rate / N_PER_MM_PER_LB_PER_IN
 
     def force(self, stroke) -> np.ndarray:
@@ -231,10 +236,12 @@ class AirSpring:
 
     @property
     def pressure_bar(self) -> float:
+        """The pressure in bar."""
         return self.pressure * 10.0
 
     @property
     def pressure_psi(self) -> float:
+        """The pressure in psi."""
         return self.pressure / MPA_PER_PSI
 
     def chamber(self, stroke) -> np.ndarray:
@@ -242,6 +249,7 @@ class AirSpring:
         return self.volume - self.spacers - self.piston_area * np.asarray(stroke, dtype=float)
 
     def force(self, stroke) -> np.ndarray:
+        """Spring force (N) at shock ``stroke`` (mm)."""
         v0 = self.volume - self.spacers
         p = (self.pressure + self.atmosphere) * (v0 / self.chamber(stroke)) ** self.polytropic_index
         return (p - self.atmosphere) * self.piston_area
@@ -298,7 +306,7 @@ class SpringSizing:
         sprung mass alone on the rear suspension (tyre rigid).
     """
 
-    spring: object
+    spring: CoilSpring | AirSpring
     sag: float
     sag_stroke: float
     sag_travel: float
@@ -311,6 +319,7 @@ class SpringSizing:
 
     @property
     def kind(self) -> str:
+        """``"coil"`` or ``"air"``."""
         return "coil" if isinstance(self.spring, CoilSpring) else "air"
 
 

@@ -132,8 +132,8 @@ def parameters(topo: Topology, coords, eye_to_eye) -> dict[str, np.ndarray]:
     c = np.asarray(coords, dtype=float)
     pt = {k: c[..., i, :] for k, i in topo.roles.items()}
     A, E, F, P = pt["A"], pt["E"], pt["F"], pt["P"]
-    hyp = lambda v: np.hypot(v[..., 0], v[..., 1])  # noqa: E731
-    cross = lambda u, v: u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]  # noqa: E731
+    hyp = lambda v: np.hypot(v[..., 0], v[..., 1])
+    cross = lambda u, v: u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
     out = {"L_0": np.broadcast_to(np.asarray(eye_to_eye, dtype=float), c.shape[:-2]),
            "x_A": A[..., 0], "y_A": A[..., 1], "x_F": F[..., 0], "y_F": F[..., 1],
            "r_AE": hyp(E - A), "sigma_1": np.sign(cross(F - A, E - A))}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -162,7 +163,7 @@ def reference_inputs(name: str) -> list[tuple]:
         moved = rng.normal(0.0, 3.0, (8, *bike.coords.shape))
         coords = bike.coords[None] + np.concatenate([np.zeros((1, *bike.coords.shape)), moved])
         params = parameters(topo, coords, bike.shock.eye_to_eye)
-        args = [np.linspace(0.0, bike.shock.stroke, 21)[None, :]]
+        args: list[Any] = [np.linspace(0.0, bike.shock.stroke, 21)[None, :]]
         args += [params[n][:, None] for n in PARAMETERS[model_name]]
         if kind == "anti_squat":
             drive = drive_parameters(bike)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -139,6 +140,7 @@ class ViewerApp:
 
     @property
     def url(self) -> str:
+        """The address the server listens on."""
         return f"http://{self.host}:{self.port}"
 
     # ------------------------------------------------------------------ GUI
@@ -178,7 +180,7 @@ class ViewerApp:
         self.curves_panel = gui.add_panel()
         with self.curves_panel.add_tab("Curves vs wheel travel (mm)"):
             for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis)):
-                cfg = [{"label": "wheel travel (mm)"}]
+                cfg: list[Any] = [{"label": "wheel travel (mm)"}]
                 cfg += [{"label": label, "stroke": colour, "width": 2} for _, label, colour in series]
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
@@ -199,10 +201,10 @@ class ViewerApp:
         self.torque_box.on_update(lambda _e: self._guard(lambda: None))
         self.torque_point.on_update(lambda _e: self._guard(lambda: None))
         self.play_button.on_click(lambda _e: self.toggle_play())
-        self.undo_button.on_click(lambda _e: self.undo())
+        self.undo_button.on_click(lambda _e: self.undo())  # type: ignore[type-var]  # result unused
         self.reset_button.on_click(lambda _e: self.reset())
-        self.save_button.on_click(lambda _e: self.save())
-        self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))
+        self.save_button.on_click(lambda _e: self.save())  # type: ignore[type-var]  # result unused
+        self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))  # type: ignore[type-var]
 
     def _wire_control(self, name: str, handle) -> None:
         @handle.on_update
@@ -279,7 +281,7 @@ class ViewerApp:
         with self.lock:
             self.state.set_stroke(stroke)
             if abs(self.stroke_slider.value - self.state.stroke) > 1e-9:
-                self.stroke_slider.value = round(self.state.stroke, 1)
+                self.stroke_slider.value = round(self.state.stroke, 1)  # type: ignore[misc]  # settable at run time
             self.push(plots=False)
 
     def toggle_play(self, *, seconds: float = 2.0) -> None:
@@ -306,6 +308,7 @@ class ViewerApp:
         threading.Thread(target=loop, daemon=True, name="linkage-view-play").start()
 
     def undo(self) -> bool:
+        """Undo the last edit; False if there is none."""
         with self.lock:
             done = self.state.undo()
             if not done:
@@ -314,6 +317,7 @@ class ViewerApp:
             return done
 
     def reset(self) -> None:
+        """Go back to the bike as loaded."""
         with self.lock:
             self.state.reset()
             self.push()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .state import EditorState, Pose
+from .state import EditorState
 
 __all__ = ["SCALE", "BikeScene", "camera_for", "circle_segments", "outline_segments"]
 
@@ -167,10 +167,14 @@ class BikeScene:
 
     # ----------------------------------------------------------------- push
     def set_construction_visible(self, visible: bool) -> None:
+        """Show or hide the anti-squat construction lines."""
         self.squat_lines.visible = bool(visible)
 
     def show_torque_map(self, result) -> None:
-        """Draw a :class:`~linkage.pivots.maps.PivotTorque` grid (blue < 0 < red, N·m) and its zero line; None hides it."""
+        """Draw a :class:`~linkage.pivots.maps.PivotTorque` grid (blue < 0 < red, N·m) and its zero line.
+
+        None hides it.
+        """
         if result is None:
             self.torque_cloud.visible = self.zero_line.visible = False
             return
