@@ -23,7 +23,7 @@ NOTEBOOKS = ROOT / "notebooks"
 OWN_TESTS = {"ride_comfort.ipynb": "test_ride_notebook.py"}
 #: Seconds per cell before nbclient gives up.
 CELL_TIMEOUT = 120
-#: Seconds a whole notebook may take (the issue asks for under a minute).
+#: Seconds a whole notebook may take (each must run in under a minute).
 NOTEBOOK_BUDGET = 60.0
 #: The public modules a notebook may import from linkage.
 PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.pivots.regions", "linkage.plot",

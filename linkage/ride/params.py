@@ -135,10 +135,6 @@ class RideParameters:
         """Bike plus rider (kg)."""
         return self.bike_mass + self.rider_mass
 
-    def with_(self, **changes) -> "RideParameters":
-        """A validated copy with some fields replaced."""
-        return replace(self, **changes)
-
 
 _POSITIONS = {"saddle_x", "saddle_y", "handlebar_x", "handlebar_y", "frame_cg_x", "frame_cg_y"}
 _POSITIVE = {"rider_mass", "frame_mass", "front_unsprung_mass", "rear_unsprung_mass",

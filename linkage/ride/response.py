@@ -64,14 +64,6 @@ class RearSuspension:
                              f"({self.force[0]:.0f} to {self.force[-1]:.0f} N)")
         return float(np.interp(force, self.force, self.travel))
 
-    def wheel_force(self, w):
-        """Force (N) at travel ``w`` (mm), with end stops."""
-        w = np.asarray(w, dtype=float)
-        f = np.interp(w, self.travel, self.force)
-        f = f + np.where(w < 0, self.stop_rate * w / 1000.0, 0.0)
-        over = w - self.travel[-1]
-        return f + np.where(over > 0, self.stop_rate * over / 1000.0, 0.0)
-
 
 @dataclass(frozen=True)
 class TimeResponse:

@@ -271,7 +271,7 @@ def wheel_rate(spring, curve: LeverageCurve, *, tangent: bool = False) -> np.nda
     """Wheel rate (N/mm) along the curve; shape (N,).
 
     ``tangent=False``: ``k(s) / LR^2`` (``k`` the spring's own rate; the
-    issue's and the usual definition).  ``tangent=True``: ``dF_wheel/dw``
+    usual definition).  ``tangent=True``: ``dF_wheel/dw``
     including the leverage-change term ``-F dLR/ds / LR^3``.
     """
     lr = curve.leverage_ratio
