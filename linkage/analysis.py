@@ -183,6 +183,16 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     Returns
     -------
     Analysis
+
+    Examples
+    --------
+    >>> import linkage
+    >>> a = linkage.analyze(linkage.examples.load("horst"), gear="32x24")
+    >>> a.gear
+    (32, 24)
+    >>> s = a.summary
+    >>> print(f"travel {s['wheel_travel']:.1f} mm, leverage ratio at sag {s['leverage_ratio_sag']:.2f}")
+    travel 146.1 mm, leverage ratio at sag 2.72
     """
     _check_attitude(attitude)
     if radius not in RADIUS_MODES:

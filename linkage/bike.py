@@ -244,6 +244,15 @@ def load_bike(path: str | Path) -> Bike:
     ------
     BikeFileError
         With the file name (and line, where known) for any malformed input.
+
+    Examples
+    --------
+    >>> from linkage import examples, load_bike
+    >>> bike = load_bike(examples.path("horst"))
+    >>> bike.name
+    'Horst four-bar 145'
+    >>> bike.point_names[:3]
+    ('main_pivot', 'horst_pivot', 'rear_axle')
     """
     from .fileio import read_text
 

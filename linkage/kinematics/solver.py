@@ -307,6 +307,16 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     AssemblyError
         If the mechanism cannot assemble or passes a toggle between the drawn
         configuration and any stroke in [0, full stroke].
+
+    Examples
+    --------
+    >>> import linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> sol = linkage.solve(bike, [0.0, bike.shock.stroke])
+    >>> sol.points.shape  # (strokes, points, xy)
+    (2, 8, 2)
+    >>> sol[bike.wheels.rear_axle].round(1).tolist()  # the axle at top-out and at full stroke (mm)
+    [[-435.0, 30.0], [-426.6, 176.1]]
     """
     where = f"{bike.source}: " if bike.source else ""
     plan, ref, drawn_s = _prepared(bike)
@@ -526,6 +536,19 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         ``points``/``velocities`` have shape (G, N, k, 2) for the k requested
         points.  Geometries that do not assemble, or reach a toggle, at any of
         the requested strokes hold NaN and are False in ``valid``.
+
+    Examples
+    --------
+    >>> import numpy as np, linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> coords = np.repeat(bike.coords[None], 3, axis=0)
+    >>> coords[1, bike.index("horst_pivot")] += (5.0, 0.0)
+    >>> coords[2, bike.index("rocker_stay")] += (400.0, 0.0)  # cannot assemble
+    >>> batch = linkage.solve_batch(bike, coords, [0.0, 20.0])
+    >>> batch.valid.tolist()
+    [True, True, False]
+    >>> batch.points.shape  # (geometries, strokes, points, xy)
+    (3, 2, 8, 2)
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)

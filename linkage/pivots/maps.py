@@ -406,6 +406,17 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
         ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
         ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
         ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import pivot_torque
+    >>> bike = examples.load("single_pivot")
+    >>> r = pivot_torque(bike, [(0.0, 0.0), bike.point("main_pivot")], gear="32x24")
+    >>> [f"{m:.1f}" for m in r.torque]  # N*m about the BB and about the main pivot
+    ['126.0', '-21.3']
+    >>> [f"{a:.0f}" for a in r.anti_squat]  # % of a single pivot there
+    ['-49', '126']
     """
     P = np.asarray(P, dtype=float)
     if P.ndim < 1 or P.shape[-1] != 2:
@@ -534,6 +545,18 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     SensitivityMap
         Candidates where the mechanism does not assemble (or toggles) at any
         sample are masked (NaN) and counted in ``failed``, never an error.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import sensitivity_map
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> m = sensitivity_map(examples.load("horst"), "horst_pivot", grid, "anti_squat", steps=21)
+    >>> m.values.shape, int(m.valid.sum()), m.failed
+    ((5, 5), 25, 0)
+    >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
+    anti-squat at sag 94.9 to 126.4 %
     """
     from .regions import Grid, grid_over
 

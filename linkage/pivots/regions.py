@@ -118,6 +118,15 @@ def make_grid(xmin, xmax, ymin, ymax, nx, ny, *, region=None) -> Grid:
     UsageError
         If a limit is not finite, ``xmin >= xmax`` or ``ymin >= ymax``, or
         ``nx``/``ny`` is not an integer from 2 to :data:`MAX_GRID`.
+
+    Examples
+    --------
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> grid.x.tolist()
+    [-420.0, -410.0, -400.0, -390.0, -380.0]
+    >>> grid.points.shape  # (ny, nx, xy)
+    (5, 5, 2)
     """
     xmin, xmax = _finite(xmin, "grid XMIN"), _finite(xmax, "grid XMAX")
     ymin, ymax = _finite(ymin, "grid YMIN"), _finite(ymax, "grid YMAX")

@@ -208,6 +208,15 @@ def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None
         Reused if given, else ``linkage.analyze(bike, steps=steps)``.
     **overrides
         :class:`RideParameters` fields.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.ride import from_bike
+    >>> setup = from_bike(examples.load("horst"), rider_mass=75)
+    >>> s = setup.spring_summary()
+    >>> print(f"{s['spring']} spring, {s['spring_rate_N_per_mm']:.1f} N/mm, {s['sag_stroke_mm']:.1f} mm of sag")
+    coil spring, 82.4 N/mm, 16.5 mm of sag
     """
     from .. import analyze
 

@@ -113,6 +113,16 @@ def evaluate(bike, stroke=None, *, steps: int = 201, gear=None) -> SymbolicCurve
         If the topology is neither a single pivot nor a four-bar (names the bike).
     AssemblyError
         If the mechanism cannot assemble or toggles inside the stroke.
+
+    Examples
+    --------
+    >>> import linkage.symbolic as sym
+    >>> from linkage import examples
+    >>> r = sym.evaluate(examples.load("horst"), [0.0, 27.5, 55.0])
+    >>> r.kind
+    'four_bar'
+    >>> [f"{v:.3f}" for v in r.leverage_ratio]
+    ['3.006', '2.589', '2.615']
     """
     from ..kinematics.solver import stroke_grid
 
