@@ -87,7 +87,7 @@ class BatchSolution(Solution):
         others hold NaN and are counted by the caller, never silently used.
     """
 
-    valid: np.ndarray | None = None
+    valid: np.ndarray = None  # type: ignore[assignment]  # always given by solve_batch
 
 
 def stroke_grid(bike, steps: int) -> np.ndarray:
