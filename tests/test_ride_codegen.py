@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from linkage.ride import _generated_model as gen
+from linkage.ride import generate
 from linkage.ride import model as rm
 from linkage.ride.model import RideGeometry, build_model
 from linkage.errors import GeneratedCodeError
@@ -58,6 +59,11 @@ def test_check_command_reports_up_to_date():
     assert "up to date" in proc.stdout
 
 
+def test_the_generated_path_is_the_run_time_module():
+    assert generate.GENERATED == GENERATED
+    assert Path(gen.__file__) == GENERATED
+
+
 def test_header_says_generated_and_how_to_regenerate():
     head = GENERATED.read_text(encoding="utf-8").splitlines()[0]
     assert "Generated" in head and "python -m linkage.ride --regenerate" in head and "do not edit" in head
@@ -66,10 +72,10 @@ def test_header_says_generated_and_how_to_regenerate():
 def test_check_reports_a_stale_module(tmp_path, monkeypatch, capsys):
     stale = tmp_path / "_generated_model.py"
     stale.write_text(GENERATED.read_text(encoding="utf-8").replace("= k_tf\n", "= 2*k_tf\n", 1), encoding="utf-8")
-    monkeypatch.setattr(rm, "_GENERATED", stale)
+    monkeypatch.setattr(generate, "GENERATED", stale)
     assert rm.main(["--check"]) == 1
     assert "stale" in capsys.readouterr().out
-    monkeypatch.setattr(rm, "_GENERATED", tmp_path / "missing.py")
+    monkeypatch.setattr(generate, "GENERATED", tmp_path / "missing.py")
     assert rm.main(["--check"]) == 1
 
 

@@ -10,8 +10,11 @@ Modules
     Wheel rate, coil/air sizing for a sag, mass split, damping, the first
     source's K4/C4 reproduction.
 :mod:`~linkage.ride.model`
-    The five-coordinate Lagrange model (derived with sympy; run time uses the
-    generated numpy code in :mod:`~linkage.ride._generated_model`).
+    The five-coordinate Lagrange model (run time uses the generated numpy
+    code in :mod:`~linkage.ride._generated_model`).
+:mod:`~linkage.ride.derive`, :mod:`~linkage.ride.generate`
+    Its sympy derivation, and the code generation that writes and checks
+    the generated module (``python -m linkage.ride``).
 :mod:`~linkage.ride.roads`
     Sine, bump and ISO 8608 roads.
 :mod:`~linkage.ride.response`

@@ -24,9 +24,10 @@ has the form::
 
     M q'' + C q' + K q = K_u u + C_u u',    u = [road_front, road_rear]
 
-The derivation (:func:`derive_equations`, :func:`symbolic`) is the source of
-truth; its matrices are written once as plain numpy code to
-:mod:`linkage.ride._generated_model` (``python -m linkage.ride --regenerate``;
+The derivation (:mod:`linkage.ride.derive`: :func:`derive_equations`,
+:func:`symbolic`) is the source of truth; its matrices are written once as
+plain numpy code to :mod:`linkage.ride._generated_model` by
+:mod:`linkage.ride.generate` (``python -m linkage.ride --regenerate``;
 ``--check`` tells whether it is stale), which :func:`build_model` uses, so
 building and riding a model never imports sympy.
 
@@ -46,245 +47,17 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
 
 from ..errors import UsageError
+from .derive import COORDINATES, MATRICES, PARAMETERS, derive_equations, symbolic
+from .generate import check, generate_source, main, reference_inputs, regenerate
 from .params import GRAVITY, RideParameters
 
 __all__ = ["RideGeometry", "RideModel", "Modes", "build_model", "derive_equations", "symbolic", "numeric",
-           "generate_source", "regenerate", "check", "reference_inputs", "COORDINATES", "PARAMETERS", "MATRICES"]
-
-#: Names of the generalised coordinates, in order.
-COORDINATES = ("rider_heave", "frame_heave", "frame_pitch", "front_unsprung_heave", "rear_unsprung_heave")
-
-#: Names of the model's 21 parameters (SI: kg, kg m^2, N/m, N s/m, m), the argument order of the
-#: numeric matrix function.
-PARAMETERS = ("m_r", "m_b", "J_b", "m_f", "m_u", "k_s", "c_s", "k_h", "c_h", "k_fk", "c_fk",
-              "k_w", "c_w", "k_tf", "c_tf", "k_tr", "c_tr", "a_s", "a_h", "a_f", "a_r")
-#: The matrices of ``M q'' + C q' + K q = Ku u + Cu u'``, in the order the numeric function returns them.
-MATRICES = ("M", "C", "K", "Ku", "Cu")
-
-_GENERATED = Path(__file__).with_name("_generated_model.py")
-
-
-@functools.lru_cache(maxsize=1)
-def derive_equations():
-    """Derive the linear equations of motion with sympy's Lagrange method (cached; imports sympy).
-
-    Returns
-    -------
-    Derivation
-        ``.symbolic``: dict of sympy matrices ``M, C, K, Ku, Cu`` in the
-        symbols named in :data:`PARAMETERS`;
-        ``.numeric``: a function of the 21 parameters in :data:`PARAMETERS`
-        order returning ``(M, C, K, Ku, Cu)`` as float arrays, shapes
-        (5,5), (5,5), (5,5), (5,2), (5,2), lambdified now (the reference
-        for the generated module; :func:`numeric` is the fast path).
-    """
-    import sympy as sp
-    from sympy.physics import mechanics as me
-
-    syms = sp.symbols(" ".join(PARAMETERS), real=True)
-    (m_r, m_b, J_b, m_f, m_u, k_s, c_s, k_h, c_h, k_fk, c_fk, k_w, c_w,
-     k_tf, c_tf, k_tr, c_tr, a_s, a_h, a_f, a_r) = syms
-    q = me.dynamicsymbols("z_r z_b theta z_f z_u")
-    qd = [me.dynamicsymbols(f"{n}", 1) for n in ("z_r", "z_b", "theta", "z_f", "z_u")]
-    z_r, z_b, th, z_f, z_u = q
-    u_f, u_r = me.dynamicsymbols("u_f u_r")
-    t = me.dynamicsymbols._t
-
-    N = me.ReferenceFrame("N")
-    B = N.orientnew("B", "Axis", (th, N.z))
-    O = me.Point("O")
-    O.set_vel(N, 0)
-
-    def point(name, height):
-        p = O.locatenew(name, height * N.y)
-        p.set_vel(N, sp.diff(height, t) * N.y)
-        return p
-
-    rider = point("R", z_r)
-    cg = point("G", z_b)
-    front = point("F", z_f)
-    rear = point("U", z_u)
-    # frame points (small-angle heights about the mass centre)
-    saddle = point("S", z_b + a_s * th)
-    bar = point("H", z_b + a_h * th)
-    fork_top = point("FT", z_b + a_f * th)
-    rear_top = point("RT", z_b + a_r * th)
-    road_f = point("RF", u_f)
-    road_r = point("RR", u_r)
-
-    bodies = [me.Particle("rider", rider, m_r),
-              me.RigidBody("frame", cg, B, m_b, (me.inertia(B, 0, 0, J_b), cg)),
-              me.Particle("front", front, m_f), me.Particle("rear", rear, m_u)]
-    # springs: (stiffness, damping, upper point, lower point)
-    elements = [(k_s, c_s, rider, saddle), (k_h, c_h, rider, bar), (k_fk, c_fk, fork_top, front),
-                (k_w, c_w, rear_top, rear), (k_tf, c_tf, front, road_f), (k_tr, c_tr, rear, road_r)]
-    V = 0
-    forces = []
-    for k, c, top, bottom in elements:
-        stretch = top.pos_from(O).dot(N.y) - bottom.pos_from(O).dot(N.y)
-        V += k * stretch**2 / 2
-        rate = top.vel(N).dot(N.y) - bottom.vel(N).dot(N.y)
-        forces.append((top, -c * rate * N.y))
-        if bottom not in (road_f, road_r):
-            forces.append((bottom, c * rate * N.y))
-    for b in bodies:
-        b.potential_energy = 0
-    L = me.Lagrangian(N, *bodies) - V
-    lm = me.LagrangesMethod(L, q, forcelist=forces, frame=N)
-    lm.form_lagranges_equations()
-    Mq = lm.mass_matrix
-    # The rigid-body kinetic energy is exact in theta; at theta -> 0 it is J_b.
-    Mq = Mq.subs(th, 0)
-    f = lm.forcing
-    qdd = [sp.diff(x, t) for x in qd]
-    if any(f.has(x) for x in qdd):  # pragma: no cover - guards the derivation
-        raise RuntimeError("the forcing term of the ride model depends on accelerations")
-    # plain symbols instead of functions of t make the Jacobians fast
-    Q = sp.symbols("q0:5")
-    QD = sp.symbols("qd0:5")
-    U = sp.symbols("uf ur")
-    UD = sp.symbols("ufd urd")
-    rep = dict(zip(qd, QD)) | {sp.diff(u_f, t): UD[0], sp.diff(u_r, t): UD[1]}
-    f = f.xreplace(rep).xreplace(dict(zip(q, Q)) | {u_f: U[0], u_r: U[1]})
-    f = f.applyfunc(sp.expand)
-    K = -f.jacobian(Q)
-    C = -f.jacobian(QD)
-    Ku = f.jacobian(U)
-    Cu = f.jacobian(UD)
-    # the model is linear: the residual must vanish
-    resid = (f - (-K * sp.Matrix(Q) - C * sp.Matrix(QD) + Ku * sp.Matrix(U) + Cu * sp.Matrix(UD))).applyfunc(sp.expand)
-    if resid != sp.zeros(5, 1):  # pragma: no cover - guards the derivation
-        raise RuntimeError(f"the ride model is not linear in its coordinates: residual {resid}")
-    mats = {"M": Mq, "C": C, "K": K, "Ku": Ku, "Cu": Cu}
-    fn = sp.lambdify(syms, [mats[k] for k in ("M", "C", "K", "Ku", "Cu")], modules="numpy")
-
-    def numeric(*values):
-        return tuple(np.array(a, dtype=float) for a in fn(*values))
-
-    return _Derivation(mats, numeric)
-
-
-@dataclass(frozen=True)
-class _Derivation:
-    symbolic: dict
-    numeric: object
-
-
-def symbolic() -> MappingProxyType:
-    """The sympy matrices ``M, C, K, Ku, Cu`` by name (derives on first use; imports sympy).
-
-    Their free symbols are named in :data:`PARAMETERS`; shapes (5,5), (5,5),
-    (5,5), (5,2), (5,2).
-    """
-    return MappingProxyType(derive_equations().symbolic)
-
-
-# ---------------------------------------------------------------------------
-# Code generation: the matrices as plain numpy code
-
-def generate_source() -> str:
-    """Text of :mod:`linkage.ride._generated_model` (from :func:`derive_equations`; imports sympy).
-
-    Deterministic: entries are printed in row-major order by sympy's numpy
-    printer, whose term order does not depend on ``PYTHONHASHSEED``.
-    """
-    import sympy as sp
-
-    from ..codegen import numpy_printer
-
-    printer = numpy_printer()
-    mats = derive_equations().symbolic
-    names = ", ".join(PARAMETERS)
-    shapes = {k: tuple(mats[k].shape) for k in MATRICES}
-    parts = ['"""Generated by ``python -m linkage.ride --regenerate`` -- do not edit.',
-             "",
-             "numpy code of the sympy Lagrange derivation in :mod:`linkage.ride.model`",
-             f"(sympy {sp.__version__}); ``python -m linkage.ride --check`` tells whether it is stale.",
-             "",
-             "``matrices`` takes the parameters named in ``PARAMETERS`` (scalars or arrays",
-             "that broadcast together to a shape ``S``) and returns ``M, C, K, Ku, Cu`` of",
-             "``M q'' + C q' + K q = Ku u + Cu u'`` as float arrays of shapes ``S + SHAPES[name]``.",
-             '"""',
-             "",
-             "from numpy import broadcast, zeros",
-             "",
-             f"PARAMETERS = {PARAMETERS!r}",
-             f"OUTPUTS = {MATRICES!r}",
-             "SHAPES = {" + ", ".join(f"{k!r}: {v!r}" for k, v in shapes.items()) + "}",
-             "",
-             "",
-             f"def matrices({names}):",
-             '    """``(M, C, K, Ku, Cu)``, float arrays of shapes ``S + SHAPES[name]``."""',
-             f"    shape = broadcast({names}).shape"]
-    allowed = set(PARAMETERS)
-    for key in MATRICES:
-        m = mats[key]
-        parts.append(f"    {key} = zeros(shape + {shapes[key]!r})")
-        for i in range(m.shape[0]):
-            for j in range(m.shape[1]):
-                e = m[i, j]
-                if e == 0:
-                    continue
-                text = printer.doprint(e)
-                used = set(compile(text, "<entry>", "eval").co_names)
-                if not used <= allowed:  # pragma: no cover - guards against a model or printer change
-                    raise RuntimeError(f"{key}[{i}, {j}] uses names {sorted(used - allowed)} not in PARAMETERS")
-                parts.append(f"    {key}[..., {i}, {j}] = {text}")
-    parts.append("    return " + ", ".join(MATRICES))
-    return "\n".join(parts) + "\n"
-
-
-def regenerate(path: str | Path | None = None) -> Path:
-    """Rewrite the generated module (atomically); returns its path."""
-    from ..codegen import write_module
-
-    return write_module(_GENERATED if path is None else path, generate_source())
-
-
-def reference_inputs(count: int = 16) -> list[tuple[float, ...]]:
-    """Reference parameter sets for :func:`check`, in :data:`PARAMETERS` order.
-
-    The default parameters on the default geometry, then ``count - 1``
-    seeded draws: masses, stiffnesses and dampings log-uniform over
-    ``1e-2 .. 1e5`` (SI), arms uniform over -1.5 .. 1.5 m.
-    """
-    from .params import DEFAULTS
-
-    p = DEFAULTS
-    first = dict(m_r=p.rider_mass, m_b=p.frame_mass, J_b=p.frame_pitch_inertia, m_f=p.front_unsprung_mass,
-                 m_u=p.rear_unsprung_mass, k_s=p.saddle_stiffness, c_s=p.saddle_damping,
-                 k_h=p.handlebar_stiffness, c_h=p.handlebar_damping, k_fk=p.fork_stiffness, c_fk=p.fork_damping,
-                 k_w=10000.0, c_w=500.0, k_tf=p.front_tyre_stiffness, c_tf=p.front_tyre_damping,
-                 k_tr=p.rear_tyre_stiffness, c_tr=p.rear_tyre_damping, a_s=-0.2, a_h=0.4, a_f=0.7, a_r=-0.45)
-    out = [tuple(float(first[n]) for n in PARAMETERS)]
-    rng = np.random.default_rng(0)
-    for _ in range(count - 1):
-        out.append(tuple(float(rng.uniform(-1.5, 1.5)) if n.startswith("a_") else float(10 ** rng.uniform(-2, 5))
-                         for n in PARAMETERS))
-    return out
-
-
-def check(path: str | Path | None = None):
-    """Whether the generated module gives the matrices of the derivation (imports sympy).
-
-    ``matrices`` is compared on :func:`reference_inputs` with the derivation
-    lambdified now (:func:`derive_equations`), so the check does not depend
-    on the sympy version that wrote the module.
-
-    Returns
-    -------
-    linkage.codegen.Freshness
-    """
-    from ..codegen import check as check_module
-
-    return check_module(_GENERATED if path is None else path, expected={"PARAMETERS": PARAMETERS, "OUTPUTS": MATRICES},
-                        functions={"matrices": (derive_equations().numeric, reference_inputs(), MATRICES)})
+           "generate_source", "regenerate", "check", "reference_inputs", "main", "COORDINATES", "PARAMETERS",
+           "MATRICES"]
 
 
 @functools.cache
@@ -503,29 +276,3 @@ def build_model(parameters: RideParameters, geometry: RideGeometry, *, rear_whee
     if p.saddle_stiffness + p.handlebar_stiffness <= 0:
         raise UsageError("the rider needs a saddle or handlebar stiffness above zero")
     return RideModel(p, geometry, float(rear_wheel_rate), float(rear_wheel_damping), *mats)
-
-
-def main(argv=None) -> int:
-    """``python -m linkage.ride [--regenerate | --check | --print MATRIX]``."""
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m linkage.ride",
-                                     description="Code generation of the ride model's matrices.")
-    group = parser.add_mutually_exclusive_group(required=True)
-    group.add_argument("--regenerate", action="store_true", help=f"rewrite linkage/ride/{_GENERATED.name}")
-    group.add_argument("--check", action="store_true",
-                       help="exit 1 if the generated module does not give the matrices of the derivation")
-    group.add_argument("--print", choices=MATRICES, metavar="MATRIX", dest="matrix",
-                       help="print one symbolic matrix (" + ", ".join(MATRICES) + ")")
-    args = parser.parse_args(argv)
-    if args.regenerate:
-        print(regenerate())
-        return 0
-    if args.check:
-        from ..codegen import report
-
-        return report(check())
-    import sympy as sp
-
-    print(sp.pretty(symbolic()[args.matrix], use_unicode=False, wrap_line=False))
-    return 0
