@@ -11,7 +11,7 @@ Overrides merge one level deep: a mapping replaces keys inside the table of
 that name (``points={...}`` moves or adds points), anything else replaces the
 table.  ``drop=("shock.eye_to_eye", ...)`` deletes keys.
 
-The good bikes cover the layouts of issue 2 point 3 that the tests need:
+The good bikes cover the supported layouts the tests need:
 single pivot, Horst four-bar, a four-bar whose frame links are exactly
 parallel at top-out (IC at infinity there), a split pivot (the axle is the
 joint of chainstay and seatstay) and a floating shock (shock between two
@@ -360,7 +360,10 @@ def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
 
 # -------------------------------------------------------- hypothesis bikes
 def _largest_stroke(data: dict, wanted: float) -> float:
-    """A stroke up to ``wanted`` with margin: the bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke."""
+    """A stroke up to ``wanted`` with margin.
+
+    The bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke.
+    """
     from linkage.kinematics.solver import solve
 
     try:

@@ -325,7 +325,7 @@ def _distinct_best(problem, bands, objective, X, F, top, *, workers, client) -> 
     xy = np.round(X[picked], DECIMALS)  # what a bike file holds; measured again as written
     ev = evaluate_population(problem, xy, workers=workers, client=client)
     out = []
-    for r, i in enumerate(picked):
+    for r in range(len(picked)):
         values = {k: (v[r].tolist() if v.ndim > 1 else float(v[r])) for k, v in ev.values.items()}
         meets = bool(ev.feasible[r]) and all(
             float(np.max(b.miss(ev.values[b.metric.text][r]))) == 0.0 for b in bands)
