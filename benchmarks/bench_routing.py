@@ -47,7 +47,7 @@ def main() -> None:
         res = {}
         for label, b in (("idlers", bike), ("none", plain)):
             linkage.analyze(b, steps=1001)
-            res[label] = best_of(lambda: linkage.analyze(b, steps=1001), 100)
+            res[label] = best_of(lambda b=b: linkage.analyze(b, steps=1001), 100)
         ratio = res["idlers"][0] / res["none"][0]
         print(f"{name:20s} all curves, 1001 steps: with idler best {res['idlers'][0] * 1e3:6.2f} ms "
               f"(median {res['idlers'][1] * 1e3:6.2f}), without {res['none'][0] * 1e3:6.2f} ms "

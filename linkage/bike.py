@@ -338,6 +338,15 @@ def load_bike(path: str | Path) -> Bike:
     ------
     BikeFileError
         With the file name (and line, where known) for any malformed input.
+
+    Examples
+    --------
+    >>> from linkage import examples, load_bike
+    >>> bike = load_bike(examples.path("horst"))
+    >>> bike.name
+    'Horst four-bar 145'
+    >>> bike.point_names[:3]
+    ('main_pivot', 'horst_pivot', 'rear_axle')
     """
     from .fileio import read_text
 
@@ -531,7 +540,7 @@ class _Validator:
             if output not in frame.points:
                 self.fail(f"[drivetrain] output {output!r} must be a [frame] point (the gearbox turns "
                           "the front sprocket about a point fixed to the frame)", "drivetrain", "output")
-        idlers = []
+        idlers: list[Idler] = []
         for i, entry in enumerate(drive_t.get("idlers", ())):
             path = ("drivetrain", "idlers", i)
             point = entry["point"]
@@ -543,8 +552,9 @@ class _Validator:
                                     "is listed twice")
             idlers.append(Idler(point, int(entry["teeth"]), entry.get("side", "over")))
         ratios = tuple(float(r) for r in drive_t.get("gearbox_ratios", ()))
-        return Drivetrain(tuple(drive_t["chainrings"]), tuple(drive_t["cogs"]), self.num("drivetrain", drive_t, "pitch"),
-                          idlers=tuple(idlers), output=output, gearbox_ratios=ratios)
+        return Drivetrain(tuple(drive_t["chainrings"]), tuple(drive_t["cogs"]),
+                          self.num("drivetrain", drive_t, "pitch"), idlers=tuple(idlers), output=output,
+                          gearbox_ratios=ratios)
 
     def where_path(self, path: tuple, key: str | None) -> str:
         prefix = f"{self.source}" if self.source else ""

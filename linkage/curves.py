@@ -36,7 +36,7 @@ from .ground import ATTITUDES, Ground, ground
 from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
 from .kinematics.instant_centre import instant_centre
 
-__all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "rear_state", "rear_curves", "gear_radii"]
+__all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "state_points", "rear_state", "rear_curves", "gear_radii"]
 
 #: Every curve of :func:`rear_curves`, in output order.
 CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
@@ -117,7 +117,7 @@ class Curves(Mapping):
     """
 
     data: dict = field(repr=False)
-    chain: ChainLine = field(repr=False)
+    chain: ChainLine | _routing.Run = field(repr=False)
     ground: Ground = field(repr=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -163,6 +163,13 @@ def gear_radii(bike, gear, *, radius: str = "exact") -> tuple[np.ndarray, np.nda
     ring, cog = gear
     p = bike.drivetrain.pitch
     return sprocket_radius(ring, p, mode=radius), sprocket_radius(cog, p, mode=radius)
+
+
+def state_points(bike) -> tuple[str, ...]:
+    """Point names :func:`rear_state` reads from a solution: the rear axle, then each idler and the output point."""
+    d = bike.drivetrain
+    names = (bike.wheels.rear_axle, *(i.point for i in d.idlers), *((d.output,) if d.output else ()))
+    return tuple(dict.fromkeys(names))
 
 
 def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> RearState:
@@ -258,6 +265,7 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     ic = instant_centre(axle, v, np.broadcast_to(state.axle_omega, shape))
     # chain (the routed run through idlers and off-BB front sprockets: linkage.routing)
     routed = bike.drivetrain.routed
+    line: ChainLine | _routing.Run
     with np.errstate(invalid="ignore", divide="ignore"):
         if routed:
             stage = _routing.route_stage(bike, state, shape, r_ring, r_cog, radius=radius,

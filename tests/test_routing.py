@@ -30,7 +30,7 @@ from linkage import examples
 from linkage.analysis import analyze
 from linkage.anti_squat import anti_squat_construction
 from linkage.bike import Bike
-from linkage.chain import chain_growth, chain_line, sprocket_radius
+from linkage.chain import chain_growth, chain_line
 from linkage.ground import ground
 from linkage.kinematics.solver import solve
 from linkage.pivots import pivot_torque
@@ -284,7 +284,8 @@ def test_anti_squat_is_the_virtual_work_of_the_forces(name, gear, attitude):
             a2, p2, q2 = (pts[2, bike.index(n)] for n in ("rear_axle", body[0], body[1]))
             t = math.atan2(*(q - p)[::-1]) - math.atan2(*(q2 - p2)[::-1])
             rel = g.rear_contact - a2
-            return a + np.array([math.cos(t) * rel[0] - math.sin(t) * rel[1], math.sin(t) * rel[0] + math.cos(t) * rel[1]])
+            cos, sin = math.cos(t), math.sin(t)
+            return a + np.array([cos * rel[0] - sin * rel[1], sin * rel[0] + cos * rel[1]])
         dC = (contact(3) - contact(1)) / (2 * h)
         f = radius(gear[1]) / R
         work_extend = -(-(L[3] - L[1]) / (2 * h) + f * dC @ g.along)  # chain + traction, extension positive

@@ -48,14 +48,19 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..curves import RearState, rear_curves, rear_state
+from ..curves import RearState, rear_curves, rear_state, state_points
+from ..routing import Run
 from ..errors import UsageError
 from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
+
+if TYPE_CHECKING:
+    from .regions import Grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -139,8 +144,10 @@ class DriveState:
     gearbox_ratio: float = 1.0
 
     def forces(self) -> tuple[np.ndarray, np.ndarray]:
-        """Application points (mm) and force vectors (N) on a candidate swingarm: T, F, dN, then each
-        swingarm idler's resultant; shape (3 + j, 2) each."""
+        """Application points (mm) and force vectors (N) on a candidate swingarm, shape (3 + j, 2) each.
+
+        T, F, dN, then the resultant of each of the j swingarm idlers.
+        """
         g = self.ground
         on = np.asarray(self.swingarm_idlers, dtype=bool)
         points = np.concatenate([np.array([self.cog_point, g.rear_contact, g.rear_contact]), self.idlers[on]])
@@ -223,7 +230,14 @@ class PivotTorque:
 
 
 class _OnGrid:
-    """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
+    """Grid axes of a map result (``x`` (NX,) and ``y`` (NY,) in mm) and its outputs."""
+
+    # fields of the map classes that use it
+    grid: Any
+    state: Any
+    point: str
+    metric: str
+    stroke: float
 
     @property
     def x(self) -> np.ndarray:
@@ -233,8 +247,57 @@ class _OnGrid:
     def y(self) -> np.ndarray:
         return self.grid.y
 
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every field."""
+        return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
 
-@dataclass(frozen=True)
+    def to_json_dict(self, *, choice=None) -> dict:
+        """The JSON document of ``linkage pivots`` (NaN as None).
+
+        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        """
+        from .output import json_dict
+
+        return json_dict(self, choice)
+
+    def to_json(self, *, choice=None) -> str:
+        """:meth:`to_json_dict` as one line of JSON."""
+        from .output import to_json
+
+        return to_json(self, choice)
+
+    def to_csv(self) -> str:
+        """One row per grid node: x, y and every field; undefined values empty."""
+        from .output import to_csv
+
+        return to_csv(self)
+
+    def to_table(self, *, choice=None) -> str:
+        """A readable summary: state, grid, zero line, field ranges and the best candidate of ``choice``."""
+        from .output import to_table
+
+        return to_table(self, choice)
+
+    def write(self, path, *, format: str = "json", choice=None):
+        """Write JSON, CSV or the table to ``path`` atomically."""
+        from ..fileio import atomic_write_text
+
+        if format not in ("json", "csv", "table"):
+            raise UsageError(f"unknown format {format!r} (choose from json, csv, table)")
+        text = self.to_csv() if format == "csv" else getattr(self, f"to_{format}")(choice=choice)
+        return atomic_write_text(path, text)
+
+    def __repr__(self) -> str:
+        x0, x1, y0, y1 = self.grid.bounds
+        ny, nx = self.grid.shape
+        what = "state" if hasattr(self, "zero_line") else f"{self.metric} of {self.point!r}"
+        st = self.state.stroke if hasattr(self, "zero_line") else self.stroke
+        return (f"{type(self).__name__}({what}, {nx} x {ny} nodes over x {x0:g}..{x1:g}, y {y0:g}..{y1:g} mm, "
+                f"stroke {st:.1f} mm)")
+
+
+@dataclass(frozen=True, repr=False)
 class TorqueMap(_OnGrid, PivotTorque):
     """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
 
@@ -244,7 +307,8 @@ class TorqueMap(_OnGrid, PivotTorque):
         Nodes outside ``grid.region`` hold NaN.
     """
 
-    grid: object = None
+    grid: Any = None
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> np.ndarray:
@@ -252,7 +316,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         return self.grid.inside
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SensitivityMap(_OnGrid):
     """A metric at sag as one point of the bike moves over a grid.
 
@@ -287,7 +351,7 @@ class SensitivityMap(_OnGrid):
 
     point: str
     metric: str
-    grid: object
+    grid: Grid
     values: np.ndarray
     metrics: dict
     valid: np.ndarray
@@ -298,6 +362,7 @@ class SensitivityMap(_OnGrid):
     steps: int
     gear: tuple[int, int]
     attitude: str
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def points(self) -> np.ndarray:
@@ -353,6 +418,7 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     d = bike.drivetrain
     route = {"gearbox_ratio": ratio}
     if d.routed:
+        assert isinstance(line, Run)
         carried = set(bike.axle_body.points)
         on = np.array([i.point in carried for i in d.idlers], dtype=bool)
         route.update(idlers=np.asarray(line.centres[1:-1]).copy(), swingarm_idlers=on,
@@ -370,7 +436,7 @@ def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
     """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
     pts, forces = state.forces()
     mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
-    return -mz / 1000.0
+    return np.asarray(-mz / 1000.0)
 
 
 def _zero_line(state: DriveState) -> ZeroLine:
@@ -437,6 +503,17 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
         ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
         ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
         ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import pivot_torque
+    >>> bike = examples.load("single_pivot")
+    >>> r = pivot_torque(bike, [(0.0, 0.0), bike.point("main_pivot")], gear="32x24")
+    >>> [f"{m:.1f}" for m in r.torque]  # N*m about the BB and about the main pivot
+    ['126.0', '-21.3']
+    >>> [f"{a:.0f}" for a in r.anti_squat]  # % of a single pivot there
+    ['-49', '126']
     """
     P = np.asarray(P, dtype=float)
     if P.ndim < 1 or P.shape[-1] != 2:
@@ -488,10 +565,13 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`).
+
+    NaN outside the grid's region.
+    """
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
-    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
+    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, bike=bike, **masked)
 
 
 # ------------------------------------------------------- sensitivity maps
@@ -521,16 +601,21 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(routable mask, every metric of :data:`METRICS`) from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
+def _metrics(bike, sol, *, gear, attitude, front,
+             gearbox_ratio=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(routable mask, every metric of :data:`METRICS`) of a batch solution.
+
+    Stroke 0 at sample 0, full stroke at -2, the state at -1.
+    """
     c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
                     attitude=attitude, invalid="nan", gearbox_ratio=gearbox_ratio)
     lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
     routable = np.all(np.isfinite(c.chain_growth), axis=-1)  # False where the chain cannot be routed
-    return routable, {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2], "leverage_ratio": lr[:, 2].copy(),
-            "progression": prog, "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
+    return routable, {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2],
+                      "leverage_ratio": lr[:, 2].copy(), "progression": prog,
+                      "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
 
 
 def _progress_bar(total, progress, desc):
@@ -585,6 +670,18 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     SensitivityMap
         Candidates where the mechanism does not assemble (or toggles) at any
         sample are masked (NaN) and counted in ``failed``, never an error.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import sensitivity_map
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> m = sensitivity_map(examples.load("horst"), "horst_pivot", grid, "anti_squat", steps=21)
+    >>> m.values.shape, int(m.valid.sum()), m.failed
+    ((5, 5), 25, 0)
+    >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
+    anti-squat at sag 94.9 to 126.4 %
     """
     from .regions import Grid, grid_over
 
@@ -612,9 +709,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         chunk = CHUNK
     elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
-    d = bike.drivetrain
-    keep = (bike.wheels.rear_axle, *(i.point for i in d.idlers), *((d.output,) if d.output else ()))
-    keep = tuple(dict.fromkeys(keep))
+    keep = state_points(bike)  # the rear axle, idlers and output sprocket: all the curves read
     out = {m: np.full(G + 1, np.nan) for m in METRICS}
     valid = np.zeros(G + 1, dtype=bool)
     bar = _progress_bar(G + 1, progress, f"{point} map")
@@ -643,4 +738,4 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     vmask = np.zeros(grid.shape, dtype=bool)
     vmask[grid.inside] = valid[1:]
     return SensitivityMap(point, metric, grid, maps[metric], maps, vmask, int(G - valid[1:].sum()),
-                          int(grid.inside.size - G), current, s, int(steps), gear, attitude)
+                          int(grid.inside.size - G), current, s, int(steps), gear, attitude, bike=bike)

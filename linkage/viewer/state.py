@@ -19,6 +19,7 @@ from ..analysis import Analysis, analyze, curves_from_solution
 from ..anti_squat import anti_squat_construction
 from ..bike import Bike
 from ..chain import ChainLine
+from ..routing import Run
 from ..errors import LinkageError, UsageError
 from ..kinematics.solver import solve
 
@@ -41,8 +42,9 @@ class Pose:
         Point positions (mm), in ``bike.point_names`` order.
     values : dict
         Every curve's value at this stroke (see :class:`~linkage.analysis.Curves`).
-    chain : ChainLine
-        Upper chain run (arrays of shape (2,) / scalars).
+    chain : ChainLine or Run
+        Upper chain run (arrays of shape (2,) / scalars); a
+        :class:`~linkage.routing.Run` through the idlers of a routed drivetrain.
     r_ring, r_cog : float
         Sprocket pitch radii (mm).
     rear_contact, front_contact, ground_along : ndarray, shape (2,)
@@ -60,7 +62,7 @@ class Pose:
     stroke: float
     points: np.ndarray
     values: dict
-    chain: ChainLine
+    chain: ChainLine | Run
     r_ring: float
     r_cog: float
     rear_contact: np.ndarray
