@@ -1,4 +1,4 @@
-"""Core benchmarks (issue 2): run with ``python benchmarks/bench_core.py``.
+"""Core benchmarks: run with ``python benchmarks/bench_core.py``.
 
 Prints, on this machine:
 1. all curves of a four-bar at 1001 stroke steps, warm, in process (target < 2 ms);

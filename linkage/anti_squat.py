@@ -53,7 +53,7 @@ class Ground:
 
 def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centre, *,
            attitude: str = "level") -> Ground:
-    """The ground for an attitude (``"level"`` or ``"pitch"``; see definitions)."""
+    """The ground for an attitude (``"level"`` or ``"pitch"``; see docs/definitions.md)."""
     axle = np.asarray(axle, dtype=float)
     front = np.broadcast_to(np.asarray(front_axle, dtype=float), axle.shape)
     if attitude == "level":

@@ -11,7 +11,7 @@ Overrides merge one level deep: a mapping replaces keys inside the table of
 that name (``points={...}`` moves or adds points), anything else replaces the
 table.  ``drop=("shock.eye_to_eye", ...)`` deletes keys.
 
-The good bikes cover the layouts of issue 2 point 3 that the tests need:
+The good bikes cover the layouts that the tests need:
 single pivot, Horst four-bar, a four-bar whose frame links are exactly
 parallel at top-out (IC at infinity there), a split pivot (the axle is the
 joint of chainstay and seatstay) and a floating shock (shock between two

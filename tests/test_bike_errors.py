@@ -1,4 +1,4 @@
-"""Every bad input of issue 2 point 9: one clear line naming the offending thing, exit status 2.
+"""Every bad input of a bike file: one clear line naming the offending thing, exit status 2.
 
 Each case is a bike file written to a temporary folder and run through
 ``linkage.cli.main(["analyze", FILE])``; the library error (from

@@ -85,3 +85,145 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {})
     assert (tmp_path / "horst.json").is_file()
+
+
+# ------------------------------------------------------------ set-up and CI
+
+def _sh_blocks() -> list[str]:
+    return [b.strip() for b in re.findall(r"```sh\n(.*?)```", (ROOT / "README.md").read_text(encoding="utf-8"),
+                                          flags=re.S)]
+
+
+def test_setup_command_creates_and_activates_a_venv():
+    """The first command works on a fresh machine as written: no bare pip into a protected system Python."""
+    setup, tests = _sh_blocks()[:2]
+    steps = [s.strip() for s in setup.split("&&")]
+    assert steps[0] == "python3 -m venv .venv"
+    assert steps[1] == ". .venv/bin/activate"
+    assert steps[2] == 'pip install -e ".[dev]"'
+    assert steps[3] == "linkage analyze"
+    assert tests == "pytest"
+
+
+def test_ci_runs_exactly_the_readme_commands_in_a_fresh_venv():
+    setup, tests = _sh_blocks()[:2]
+    lines = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+             if ln.strip() and not ln.lstrip().startswith("#")]
+    fresh = lines.index("rm -rf .venv")
+    commands = lines[fresh + 1:]
+    assert commands[0] in (setup, f"{setup} || exit 1"), commands[0]
+    assert commands[1:] == [tests], commands
+
+
+def test_dev_extra_installs_the_docs_tools():
+    """The README says the set-up installs what the docs build needs: Sphinx and myst-nb are in the dev extra."""
+    import tomllib
+
+    dev = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]["dev"]
+    names = {re.split(r"[<>=\[ ]", d, maxsplit=1)[0].lower() for d in dev}
+    assert {"sphinx", "myst-nb", "pytest"} <= names, names
+
+
+def test_docs_build_command_is_the_one_the_tests_run():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "sphinx-build -W --keep-going docs docs/_build/html" in _sh_blocks()
+    assert "docs/_build/html/index.html" in readme
+    ignored = (ROOT / ".gitignore").read_text(encoding="utf-8").split()
+    assert "docs/_build/" in ignored and "docs/_generated/" in ignored
+
+
+# -------------------------------------------------------------- the claims
+
+def _readme() -> str:
+    return (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def test_bike_file_snippet_agrees_with_the_bundled_horst():
+    """Every value of the README's bike-file snippet is the bundled Horst's (or the documented default)."""
+    import tomllib
+
+    import linkage
+
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", _readme(), flags=re.S) if "[bike]" in b)
+    snippet = tomllib.loads("\n".join(ln for ln in block.splitlines() if ln.strip() != "# ..."))
+    path = ROOT / "linkage" / "examples" / "horst.toml"
+    bundled = tomllib.loads(path.read_text(encoding="utf-8"))
+    bike = linkage.load_bike(path)
+    defaults = {("shock", "eye_to_eye"): bike.shock.eye_to_eye, ("drivetrain", "pitch"): bike.drivetrain.pitch}
+    for table, values in snippet.items():
+        if table == "links":
+            assert values[0] in bundled["links"]
+            continue
+        for key, value in values.items():
+            expected = bundled[table].get(key, defaults.get((table, key)))
+            assert expected is not None, f"[{table}] {key} is neither in horst.toml nor a default"
+            if isinstance(value, float):
+                assert value == pytest.approx(expected, abs=0.05), (table, key)
+            else:
+                assert value == expected, (table, key)
+
+
+def test_bike_file_snippet_mass_centre_claims():
+    """The snippet's comment on the mass centre: height above the ground and weight share on the rear wheel."""
+    import linkage
+
+    m = re.search(r"centre = \[([-\d.]+), ([-\d.]+)\]\s+# seated: about (\d+) mm above the ground, (\d+) % on the "
+                  r"rear wheel", _readme())
+    assert m, "mass-centre line of the bike-file snippet"
+    x, y, height, rear = float(m[1]), float(m[2]), float(m[3]), float(m[4])
+    bike = linkage.examples.load("horst")
+    axle, front = bike.point(bike.wheels.rear_axle), bike.point(bike.wheels.front_axle)
+    ground = axle[1] - bike.wheels.rear_radius  # level attitude, drawn (top-out) position
+    assert abs((y - ground) - height) <= 10
+    assert abs(100 * (front[0] - x) / (front[0] - axle[0]) - rear) <= 1
+    # plausible for a seated rider on a 29er: 1.0 to 1.3 m high, 55-70 % on the rear
+    assert 1000 <= y - ground <= 1300 and 55 <= rear <= 70
+
+
+def test_iso8608_classes_listed_are_the_accepted_ones():
+    from linkage.ride.roads import ISO8608_CLASSES, parse_road
+
+    m = re.search(r"ISO 8608 class ([A-Z])–([A-Z])", _readme())
+    assert m
+    listed = [chr(c) for c in range(ord(m[1]), ord(m[2]) + 1)]
+    assert listed == sorted(ISO8608_CLASSES)
+    for c in listed:
+        assert parse_road(f"iso8608:{c}").road_class == c
+
+
+def test_sensitivity_metrics_listed_are_the_accepted_ones():
+    from linkage.pivots import METRICS
+
+    m = re.search(r"map a metric\s+at sag: (.*?)\. Candidates", _readme(), flags=re.S)
+    assert m
+    listed = re.findall(r"`(\w+)`(?: \([^)]*\))?", m[1])
+    assert listed == list(METRICS)
+
+
+def test_attitudes_listed_are_the_accepted_ones():
+    from linkage.anti_squat import ATTITUDES
+
+    m = re.search(r"`--attitude` says where the ground is: `(\w+)` .*?or `(\w+)`", _readme(), flags=re.S)
+    assert m and tuple(m.groups()) == ATTITUDES
+
+
+def test_every_option_the_readme_names_exists():
+    """Each `--option` in the README's prose is an option of some linkage command."""
+    from linkage.cli import build_parser
+
+    parser = build_parser()
+    known = set()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    for command in sub.choices.values():
+        for action in command._actions:
+            known.update(o for o in action.option_strings if o.startswith("--"))
+    prose = re.sub(r"```.*?```", "", _readme(), flags=re.S)
+    named = set(re.findall(r"`(--[a-z][a-z-]*)", prose))
+    assert named and not named - known, sorted(named - known)
+
+
+def test_readme_links_resolve_inside_the_repository():
+    for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", _readme()):
+        if target.startswith(("http://", "https://")):
+            continue
+        assert (ROOT / target).exists(), target

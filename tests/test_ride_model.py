@@ -63,18 +63,18 @@ def test_sympy_matrices_match_hand_assembly():
     np.testing.assert_allclose(m.Ku, np.array([[0, 0], [0, 0], [0, 0], [p.front_tyre_stiffness, 0],
                                                [0, p.rear_tyre_stiffness]]))
     np.testing.assert_allclose(m.Cu[3:], np.diag([p.front_tyre_damping, p.rear_tyre_damping]))
-    assert np.allclose(m.K, m.K.T)  # (the seed's printed K is not symmetric)
+    assert np.allclose(m.K, m.K.T)  # (the published K is not symmetric)
 
 
 def test_state_matrix_damping_sign_is_stable():
-    """[[0, I], [-M^-1 K, -M^-1 C]] decays; the seed's printed +M^-1 C grows."""
+    """[[0, I], [-M^-1 K, -M^-1 C]] decays; the published +M^-1 C grows."""
     g = RideGeometry(rear_axle_x=-440, front_axle_x=760, saddle_x=-180, handlebar_x=430, frame_cg_x=40)
     m = build_model(DEFAULTS, g, rear_wheel_rate=9000, rear_wheel_damping=500)
     A, _ = m.state_space()
     assert np.all(np.linalg.eigvals(A).real < 0)
     Minv = np.linalg.inv(m.M)
-    seed_A = np.block([[np.zeros((5, 5)), np.eye(5)], [-Minv @ m.K, Minv @ m.C]])
-    assert np.any(np.linalg.eigvals(seed_A).real > 0)
+    printed_A = np.block([[np.zeros((5, 5)), np.eye(5)], [-Minv @ m.K, Minv @ m.C]])
+    assert np.any(np.linalg.eigvals(printed_A).real > 0)
 
 
 def test_static_forces_balance_gravity():

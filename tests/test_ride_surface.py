@@ -1,17 +1,17 @@
-"""Response surfaces (linkage.ride.response_surface) and the second seed's eq. (5)/(6)."""
+"""Response surfaces (linkage.ride.response_surface) and eq. (5)/(6) of Bu et al. (2010)."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from linkage.errors import UsageError
-from linkage.ride.response_surface import (SEED_BOUNDS, design_points, fit_response_surface, minimise_surface,
-                                           seed_equation_5, seed_equation_6, study)
+from linkage.ride.response_surface import (BU2010_BOUNDS, design_points, fit_response_surface, minimise_surface,
+                                           bu2010_equation_5, bu2010_equation_6, study)
 
 
-def test_seed_equation_6_optimum_via_response_surface():
-    """Seed 001: for m = 75 kg the optimum is l_AB = 117 mm, l_BC = 350 mm (a_v 4218.67 mm/s^2 as printed)."""
-    res = study(lambda x: seed_equation_6(*x), SEED_BOUNDS, names=("l_AB", "l_BC"))
+def test_bu2010_equation_6_optimum_via_response_surface():
+    """Bu et al. (2010): for m = 75 kg the optimum is l_AB = 117 mm, l_BC = 350 mm (a_v 4218.67 mm/s^2 as printed)."""
+    res = study(lambda x: bu2010_equation_6(*x), BU2010_BOUNDS, names=("l_AB", "l_BC"))
     assert res.surface.r_squared == pytest.approx(1.0, abs=1e-12)
     x = res.surface_optimum.x
     assert x[0] == pytest.approx(117, abs=0.5)
@@ -26,14 +26,14 @@ def test_seed_equation_6_optimum_via_response_surface():
     assert res.surface_optimum.value == pytest.approx(4218.67, rel=2e-3)
 
 
-def test_seed_equation_5_at_75_kg_is_equation_6():
+def test_bu2010_equation_5_at_75_kg_is_equation_6():
     a, b = np.meshgrid(np.linspace(90, 130, 5), np.linspace(310, 380, 5))
-    np.testing.assert_allclose(seed_equation_5(75, a, b), seed_equation_6(a, b), rtol=2e-4)
+    np.testing.assert_allclose(bu2010_equation_5(75, a, b), bu2010_equation_6(a, b), rtol=2e-4)
 
 
-def test_three_variable_surface_over_seed_equation_5():
-    bounds = [(50, 100), *SEED_BOUNDS]
-    res = study(lambda x: seed_equation_5(*x), bounds, names=("m", "l_AB", "l_BC"))
+def test_three_variable_surface_over_bu2010_equation_5():
+    bounds = [(50, 100), *BU2010_BOUNDS]
+    res = study(lambda x: bu2010_equation_5(*x), bounds, names=("m", "l_AB", "l_BC"))
     assert res.surface.r_squared == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(res.surface_optimum.x, res.direct_optimum.x, atol=1e-2)
 

@@ -209,7 +209,7 @@ def _mp_reference(data, strokes, dps=40):
     continuation from the drawn configuration.  LR by ``mpmath.diff`` of the
     closed axle height; IC by intersecting the lines of the two frame-pinned
     links; the chain line by solving for its unit normal; anti-squat by the
-    line construction of definitions.md (level attitude).
+    line construction of docs/definitions.md (level attitude).
     """
     import mpmath as mp
 
@@ -306,7 +306,7 @@ def write_reference():
                  "configuration; leverage ratio = mpmath.diff of the closed axle height; IC = intersection "
                  "of the lines of the two frame-pinned links (chainstay, rocker); chain line = tangent whose "
                  "upward unit normal n satisfies n.axle = r_ring - r_cog (pitch radii, 12.7 mm chain); "
-                 "anti-squat = line construction of shared/definitions.md, level attitude. "
+                 "anti-squat = line construction of docs/definitions.md, level attitude. "
                  "Regenerate: python tests/test_symbolic.py --write-reference. Units: mm, %."),
         "bike": {k: v for k, v in data.items()},
         "gear": gear,

@@ -1,7 +1,9 @@
 """Pivot placement: the torque of the rider's pedalling forces about candidate pivots, and sensitivity maps.
 
-:func:`pivot_torque` applies the seed's pivot-placement rule (definitions,
-"Pivot torque").  With the bike's drivetrain and rear wheel in their state
+:func:`pivot_torque` applies the pivot-placement rule of section 5 of Bereket
+Tesfaye and Gudeta Berhanu, "Design of a bicycle rear suspension system",
+engineering design report (undated); docs/definitions.md, "Pivot torque and
+pivot maps", defines every number.  With the bike's drivetrain and rear wheel in their state
 at shock stroke ``s`` (default: sag) and a crank torque ``tau`` (N·m):
 
 * chain tension ``T = tau / r_ring`` acts on the cog at its tangent point,

@@ -1,11 +1,18 @@
-"""Ride: spring and damper sizing through the linkage, the seeds' bike-rider
-vibration model, road inputs, ISO 2631-1 comfort and response surfaces.
+"""Ride: spring and damper sizing through the linkage, a bike-rider vibration
+model, road inputs, ISO 2631-1 comfort and response surfaces.
+
+Sources: the vibration model and the rear spring/damper sizing are those of
+Bereket Tesfaye and Gudeta Berhanu, "Design of a bicycle rear suspension
+system", engineering design report (undated); the response surfaces follow
+BU Yan, HUANG Tian, XIANG Zhongxia, WU Xiaofan, CHEN Chun, "Optimal Design
+of Mountain Bicycle Based on Biomechanics", Transactions of Tianjin
+University 16 (2010) 45-49, doi:10.1007/s12209-010-0009-2.
 
 Modules
 -------
 :mod:`~linkage.ride.spring`
-    Wheel rate, coil/air sizing for a sag, mass split, damping, the first
-    seed's K4/C4 reproduction.
+    Wheel rate, coil/air sizing for a sag, mass split, damping, and the
+    reproduction of Tesfaye & Berhanu's K4/C4.
 :mod:`~linkage.ride.model`
     The five-coordinate Lagrange model (derived with sympy; run time uses the
     generated numpy code in :mod:`~linkage.ride._generated_model`).
@@ -17,7 +24,7 @@ Modules
 :mod:`~linkage.ride.iso2631`
     Wk/Wd weightings, a_w, VDV, crest factor, comfort wording.
 :mod:`~linkage.ride.response_surface`
-    Quadratic response surfaces and constrained optima (the second seed).
+    Quadratic response surfaces and constrained optima (Bu et al. 2010).
 :mod:`~linkage.ride.setup`
     From a bike to a sized suspension and a model (:func:`from_bike`).
 
@@ -33,10 +40,10 @@ from .params import DEFAULTS, RideParameters, parameters_from_section
 from .response import (CriticalSpeeds, FrequencyResponse, RearSuspension, RideComfort, TimeResponse,
                        critical_speeds, frequency_response, ride_comfort, simulate)
 from .response_surface import (ResponseSurface, fit_response_surface, minimise_direct, minimise_surface,
-                               seed_equation_5, seed_equation_6, study)
+                               bu2010_equation_5, bu2010_equation_6, study)
 from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input
 from .setup import AirSpec, RideSetup, from_bike, ride_setup
-from .spring import (AirSpring, CoilSpring, LeverageCurve, mass_split, seed_rear_sizing, size_air, size_coil,
+from .spring import (AirSpring, CoilSpring, LeverageCurve, mass_split, tesfaye_rear_sizing, size_air, size_coil,
                      size_damper, wheel_rate)
 
 __all__ = [
@@ -45,11 +52,11 @@ __all__ = [
     "DEFAULTS", "RideParameters", "parameters_from_section",
     "CriticalSpeeds", "FrequencyResponse", "RearSuspension", "RideComfort", "TimeResponse", "critical_speeds",
     "frequency_response", "ride_comfort", "simulate",
-    "ResponseSurface", "fit_response_surface", "minimise_direct", "minimise_surface", "seed_equation_5",
-    "seed_equation_6", "study",
+    "ResponseSurface", "fit_response_surface", "minimise_direct", "minimise_surface", "bu2010_equation_5",
+    "bu2010_equation_6", "study",
     "BumpRoad", "ISO8608Road", "RoadInput", "SineRoad", "parse_road", "road_input",
     "AirSpec", "RideSetup", "from_bike", "ride_setup",
-    "AirSpring", "CoilSpring", "LeverageCurve", "mass_split", "seed_rear_sizing", "size_air", "size_coil",
+    "AirSpring", "CoilSpring", "LeverageCurve", "mass_split", "tesfaye_rear_sizing", "size_air", "size_coil",
     "size_damper", "wheel_rate", "ride",
 ]
 

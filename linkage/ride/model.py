@@ -1,4 +1,8 @@
-"""The five-coordinate planar bike-rider vibration model (seed 000, section 3).
+"""The five-coordinate planar bike-rider vibration model.
+
+It is the model of section 3 of Bereket Tesfaye and Gudeta Berhanu, "Design
+of a bicycle rear suspension system", engineering design report (undated)
+(below: "the report").
 
 Generalised coordinates, all measured from static equilibrium at sag, SI
 units (m, rad), positive up / nose-up::
@@ -27,13 +31,13 @@ truth; its matrices are written once as plain numpy code to
 ``--check`` tells whether it is stale), which :func:`build_model` uses, so
 building and riding a model never imports sympy.
 
-The seed's printed MATLAB state matrix ``[zeros eye; -M\\K  M\\C]`` has the
+The report's printed MATLAB state matrix ``[zeros eye; -M\\K  M\\C]`` has the
 damping term's sign wrong (it must be ``-M\\C``: with ``+`` every damper
 feeds energy in and the response grows); :meth:`RideModel.state_space` uses
-``[[0, I], [-M^-1 K, -M^-1 C]]``.  The seed's printed K is also not symmetric,
+``[[0, I], [-M^-1 K, -M^-1 C]]``.  The report's printed K is also not symmetric,
 which a Lagrangian model's stiffness matrix must be.
 
-Limitations (inherited from the seed's model, stated plainly): no feet on the
+Limitations (inherited from the report's model, stated plainly): no feet on the
 pedals (the rider's weight is shared between saddle and bar in proportion to
 their stiffness and the frame pitch), no rider pitch, point-contact tyres.
 """

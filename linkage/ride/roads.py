@@ -57,7 +57,8 @@ def _positive(name: str, value: float, unit: str) -> float:
 class SineRoad:
     """``h(x) = amplitude sin(2 pi x / wavelength)`` (mm).
 
-    The second seed's road is ``SineRoad(amplitude=25, wavelength=500)``.
+    The road of Bu et al. (2010) (see :mod:`linkage.ride.response_surface` for the
+    reference) is ``SineRoad(amplitude=25, wavelength=500)``.
     """
 
     amplitude: float

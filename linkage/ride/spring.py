@@ -30,8 +30,8 @@ from .params import GRAVITY
 
 __all__ = [
     "LeverageCurve", "MassSplit", "CoilSpring", "AirSpring", "SpringSizing", "DamperSizing",
-    "SeedSizing", "mass_split", "wheel_force", "wheel_rate", "size_coil", "size_air",
-    "size_damper", "natural_frequency", "seed_rear_sizing", "N_PER_MM_PER_LB_PER_IN",
+    "TesfayeSizing", "mass_split", "wheel_force", "wheel_rate", "size_coil", "size_air",
+    "size_damper", "natural_frequency", "tesfaye_rear_sizing", "N_PER_MM_PER_LB_PER_IN",
     "ATMOSPHERE", "MPA_PER_PSI",
 ]
 
@@ -263,7 +263,7 @@ def wheel_rate(spring, curve: LeverageCurve, *, tangent: bool = False) -> np.nda
     """Wheel rate (N/mm) along the curve; shape (N,).
 
     ``tangent=False``: ``k(s) / LR^2`` (``k`` the spring's own rate; the
-    issue's and the usual definition).  ``tangent=True``: ``dF_wheel/dw``
+    usual definition).  ``tangent=True``: ``dF_wheel/dw``
     including the leverage-change term ``-F dLR/ds / LR^3``.
     """
     lr = curve.leverage_ratio
@@ -422,10 +422,12 @@ def size_damper(*, wheel_rate: float, sprung_mass: float, leverage_ratio: float,
 
 
 @dataclass(frozen=True)
-class SeedSizing:
-    """The first seed's section 4 rear spring/damper sizing, reproduced.
+class TesfayeSizing:
+    """The rear spring/damper sizing of section 4 of Tesfaye & Berhanu, reproduced.
 
-    The seed writes the rear-wheel case as a rotation: inertia ``J`` (its
+    The source is Bereket Tesfaye and Gudeta Berhanu, "Design of a bicycle
+    rear suspension system", engineering design report (undated).  It writes
+    the rear-wheel case as a rotation: inertia ``J`` (its
     ``Jr = 0.2 kg m^2``) and the spring acting through a factor it prints as
     ``0.19`` (read here as a squared lever arm, m^2)::
 
@@ -442,13 +444,13 @@ class SeedSizing:
     Attributes
     ----------
     k4 : float
-        N/m, as the seed.
+        N/m, as published.
     c4 : float
-        N s/m, the seed's formula.
+        N s/m, the published formula.
     consistent_c4 : float
         N s/m, dimensionally consistent.
     k4_front_case : float
-        N/m, the seed's case 2.
+        N/m, the published case 2.
     """
 
     frequency: float
@@ -459,11 +461,11 @@ class SeedSizing:
     k4_front_case: float
 
 
-def seed_rear_sizing(*, frequency: float = 8.0, damping_ratio: float = 0.5, inertia: float = 0.2,
-                     lever_squared: float = 0.19, front_lever_squared: float = 0.26) -> SeedSizing:
-    """Reproduce the seed's K4 and C4 from its own numbers (see :class:`SeedSizing`)."""
+def tesfaye_rear_sizing(*, frequency: float = 8.0, damping_ratio: float = 0.5, inertia: float = 0.2,
+                     lever_squared: float = 0.19, front_lever_squared: float = 0.26) -> TesfayeSizing:
+    """Reproduce Tesfaye & Berhanu's K4 and C4 from their own numbers (see :class:`TesfayeSizing`)."""
     w = 2.0 * math.pi * frequency
     k4 = w**2 * inertia / lever_squared
     c4 = 2.0 * damping_ratio * math.sqrt(k4 * inertia) / lever_squared
     c4_ok = 2.0 * damping_ratio * math.sqrt(k4 * lever_squared * inertia) / lever_squared
-    return SeedSizing(frequency, damping_ratio, k4, c4, c4_ok, w**2 * inertia / front_lever_squared)
+    return TesfayeSizing(frequency, damping_ratio, k4, c4, c4_ok, w**2 * inertia / front_lever_squared)

@@ -589,7 +589,7 @@ class Topology:
         Body names: ``driven`` (carries ``E``) and, for a four-bar,
         ``coupler`` and ``other``.
     ic_body_pivot : int or None
-        For a four-bar whose axle body (definitions: first link listing the
+        For a four-bar whose axle body (docs/definitions.md: first link listing the
         axle) is a frame-pinned link (split pivot), that link's frame pivot:
         the IC is there; None when the IC is the coupler's.
     """
