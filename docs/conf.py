@@ -69,10 +69,8 @@ napoleon_preprocess_types = False
 
 def _bike_file_reference() -> str:
     """The bike-file reference page, from the declarative schema."""
-    try:
-        from linkage.schema import reference_markdown
-    except ImportError:  # TEMPORARY while the schema is not merged
-        return "# The bike file\n\nTODO\n"
+    from linkage.schema import reference_markdown
+
     return reference_markdown()
 
 
