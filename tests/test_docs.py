@@ -111,7 +111,7 @@ def test_every_map_metric_and_field_is_defined():
 
 
 def test_attitudes_and_road_classes_are_defined():
-    from linkage.anti_squat import ATTITUDES
+    from linkage.ground import ATTITUDES
     from linkage.ride.roads import ISO8608_CLASSES
 
     for attitude in ATTITUDES:

@@ -201,7 +201,7 @@ def test_sensitivity_metrics_listed_are_the_accepted_ones():
 
 
 def test_attitudes_listed_are_the_accepted_ones():
-    from linkage.anti_squat import ATTITUDES
+    from linkage.ground import ATTITUDES
 
     m = re.search(r"`--attitude` says where the ground is: `(\w+)` .*?or `(\w+)`", _readme(), flags=re.S)
     assert m and tuple(m.groups()) == ATTITUDES
