@@ -115,7 +115,7 @@ def test_attitudes_and_road_classes_are_defined():
     from linkage.ride.roads import ISO8608_CLASSES
 
     for attitude in ATTITUDES:
-        assert re.search(rf"^`{attitude}`", DEFINITIONS, flags=re.M), attitude
+        assert re.search(rf"^- \*\*`{attitude}`\*\*", DEFINITIONS, flags=re.M), attitude
     classes = sorted(ISO8608_CLASSES)
     assert f"**{classes[0]} to {classes[-1]}**" in DEFINITIONS
 
@@ -164,3 +164,36 @@ def test_no_file_refers_outside_the_repository():
                 line = text.count("\n", 0, m.start()) + 1
                 bad.append(f"{path.relative_to(ROOT)}:{line}: {m.group(0)!r}")
     assert not bad, "\n".join(bad)
+
+
+# ------------------------------------------------- numbers the page quotes
+
+def test_quoted_frame_pitch_is_the_computed_one():
+    import linkage
+
+    m = re.search(r"\(([\d.]+)° at full travel on the bundled Horst four-bar\)", DEFINITIONS)
+    assert m
+    a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch")
+    assert f"{a.curves.frame_pitch[-1]:.1f}" == m[1]
+    level = linkage.analyze(linkage.examples.load("horst"))
+    assert abs(level.curves.frame_pitch).max() == 0.0  # "always 0 in the level attitude"
+
+
+def test_quoted_sprocket_approximation_errors():
+    import math
+
+    m = re.search(r"smaller by ([\d.]+) % at 32 teeth and ([\d.]+) %\s+at 10 teeth", DEFINITIONS)
+    assert m
+    for teeth, quoted in ((32, m[1]), (10, m[2])):
+        exact, approx = 12.7 / (2 * math.sin(math.pi / teeth)), teeth * 12.7 / (2 * math.pi)
+        assert f"{100 * (1 - approx / exact):.{len(quoted.split('.')[1])}f}" == quoted, teeth
+
+
+def test_quoted_consistent_damper_value():
+    import math
+
+    m = re.search(r"consistent value \(([\d.]+) N s/m", DEFINITIONS)
+    assert m
+    # by hand: K4 from (2 pi 8)^2 = 0.19 K4 / 0.2, then c = 2 zeta sqrt(K4 l^2 J) / l^2 with l^2 = 0.19, J = 0.2
+    k4 = (2 * math.pi * 8) ** 2 * 0.2 / 0.19
+    assert f"{2 * 0.5 * math.sqrt(k4 * 0.19 * 0.2) / 0.19:.1f}" == m[1]
