@@ -125,6 +125,18 @@ def test_the_construction_reproduces_the_library_anti_squat():
         assert abs(r["as_exact"] - r["as_lib"]) < 1e-9, name
 
 
+def test_the_library_reproduces_the_other_conventions():
+    """``--sprocket-radius approx`` and the frame-pitch curve agree with the independent computations here."""
+    for name in examples.names():
+        bike = examples.load(name)
+        r = row(name)
+        assert abs(linkage.analyze(bike, radius="approx").at_sag["anti_squat"] - r["as_approx"]) < 1e-9, name
+        pitch = linkage.analyze(bike, attitude="pitch").curves.frame_pitch
+        c = linkage.analyze(bike).curves
+        np.testing.assert_allclose(pitch - pitch[0], frame_pitch(bike, np.stack([c.axle_x, c.axle_y], axis=-1)),
+                                   atol=1e-9)  # the curve is the angle from frame x; here its change since top-out
+
+
 def test_the_page_quotes_the_computed_numbers():
     text = PAGE.read_text(encoding="utf-8")
     quoted = [line for line in text.splitlines() if re.match(r"^\| `\w+` \| \d+x\d+ \|", line)]

@@ -118,14 +118,10 @@ class Design:
 
     def bike(self, problem: Problem):
         """The design as a validated :class:`~linkage.bike.Bike`, the shock stroke kept as drawn."""
-        from dataclasses import replace
-
-        moved = problem.bike.with_points(self.points)
         xy = np.array([list(self.points[n]) for n in problem.moves])[None]
         e2e = float(problem.eye_to_eye(problem.coords(xy))[0])
-        if e2e != problem.bike.shock.eye_to_eye:
-            moved = replace(moved, shock=replace(moved.shock, eye_to_eye=e2e))
-        return moved
+        # validated; without a given eye_to_eye the top-out length follows the drawing
+        return problem.bike.with_points(self.points, eye_to_eye=e2e if problem.bike.shock.eye_to_eye_given else None)
 
 
 @dataclass(frozen=True)
