@@ -86,6 +86,13 @@ def test_bike_file_reference_lists_every_table(html):
         assert re.search(rf"\b{table}\b", text), table
 
 
+def test_comparing_page_is_part_of_the_definitions(html):
+    if not (DOCS / "comparing.md").exists():
+        pytest.skip("no comparing page")
+    assert re.search(r"^```\{include\} comparing\.md$", DEFINITIONS, flags=re.M)
+    assert "Comparing with other tools" in _text(html / "definitions.html")
+
+
 def test_definitions_page_is_linked_from_the_readme():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     assert "docs/definitions.md" in readme
