@@ -38,7 +38,8 @@ def main(argv=None) -> int:
         res = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=seed, progress=False)
         times.append(time.perf_counter() - t0)
         assert res.best.meets
-    print(f"meet a 3-point, 4-band target (Horst): best {min(times):.2f} s, median {sorted(times)[len(times) // 2]:.2f} s "
+    median = sorted(times)[len(times) // 2]
+    print(f"meet a 3-point, 4-band target (Horst): best {min(times):.2f} s, median {median:.2f} s "
           f"over {args.repeat} seeds ({res.evaluations} evaluations in the last)")
 
     problem = make_problem(bike, MOVES, [t.rpartition("=")[0] for t in TARGETS])

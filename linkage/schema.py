@@ -184,10 +184,10 @@ class Table:
         raise KeyError(f"{self.header} has no key {name!r}")
 
 
-_POS = dict(min=0.0, min_open=True)
-_NONNEG = dict(min=0.0)
-_FRACTION = dict(min=0.0, max=1.0, min_open=True, max_open=True)
-_LENGTH = dict(min=0.0, max=COORDINATE_LIMIT, min_open=True)
+_POS: dict[str, Any] = dict(min=0.0, min_open=True)
+_NONNEG: dict[str, Any] = dict(min=0.0)
+_FRACTION: dict[str, Any] = dict(min=0.0, max=1.0, min_open=True, max_open=True)
+_LENGTH: dict[str, Any] = dict(min=0.0, max=COORDINATE_LIMIT, min_open=True)
 
 
 def _ride(name, description, unit, default, **bounds) -> Key:
@@ -388,9 +388,9 @@ class _Lines:
                     if sec == section and (dotted.match(line) or (inline and inline.match(line))):
                         return i
             for cut in range(len(path), 0, -1):  # the line of the enclosing key
-                section, rest = path[:cut - 1], path[cut - 1:]
-                if isinstance(rest[0], str) and all(isinstance(p, str) for p in path[:cut - 1]):
-                    pat = re.compile(r"^\s*" + _key_pattern([rest[0]]) + r"\s*=")
+                section, first = path[:cut - 1], path[cut - 1]
+                if isinstance(first, str) and all(isinstance(p, str) for p in path[:cut - 1]):
+                    pat = re.compile(r"^\s*" + _key_pattern([first]) + r"\s*=")
                     for i, (line, sec) in enumerate(zip(self.lines, self.section), 1):
                         if sec == section and pat.match(line):
                             return i
@@ -450,8 +450,8 @@ def _number(value, key: Key | None, *, integer: bool = False, symbol: str | None
     if isinstance(value, float) and not math.isfinite(value):
         raise _Bad(f"must be finite, not {value}")
     lo, hi = (None, None) if key is None else (key.min, key.max)
-    if lo is not None and (value < lo or (key.min_open and value == lo)) \
-            or hi is not None and (value > hi or (key.max_open and value == hi)):
+    if key is not None and (lo is not None and (value < lo or (key.min_open and value == lo))
+                            or hi is not None and (value > hi or (key.max_open and value == hi))):
         if key.min == 0 and key.min_open and value <= 0:
             raise _Bad(f"must be positive, not {_show(value) if isinstance(value, int) else format(value, 'g')}")
         shown = _show(value) if isinstance(value, int) else format(value, "g")

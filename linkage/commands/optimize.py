@@ -125,6 +125,7 @@ def run(args) -> int:
 
         options["keep_out"] = [load_region(f) for f in args.keep_out]
     client = synthesis.connect(args.dask, workers=max(args.workers, 2)) if args.dask else None
+    res: synthesis.ParetoResult | synthesis.OptimizeResult
     try:
         if args.pareto:
             axes = [a.strip() for a in args.pareto.split(",")]

@@ -24,12 +24,16 @@ Packaging checks (the default keep-out, which no real frame can violate):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import UsageError
 from ..kinematics.solver import solve_batch, stroke_grid
 from .metrics import Metric, evaluate
+
+if TYPE_CHECKING:
+    from ..bike import Bike
 
 __all__ = ["Problem", "Evaluation", "evaluate_designs", "map_chunks", "REASONS", "DEFAULT_MIN_SPACING"]
 
@@ -67,7 +71,7 @@ class Problem:
         Margin (mm) of the tyre keep-out; None turns it off.
     """
 
-    bike: object
+    bike: Bike
     moves: tuple[str, ...]
     regions: tuple
     bounds: np.ndarray
