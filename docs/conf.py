@@ -10,7 +10,6 @@ myst-nb executes (they are committed without outputs).
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -92,4 +91,5 @@ def _generate(app) -> None:
 
 
 def setup(app):
+    """Generate the pages before Sphinx reads the sources."""
     app.connect("builder-inited", _generate)
