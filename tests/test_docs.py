@@ -127,7 +127,8 @@ def test_attitudes_and_road_classes_are_defined():
 def test_ride_and_comfort_measures_are_defined():
     for term in ("Natural frequencies", "damping ratio", "dominant coordinate", "Critical speed",
                  "excitation frequency", "a_w", "VDV", "Crest factor", "a_v total", "Comfort wording",
-                 "Wheel rate at sag", "tangent wheel rate", "Rear natural frequency", "Rear sprung load", "Shock force at sag"):
+                 "Wheel rate at sag", "tangent wheel rate", "Rear natural frequency", "Rear sprung load",
+                 "Shock force at sag"):
         assert term in DEFINITIONS, term
 
 
