@@ -1,6 +1,6 @@
 """The ground line for an attitude: contact patches, wheelbase and mass-centre height.
 
-Two attitudes (see the definitions page):
+Two attitudes (see docs/definitions.md, "Attitude: where the ground is"):
 
 * ``level``: the frame keeps its attitude; the ground is parallel to x
   through the rear contact patch ``(axle_x, axle_y - R_rear)``.
@@ -55,7 +55,7 @@ class Ground:
 
 def ground(axle, front_axle, rear_radius: float, front_radius: float, mass_centre, *,
            attitude: str = "level") -> Ground:
-    """The ground for an attitude (``"level"`` or ``"pitch"``; see definitions)."""
+    """The ground for an attitude (``"level"`` or ``"pitch"``; see docs/definitions.md)."""
     axle = np.asarray(axle, dtype=float)
     front = np.broadcast_to(np.asarray(front_axle, dtype=float), axle.shape)
     if attitude == "level":
