@@ -207,8 +207,9 @@ def _run_move(args, bike):
     fmt = _format(args)
     choice = _choice(args, bike, res, metric, fmt)
     if res.failed:
+        why = " or cannot route the chain" if bike.drivetrain.idlers else ""
         print(f"linkage: note: {res.failed} of {res.valid.size - res.outside} candidates do not assemble "
-              "over the stroke (masked)", file=sys.stderr)
+              f"over the stroke{why} (masked)", file=sys.stderr)
     _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
