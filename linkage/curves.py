@@ -269,7 +269,7 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     with np.errstate(invalid="ignore", divide="ignore"):
         if routed:
             stage = _routing.route_stage(bike, state, shape, r_ring, r_cog, radius=radius,
-                                         invalid=_check_invalid(invalid))
+                                         invalid=_check_invalid(invalid), gear=gear)
             line, growth = stage.run, stage.growth
         else:
             line = _chain_line(axle, r_ring, r_cog, invalid)

@@ -149,7 +149,7 @@ def signed_radii(radii, sides) -> np.ndarray:
     return np.asarray(radii, dtype=float) * sign
 
 
-def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None) -> Run:
+def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None, gear=None) -> Run:
     """The tension run through sprockets at ``centres`` with signed ``radii``.
 
     Parameters
@@ -165,6 +165,8 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
         Idler names for error messages.
     stroke : ndarray, shape B, optional
         Shock stroke of each sample (mm), for error messages.
+    gear : (ndarray, ndarray), optional
+        Front sprocket and cog teeth of each sample (broadcast to B), for error messages.
 
     Returns
     -------
@@ -197,7 +199,7 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
     if bad_span.any() or bad_wrap.any():
         bad_wrap &= ~(bad_span[..., :-1] | bad_span[..., 1:])
         if invalid == "raise":
-            _raise(bad_span, bad_wrap, rho, names, stroke)
+            _raise(bad_span, bad_wrap, rho, names, stroke, gear)
         elif invalid == "nan":
             bad = np.any(bad_span, axis=-1) | np.any(bad_wrap, axis=-1)
             u = np.where(bad[..., None, None], np.nan, u)
@@ -208,17 +210,21 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
     return Run(c, rho, u, spans, turns)
 
 
-def _raise(bad_span, bad_wrap, rho, names, stroke):
+def _raise(bad_span, bad_wrap, rho, names, stroke, gear=None):
     k = rho.shape[-1]
     labels = ["the front sprocket", *(f"idler {n!r}" for n in (names or [f"{i + 1}" for i in range(k - 2)])),
               "the cog"]
 
     def at(mask):
         flat = np.argwhere(mask)[0]
-        if stroke is None:
-            return flat, ""
-        s = np.broadcast_to(np.asarray(stroke, dtype=float), mask.shape[:-1])
-        return flat, f" at stroke {float(s[tuple(flat[:-1])]):.2f} mm"
+        where = ""
+        if stroke is not None:
+            s = np.broadcast_to(np.asarray(stroke, dtype=float), mask.shape[:-1])
+            where = f" at stroke {float(s[tuple(flat[:-1])]):.2f} mm"
+        if gear is not None:
+            ring, cog = (int(np.broadcast_to(g, mask.shape[:-1])[tuple(flat[:-1])]) for g in gear)
+            where += f" in gear {ring}x{cog}"
+        return flat, where
 
     if np.any(bad_span):
         flat, where = at(bad_span)
@@ -281,11 +287,13 @@ class RunStage:
     locked_rate: np.ndarray
 
 
-def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", invalid: str = "raise") -> RunStage:
+def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", invalid: str = "raise",
+                gear=None) -> RunStage:
     """Run, growth and locked length rate of ``bike``'s routed drivetrain for a :class:`~linkage.curves.RearState`.
 
     ``shape`` is the broadcast batch shape (state x gears); ``r_front`` and
-    ``r_cog`` the pitch radii, broadcast to it.  The top-out run is solved
+    ``r_cog`` the pitch radii, broadcast to it; ``gear`` (teeth) names the
+    gear in error messages.  The top-out run is solved
     once along every batch axis on which its inputs do not vary.
     """
     from .chain import sprocket_radius
@@ -314,10 +322,11 @@ def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", in
 
     full = (Ellipsis,)
     c, rho = sprocket_data(state.axle, state.idlers, full)
-    run = chain_run(c, rho, invalid=invalid, names=names, stroke=np.broadcast_to(state.stroke, shape))
+    run = chain_run(c, rho, invalid=invalid, names=names, stroke=np.broadcast_to(state.stroke, shape), gear=gear)
     ax0 = _constant_axes(shape, state.axle_topout, state.idler_topout, front, r_front, r_cog)
     c0, rho0 = sprocket_data(state.axle_topout, state.idler_topout, ax0)
-    run0 = chain_run(c0, rho0, invalid=invalid, names=names, stroke=np.zeros(c0.shape[:-2]))
+    gear0 = None if gear is None else tuple(np.broadcast_to(g, shape)[ax0] for g in gear)
+    run0 = chain_run(c0, rho0, invalid=invalid, names=names, stroke=np.zeros(c0.shape[:-2]), gear=gear0)
     vel = np.zeros(shape + (m + 2, 2))
     if m:
         vel[..., 1:-1, :] = state.idler_velocity

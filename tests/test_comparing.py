@@ -132,7 +132,7 @@ def test_the_construction_reproduces_the_library_anti_squat():
 
 def test_the_library_reproduces_the_other_conventions():
     """``--sprocket-radius approx`` and the frame-pitch curve agree with the independent computations here."""
-    for name in examples.names():
+    for name in names():
         bike = examples.load(name)
         r = row(name)
         assert abs(linkage.analyze(bike, radius="approx").at_sag["anti_squat"] - r["as_approx"]) < 1e-9, name

@@ -90,7 +90,7 @@ def test_no_tangent_names_the_span_and_the_stroke(tmp_path, capsys):
     status, out, err = run_cli(capsys, "analyze", str(path))
     assert_one_line_error(status, out, err, "no chain span from idler 'arm' to the cog", "at stroke 0.00 mm",
                           "external common tangent")
-    data["drivetrain"]["idlers"][0]["side"] = "under"
+    data["drivetrain"]["idlers"][0]["side"] = "under"  # an under idler: the internal tangent
     with pytest.raises(RoutingError, match="internal common tangent"):
         analyze(Bike.from_dict(data), steps=5)
 
@@ -107,7 +107,8 @@ def test_negative_wrap_names_the_idler_and_the_first_stroke(tmp_path, capsys):
                              frame=["roller"])
     path, _ = write(tmp_path, data)
     status, out, err = run_cli(capsys, "analyze", str(path), "--steps", "51")
-    assert_one_line_error(status, out, err, "the chain would not touch idler 'roller'", "negative wrap")
+    assert_one_line_error(status, out, err, "the chain would not touch idler 'roller'", "negative wrap",
+                          f"in gear {ring}x{cog}")
     stroke = float(err.split("at stroke ")[1].split(" mm")[0])
     # independent: the idler pokes above the straight run by 2 - (rise of the run at x); the first
     # sample where the hand-computed two-sprocket line clears the idler top
@@ -142,3 +143,10 @@ def test_unroutable_candidates_are_nan_in_batches():
     assert np.isfinite(res.anti_squat[0])
     assert np.isnan(res.chain_growth_end[1])
     assert issubclass(RoutingError, GeometryError) and issubclass(RoutingError, LinkageError)
+
+
+def test_a_gear_of_the_gear_table_that_cannot_be_routed_is_named():
+    data = bikes.under_idler()
+    data["points"]["arm_idler"] = [-330.0, 60.0]  # touched with small cogs, not with the 51
+    with pytest.raises(RoutingError, match=r"idler 'arm_idler' at stroke [\d.]+ mm in gear 32x51 \(negative wrap\)"):
+        analyze(Bike.from_dict(data), steps=11, gear="32x10")
