@@ -465,3 +465,31 @@ def test_sensitivity_map_masks_idler_positions_the_chain_would_not_touch():
                 routable = False
             assert m.valid[j, i] == routable, (x, y)
             assert np.isfinite(m.values[j, i]) == routable
+
+
+@settings(max_examples=30, deadline=None)
+@given(x=st.floats(-120.0, 0.0), y=st.floats(300.0, 380.0), teeth=st.integers(10, 20),
+       on_arm=st.booleans(), s=st.floats(2.0, 55.0))
+def test_locked_rate_matches_finite_differences_anywhere(x, y, teeth, on_arm, s):
+    """An idler anywhere above the run, on the frame or on the swingarm: exact dL/ds = central differences."""
+    from linkage.curves import rear_state
+    from linkage.errors import LinkageError
+    from linkage.routing import route_stage
+
+    data = bikes.high_pivot_idler()
+    data["points"]["idler"] = [x, y]
+    data["drivetrain"]["idlers"][0]["teeth"] = teeth
+    if on_arm:
+        data["frame"]["points"].remove("idler")
+        data["links"][0]["points"].append("idler")
+    bike = Bike.from_dict(data)
+    h = 1e-4
+    try:
+        sol = solve(bike, [0.0, s - h, s, s + h])
+        state = rear_state(bike, sol)
+        stage = route_stage(bike, state, (4,), radius(32), radius(14))
+    except LinkageError as exc:
+        assert "idler 'idler'" in str(exc) or "cannot assemble" in str(exc)
+        return
+    L = stage.growth + radius(14) * np.unwrap(np.arctan2(*(sol["rear_axle"] - sol["main_pivot"]).T[::-1]))
+    assert stage.locked_rate[2] == pytest.approx((L[3] - L[1]) / (2 * h), abs=2e-6)
