@@ -70,7 +70,7 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
     chain : bool or gear, optional
         Draw the chain's tension run in this gear (``True``: the default
         gear): front sprocket, idlers and cog, and every span; the last span,
-        idler (or front sprocket) to cog, is the chain-force line.
+        idler (or front sprocket) to cog, is the chain-force line (drawn thicker).
     """
     from matplotlib.patches import Circle
 
@@ -131,8 +131,7 @@ def _draw_chain(ax, bike, points, gear, color, alpha):
     seg = run.segments()
     for k, (a, b) in enumerate(seg):
         last = k == len(seg) - 1
-        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="0.15" if last else color, alpha=alpha,
-                lw=1.6 if last else 1.2, zorder=4)
+        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color=color, alpha=alpha, lw=2.2 if last else 1.2, zorder=4)
 
 
 def plot_curve(analysis, name, *, ax=None, color=None, label=None, **kwargs):
