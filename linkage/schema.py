@@ -346,8 +346,12 @@ class _Lines:
         self.headers: dict[tuple, int] = {}
         current: tuple = ()
         counts: dict[tuple, int] = {}
+        depth = 0  # open brackets of a multi-line array: its lines are never headers
         for i, line in enumerate(self.lines, 1):
-            m = self._HEADER.match(line)
+            m = self._HEADER.match(line) if depth == 0 else None
+            bare = re.sub(r"#.*$", "", re.sub(r'"(?:[^"\\]|\\.)*"|\'[^\']*\'', '""', line))
+            if m is None:
+                depth = max(depth + bare.count("[") - bare.count("]"), 0)
             if m and not line.lstrip().startswith("[" + "]"):
                 names = tuple(_split_dotted(m.group(2)))
                 if m.group(1) == "[[":

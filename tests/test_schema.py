@@ -67,6 +67,8 @@ TYPOS = [
      "unknown key 'polygn' in [regions.horst_pivot] (did you mean 'polygon'?)"),
     ("ride-key", HORST + "\n[ride]\nrider_mas = 80\n", "rider_mas",
      "unknown key 'rider_mas' in [ride] (did you mean 'rider_mass'?)"),
+    ("after-multi-line-arrays", HORST + "\n[regions.horst_pivot]\npolygon = [\n  [0, 0],\n  [1, 0],  # ] [\n"
+     "  [1, 1]\n]\npolygn = 1\n", "polygn", "unknown key 'polygn' in [regions.horst_pivot] (did you mean 'polygon'?)"),
     ("sub-table", HORST.replace("[brake]", "[shock.extra]\nx = 1\n[brake]"), "[shock.extra]",
      "unknown key 'extra' in [shock]"),
 ]
