@@ -29,7 +29,7 @@ def main(argv=None) -> int:
 
     import linkage
     from linkage.synthesis import make_problem
-    from linkage.synthesis.search import evaluate_population
+    from linkage.synthesis.designs import evaluate_population
 
     bike = linkage.examples.load("horst")
     times = []

@@ -21,7 +21,7 @@ from linkage.pivots.regions import tyre_envelope
 from linkage.synthesis import (InfeasibleError, make_problem, optimize, pareto_front, parse_band, parse_metric,
                                sweep)
 from linkage.synthesis.designs import evaluate_designs
-from linkage.synthesis.search import non_dominated
+from linkage.synthesis.fronts import non_dominated
 
 HORST_MOVE = {"horst_pivot": (12.0, -15.0)}  # a known design: the Horst pivot moved by this (mm)
 

@@ -3,7 +3,7 @@
 :func:`optimize` moves named points of a bike until the design meets target
 bands on any metric of :mod:`linkage.synthesis.metrics`, inside shapely
 regions and the default packaging keep-outs
-(:mod:`linkage.synthesis.designs`); :func:`pareto` gives the non-dominated
+(:mod:`linkage.synthesis.designs`); :func:`pareto_front` gives the non-dominated
 designs over two metrics; :func:`sweep` evaluates a full-factorial grid.
 All three evaluate whole populations at once with
 :func:`~linkage.kinematics.solver.solve_batch`, on threads (``workers``) or
@@ -30,8 +30,8 @@ import numpy as np
 from ..errors import UsageError
 from .designs import DEFAULT_MIN_SPACING, Evaluation, Problem, evaluate_designs
 from .metrics import Metric, parse_metric
-from .search import (Band, Design, InfeasibleError, OptimizeResult, ParetoResult, SweepResult, parse_band, pareto,
-                     search, sweep_designs)
+from .fronts import ParetoResult, SweepResult, pareto, sweep_designs
+from .search import Band, Design, InfeasibleError, OptimizeResult, parse_band, search
 
 __all__ = ["optimize", "pareto_front", "sweep", "make_problem", "Problem", "Band", "Design", "Metric",
            "OptimizeResult", "ParetoResult", "SweepResult", "Evaluation", "InfeasibleError", "evaluate_designs",

@@ -23,7 +23,9 @@ Packaging checks (the default keep-out, which no real frame can violate):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -35,8 +37,11 @@ from .metrics import Metric, evaluate
 if TYPE_CHECKING:
     from ..bike import Bike
 
-__all__ = ["Problem", "Evaluation", "evaluate_designs", "map_chunks", "REASONS", "DEFAULT_MIN_SPACING"]
+__all__ = ["Problem", "Evaluation", "evaluate_designs", "evaluate_population", "join", "map_chunks", "REASONS",
+           "DEFAULT_MIN_SPACING"]
 
+#: Candidates per chunk handed to a worker.
+CHUNK = 4096
 #: Default minimum distance (mm) between a moved point and any other point.
 DEFAULT_MIN_SPACING = 25.0
 
@@ -211,6 +216,21 @@ def evaluate_designs(problem: Problem, xy) -> Evaluation:
             values[key][todo] = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
         reason[todo] = sub
     return Evaluation(values, reason)
+
+
+def evaluate_population(problem: Problem, xy: np.ndarray, *, workers: int = 1, client=None) -> Evaluation:
+    """:func:`evaluate_designs` over chunks of ``xy`` (G, k, 2), on threads or a dask client."""
+    G = xy.shape[0]
+    n_chunks = max(1, workers if client is None else len(client.scheduler_info().get("workers", {})) or 1)
+    size = min(CHUNK, max(1, math.ceil(G / n_chunks)))
+    chunks = [xy[a:a + size] for a in range(0, G, size)]
+    return join(map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client))
+
+
+def join(evs) -> Evaluation:
+    """One :class:`Evaluation` of evaluated chunks, in order."""
+    values = {k: np.concatenate([e.values[k] for e in evs]) for k in evs[0].values}
+    return Evaluation(values, np.concatenate([e.reason for e in evs]))
 
 
 def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
