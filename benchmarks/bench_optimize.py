@@ -29,7 +29,7 @@ def main(argv=None) -> int:
 
     import linkage
     from linkage.synthesis import make_problem
-    from linkage.synthesis.search import evaluate_population
+    from linkage.synthesis.designs import evaluate_population
 
     bike = linkage.examples.load("horst")
     times = []
@@ -38,7 +38,8 @@ def main(argv=None) -> int:
         res = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=seed, progress=False)
         times.append(time.perf_counter() - t0)
         assert res.best.meets
-    print(f"meet a 3-point, 4-band target (Horst): best {min(times):.2f} s, median {sorted(times)[len(times) // 2]:.2f} s "
+    median = sorted(times)[len(times) // 2]
+    print(f"meet a 3-point, 4-band target (Horst): best {min(times):.2f} s, median {median:.2f} s "
           f"over {args.repeat} seeds ({res.evaluations} evaluations in the last)")
 
     problem = make_problem(bike, MOVES, [t.rpartition("=")[0] for t in TARGETS])

@@ -14,6 +14,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +23,9 @@ from .errors import UsageError
 from .fileio import json_safe
 from .ground import ATTITUDES
 from .kinematics.solver import Solution, solve, stroke_grid
+
+if TYPE_CHECKING:
+    from .bike import Bike
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution", "leverage_extremes"]
 
@@ -78,7 +82,7 @@ class Analysis:
         for every chainring x cog.
     """
 
-    bike: object
+    bike: Bike
     gear: tuple[int, int]
     attitude: str
     solution: Solution
@@ -128,6 +132,7 @@ class Analysis:
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
     def to_json(self) -> str:
+        """The analysis as JSON text (``null`` where a value is undefined)."""
         return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
 
     def to_csv(self) -> str:
@@ -191,6 +196,16 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     Returns
     -------
     Analysis
+
+    Examples
+    --------
+    >>> import linkage
+    >>> a = linkage.analyze(linkage.examples.load("horst"), gear="32x24")
+    >>> a.gear
+    (32, 24)
+    >>> s = a.summary
+    >>> print(f"travel {s['wheel_travel']:.1f} mm, leverage ratio at sag {s['leverage_ratio_sag']:.2f}")
+    travel 146.1 mm, leverage ratio at sag 2.72
     """
     _check_attitude(attitude)
     if radius not in RADIUS_MODES:

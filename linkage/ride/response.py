@@ -64,14 +64,6 @@ class RearSuspension:
                              f"({self.force[0]:.0f} to {self.force[-1]:.0f} N)")
         return float(np.interp(force, self.force, self.travel))
 
-    def wheel_force(self, w):
-        """Force (N) at travel ``w`` (mm), with end stops."""
-        w = np.asarray(w, dtype=float)
-        f = np.interp(w, self.travel, self.force)
-        f = f + np.where(w < 0, self.stop_rate * w / 1000.0, 0.0)
-        over = w - self.travel[-1]
-        return f + np.where(over > 0, self.stop_rate * over / 1000.0, 0.0)
-
 
 @dataclass(frozen=True)
 class TimeResponse:
@@ -111,6 +103,7 @@ class TimeResponse:
 
     @property
     def fs(self) -> float:
+        """Sample rate (Hz)."""
         return 1.0 / (self.t[1] - self.t[0])
 
 
@@ -403,10 +396,12 @@ class FrequencyResponse:
 
     @property
     def saddle_transmissibility(self) -> np.ndarray:
+        """``|saddle|``: the saddle's displacement (= acceleration) transmissibility."""
         return np.abs(self.saddle)
 
     @property
     def handlebar_transmissibility(self) -> np.ndarray:
+        """``|handlebar|``: the handlebar's displacement (= acceleration) transmissibility."""
         return np.abs(self.handlebar)
 
 
@@ -462,6 +457,7 @@ class CriticalSpeeds:
 
     @property
     def speeds_kmh(self) -> np.ndarray:
+        """The critical speeds in km/h."""
         return self.speeds * 3.6
 
 
@@ -499,6 +495,7 @@ class PointComfort:
     comfort: str
 
     def as_dict(self) -> dict:
+        """The results by name (nested ``vertical`` and ``horizontal``)."""
         return {"vertical": self.vertical.as_dict(), "horizontal": self.horizontal.as_dict(),
                 "total": self.total, "comfort": self.comfort}
 
@@ -512,6 +509,7 @@ class RideComfort:
     discard: float
 
     def as_dict(self) -> dict:
+        """The results by name (nested ``saddle`` and ``handlebar``)."""
         return {"saddle": self.saddle.as_dict(), "handlebar": self.handlebar.as_dict(), "discard": self.discard}
 
 
