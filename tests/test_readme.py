@@ -209,7 +209,7 @@ def test_attitudes_listed_are_the_accepted_ones():
 
 
 def test_every_option_the_readme_names_exists():
-    """Each `--option` in the README's prose is an option of some linkage command."""
+    """Each `--option` in the README's prose is an option of some linkage command (or a module command it runs)."""
     from linkage.cli import build_parser
 
     parser = build_parser()
@@ -218,6 +218,8 @@ def test_every_option_the_readme_names_exists():
     for command in sub.choices.values():
         for action in command._actions:
             known.update(o for o in action.option_strings if o.startswith("--"))
+    # options of the module commands (`python -m linkage.symbolic --check`, ...) that the README runs
+    known.update(o for c in COMMANDS if c.startswith("python -m ") for o in re.findall(r"\s(--[a-z][a-z-]*)", c))
     prose = re.sub(r"```.*?```", "", _readme(), flags=re.S)
     named = set(re.findall(r"`(--[a-z][a-z-]*)", prose))
     assert named and not named - known, sorted(named - known)
