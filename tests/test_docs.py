@@ -180,6 +180,11 @@ def test_quoted_frame_pitch_is_the_computed_one():
     assert m
     a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch")
     assert f"{a.curves.frame_pitch[-1]:.1f}" == m[1]
+    m = re.search(r"(−[\d.]+)° for the bundled short-link, drawn at sag", DEFINITIONS)
+    assert m
+    short = linkage.analyze(linkage.examples.load("short_link"), attitude="pitch")
+    assert f"{short.curves.frame_pitch[0]:.2f}" == m[1].replace("−", "-")
+    assert abs(a.curves.frame_pitch[0]) < 1e-9  # drawn at top-out, both axles at one height
     level = linkage.analyze(linkage.examples.load("horst"))
     assert abs(level.curves.frame_pitch).max() == 0.0  # "always 0 in the level attitude"
 
