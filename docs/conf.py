@@ -5,6 +5,10 @@ README).  Two kinds of pages are generated at build time into the gitignored
 ``docs/_generated/``: the bike-file reference, from the declarative schema in
 :mod:`linkage.schema`, and copies of the notebooks in ``notebooks/``, which
 myst-nb executes (they are committed without outputs).
+
+Every build executes every notebook (``nb_execution_mode = "force"``), so a
+page never shows outputs of older code; ``LINKAGE_DOCS_EXECUTE=off`` skips
+execution for a quick look at the prose (the pages then have no outputs).
 """
 
 from __future__ import annotations
