@@ -150,3 +150,14 @@ def test_a_gear_of_the_gear_table_that_cannot_be_routed_is_named():
     data["points"]["arm_idler"] = [-330.0, 60.0]  # touched with small cogs, not with the 51
     with pytest.raises(RoutingError, match=r"idler 'arm_idler' at stroke [\d.]+ mm in gear 32x51 \(negative wrap\)"):
         analyze(Bike.from_dict(data), steps=11, gear="32x10")
+
+
+def test_optimize_moves_an_idler(tmp_path, capsys):
+    """Design synthesis solves the idler with the axle: its best design analyses to what it reports."""
+    out = tmp_path / "best.toml"
+    status, _, err = run_cli(capsys, "optimize", "linkage/examples/high_pivot_idler.toml", "--move", "idler",
+                             "--target", "anti_squat@sag=100:105", "--minimize", "kickback_end", "--span", "40",
+                             "--out", str(out))
+    assert status == 0, err
+    a = analyze(load_bike(out))
+    assert 100.0 - 1e-6 <= a.at_sag["anti_squat"] <= 105.0 + 1e-6
