@@ -26,8 +26,9 @@ y up), so ``M(P) = -(z-moment about P)``.  Written this way ``M`` is exactly
 affine in ``P`` (``M = c + g . P``), and ``M = 0`` on one straight line: the
 line of action of the resultant of the three forces.  Because the rear wheel
 is in torque balance (``F R_rear = T r_cog``), that line passes through the
-rear axle.  Every pivot on it gives 100 % anti-squat; pivots ahead of the
-axle with ``M > 0`` give less than 100 % (pedalling squats), ``M < 0`` more.
+rear axle (unless an idler on the axle-carrying body adds its force).  Every
+pivot on it gives 100 % anti-squat; pivots ahead of the axle with ``M > 0``
+give less than 100 % (pedalling squats), ``M < 0`` more.
 For a pivot behind the axle the compressing direction is counter-clockwise,
 so there the physical sense of the sign flips (``M`` keeps its formula).
 
