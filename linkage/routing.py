@@ -177,13 +177,14 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
     if c.shape[:-1] != rho.shape:
         shape = np.broadcast_shapes(c.shape[:-1], rho.shape)
         c, rho = np.broadcast_to(c, shape + (2,)), np.broadcast_to(rho, shape)
-    dx = c[..., 1:, 0] - c[..., :-1, 0]
-    dy = c[..., 1:, 1] - c[..., :-1, 1]
+    D = c[..., 1:, :] - c[..., :-1, :]
+    dx, dy = D[..., 0], D[..., 1]
     d = np.sqrt(dx * dx + dy * dy)
     with np.errstate(invalid="ignore", divide="ignore"):
         ca = (rho[..., 1:] - rho[..., :-1]) / d
         sa = np.sqrt(1.0 - ca * ca)
-        ux, uy = dx / d, dy / d
+        D /= d[..., None]  # the unit vector D^ = (ux, uy), in place
+    ux, uy = dx, dy
     # n = ca * D^ + sa * (z x D^), the unit vector from each tangent point towards its centre
     # (for rho > 0); the span runs along u with z x u = n, i.e. u = (n_y, -n_x)
     u = np.empty(d.shape + (2,))
@@ -194,8 +195,8 @@ def chain_run(centres, radii, *, invalid: str = "raise", names=None, stroke=None
     ax, ay = u[..., :-1, 0], u[..., :-1, 1]
     bx, by = u[..., 1:, 0], u[..., 1:, 1]
     turns = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
-    wraps = turns * np.sign(rho[..., 1:-1])
-    bad_wrap = ~(wraps >= 0.0)
+    bad_wrap = turns * rho[..., 1:-1] < 0.0  # a negative wrap (NaN: a span that does not exist)
+    bad_wrap |= np.isnan(turns)
     if bad_span.any() or bad_wrap.any():
         bad_wrap &= ~(bad_span[..., :-1] | bad_span[..., 1:])
         if invalid == "raise":
