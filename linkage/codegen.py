@@ -153,12 +153,20 @@ def compare(generated: Callable[..., Any], reference: Callable[..., Any], inputs
     want: dict[str, list[np.ndarray]] = {n: [] for n in names}
     with np.errstate(all="ignore"):
         for args in inputs:
-            a, b = generated(*args), reference(*args)
+            b = reference(*args)
+            try:
+                a = generated(*args)
+            except Exception as exc:  # a module written for other arguments
+                return [f"fails on the reference inputs ({type(exc).__name__}: {exc})"]
             if len(a) != len(names) or len(b) != len(names):
-                return [f"it returns {len(a)} outputs, the derivation {len(b)}, not {len(names)}"]
+                return [f"returns {len(a)} outputs, the derivation {len(b)}, not {len(names)}"]
             for n, x, y in zip(names, a, b):
-                got[n].append(np.ravel(np.asarray(x, dtype=float)))
-                want[n].append(np.ravel(np.broadcast_to(np.asarray(y, dtype=float), np.shape(x))))
+                try:
+                    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+                except ValueError:
+                    return [f"{n}: shape {np.shape(x)}, the derivation's {np.shape(y)}"]
+                got[n].append(np.ravel(x))
+                want[n].append(np.ravel(y))
     problems = []
     for n in names:
         x, y = np.concatenate(got[n]), np.concatenate(want[n])

@@ -394,6 +394,10 @@ def test_check_catches_a_changed_kernel_and_a_missing_module(tmp_path, capsys):
     renamed.write_text(text.replace("'four_bar_anti_squat': ('anti_squat',)", "'four_bar_anti_squat': ('as',)"),
                        encoding="utf-8")
     assert "OUTPUTS" in str(generate.check(renamed))
+    other_args = tmp_path / "other_args.py"
+    other_args.write_text(text.replace("def four_bar_assembly(s, L_0,", "def four_bar_assembly(s,"), encoding="utf-8")
+    result = generate.check(other_args)
+    assert not result.fresh and "four_bar_assembly fails on the reference inputs (TypeError" in str(result)
 
 
 def test_regeneration_is_fresh_and_does_not_depend_on_hash_seed(tmp_path):
