@@ -63,11 +63,11 @@ def test_sympy_matrices_match_hand_assembly():
     np.testing.assert_allclose(m.Ku, np.array([[0, 0], [0, 0], [0, 0], [p.front_tyre_stiffness, 0],
                                                [0, p.rear_tyre_stiffness]]))
     np.testing.assert_allclose(m.Cu[3:], np.diag([p.front_tyre_damping, p.rear_tyre_damping]))
-    assert np.allclose(m.K, m.K.T)  # (the seed's printed K is not symmetric)
+    assert np.allclose(m.K, m.K.T)  # (the report's printed K is not symmetric)
 
 
 def test_state_matrix_damping_sign_is_stable():
-    """[[0, I], [-M^-1 K, -M^-1 C]] decays; the seed's printed +M^-1 C grows."""
+    """[[0, I], [-M^-1 K, -M^-1 C]] decays; the report's printed +M^-1 C grows."""
     g = RideGeometry(rear_axle_x=-440, front_axle_x=760, saddle_x=-180, handlebar_x=430, frame_cg_x=40)
     m = build_model(DEFAULTS, g, rear_wheel_rate=9000, rear_wheel_damping=500)
     A, _ = m.state_space()

@@ -111,12 +111,12 @@ def test_damper_c_shock_is_c_wheel_lr_squared():
 
 
 def test_seed_k4_c4_reproduction():
-    """Seed 000 section 4: (2 pi 8)^2 = 0.19 k4 / 0.2 -> K4 = 2659.59; C4 = 121.4 N s/m."""
+    """The report's section 4: (2 pi 8)^2 = 0.19 k4 / 0.2 -> K4 = 2659.59; C4 = 121.4 N s/m."""
     seed = seed_rear_sizing()
     assert seed.k4 == pytest.approx(2659.59, abs=0.02)
     assert seed.c4 == pytest.approx(121.4, abs=0.05)
     assert seed.k4_front_case == pytest.approx(1943.5, abs=0.1)
-    # by hand from the seed's printed numbers
+    # by hand from the report's printed numbers
     assert (2 * math.pi * 8) ** 2 * 0.2 / 0.19 == pytest.approx(seed.k4)
     assert 2 * 0.5 * (2659.59 * 0.2) ** 0.5 / 0.19 == pytest.approx(121.4, abs=0.05)
     # the dimensionally consistent damping: critical damping of J th'' + c l^2 th' + k l^2 th

@@ -1,4 +1,4 @@
-"""Response surfaces (linkage.ride.response_surface) and the second seed's eq. (5)/(6)."""
+"""Response surfaces (linkage.ride.response_surface) and eq. (5)/(6) of Bu et al. (2010)."""
 
 import numpy as np
 import pytest
@@ -10,7 +10,7 @@ from linkage.ride.response_surface import (SEED_BOUNDS, design_points, fit_respo
 
 
 def test_seed_equation_6_optimum_via_response_surface():
-    """Seed 001: for m = 75 kg the optimum is l_AB = 117 mm, l_BC = 350 mm (a_v 4218.67 mm/s^2 as printed)."""
+    """Bu et al. (2010): for m = 75 kg the optimum is l_AB = 117 mm, l_BC = 350 mm (a_v 4218.67 mm/s^2 as printed)."""
     res = study(lambda x: seed_equation_6(*x), SEED_BOUNDS, names=("l_AB", "l_BC"))
     assert res.surface.r_squared == pytest.approx(1.0, abs=1e-12)
     x = res.surface_optimum.x

@@ -1,6 +1,6 @@
 """Pivot placement: the torque of the rider's pedalling forces about candidate pivots, and sensitivity maps.
 
-:func:`pivot_torque` applies the seed's pivot-placement rule (definitions,
+:func:`pivot_torque` applies the report's pivot-placement rule (definitions,
 "Pivot torque").  With the bike's drivetrain and rear wheel in their state
 at shock stroke ``s`` (default: sag) and a crank torque ``tau`` (N·m):
 

@@ -1,41 +1,42 @@
-"""Ride-model parameters: the seed's default set, validation and the ``[ride]`` table.
+"""Ride-model parameters: the report's default set, validation and the ``[ride]`` table.
 
 Units
 -----
-The dynamics use the seed's SI units: kg, kg m^2, N/m, N s/m.  Positions read
+The dynamics use SI units: kg, kg m^2, N/m, N s/m.  Positions read
 from a bike file stay in the project's mm (frame coordinates: x forward, y up,
 origin at the bottom bracket) and are converted at the model boundary.
 
 Default set
 -----------
-The values marked *seed* are the first seed's section 4 specification
-("Design of a bicycle rear suspension system", Tesfaye & Berhanu):
+The values marked *report* are the section 4 specification of "Design of a
+bicycle rear suspension system" (Tesfaye & Berhanu), the engineering report
+this project follows for the vibration model:
 
 ============================  ===========  ================================
 parameter                     default      source
 ============================  ===========  ================================
-rider_mass                    70 kg        seed (rider row of its mass matrix)
-front_unsprung_mass           5 kg         seed ``Ma``
-rear_unsprung_mass            6 kg         seed ``Mb``
-frame_pitch_inertia           0.2 kg m^2   seed ``Jf``
-rider_pitch_inertia           0.2 kg m^2   seed ``Jr`` (kept, unused: the
+rider_mass                    70 kg        report (rider row of its mass matrix)
+front_unsprung_mass           5 kg         report ``Ma``
+rear_unsprung_mass            6 kg         report ``Mb``
+frame_pitch_inertia           0.2 kg m^2   report ``Jf``
+rider_pitch_inertia           0.2 kg m^2   report ``Jr`` (kept, unused: the
                                            five coordinates give the rider
                                            heave only)
-front/rear_tyre_stiffness     134000 N/m   seed ``K2 = K3``
-front/rear_tyre_damping       271 N s/m    seed ``C2 = C3`` (printed "N/m")
-handlebar_stiffness           48650 N/m    seed ``K1`` (handle-arm)
-handlebar_damping             1000 N s/m   seed ``C1``
-saddle_stiffness              34182.86 N/m seed, saddle in series with the
+front/rear_tyre_stiffness     134000 N/m   report ``K2 = K3``
+front/rear_tyre_damping       271 N s/m    report ``C2 = C3`` (printed "N/m")
+handlebar_stiffness           48650 N/m    report ``K1`` (handle-arm)
+handlebar_damping             1000 N s/m   report ``C1``
+saddle_stiffness              34182.86 N/m report, saddle in series with the
                                            seat-post cantilever
-saddle_damping                0.1344 N s/m seed (printed "N/m")
-wheel_radius                  0.33 m       seed ``Rw``
-rear_damping_ratio            0.5          seed (its C4 sizing)
-frame_mass                    8 kg         **not in the seed** (sprung bike)
-fork_stiffness                10000 N/m    **not in the seed**
-fork_damping                  400 N s/m    **not in the seed**
+saddle_damping                0.1344 N s/m report (printed "N/m")
+wheel_radius                  0.33 m       report ``Rw``
+rear_damping_ratio            0.5          report (its C4 sizing)
+frame_mass                    8 kg         **not in the report** (sprung bike)
+fork_stiffness                10000 N/m    **not in the report**
+fork_damping                  400 N s/m    **not in the report**
 ============================  ===========  ================================
 
-The seed names ``Ma``, ``Mb``, ``Jr`` and ``Jf`` only in figures that did not
+The report names ``Ma``, ``Mb``, ``Jr`` and ``Jf`` only in figures that did not
 survive; mapping ``Ma``/``Mb`` to the front/rear unsprung masses and ``Jf`` to
 the frame's pitch inertia is this package's reading.  0.2 kg m^2 is small for a
 whole bike's pitch inertia (a 20 kg bike with 1.1 m wheelbase is nearer

@@ -464,7 +464,7 @@ class CriticalSpeeds:
 def critical_speeds(model: RideModel, wavelength: float) -> CriticalSpeeds:
     """Critical speeds for a sine road of ``wavelength`` mm (see :class:`CriticalSpeeds`).
 
-    The seed's own figure (0.127 m/s for 8 Hz and L = 0.1 m) divides by
+    The report's own figure (0.127 m/s for 8 Hz and L = 0.1 m) divides by
     ``2 pi`` twice: ``v = f L = 8 * 0.1 = 0.8 m/s`` (2.88 km/h).
     """
     if not wavelength > 0:

@@ -1,4 +1,4 @@
-"""Second-order response surfaces (the second seed's method) and their constrained optima.
+"""Second-order response surfaces (the method of Bu et al. 2010) and their constrained optima.
 
 A response surface over ``d`` = 2 or 3 design variables is::
 
@@ -12,9 +12,10 @@ bounds comes from :func:`scipy.optimize.minimize` (L-BFGS-B, started from the
 best design point and from the stationary point if it lies inside), and is
 compared with minimising the metric itself directly.
 
-Seed 001 (Bu et al. 2010), its eq. (5) for ``a_v`` (mm/s^2) in the rider mass
-``m`` (kg), side link ``l_AB`` and connecting rod ``l_BC`` (mm), and eq. (6),
-eq. (5) at m = 75 kg, are :func:`seed_equation_5` and :func:`seed_equation_6`.
+Bu et al., "Optimal Design of Mountain Bicycle Based on Biomechanics"
+(2010): its eq. (5) for ``a_v`` (mm/s^2) in the rider mass ``m`` (kg), side
+link ``l_AB`` and connecting rod ``l_BC`` (mm), and eq. (6), eq. (5) at
+m = 75 kg, are :func:`seed_equation_5` and :func:`seed_equation_6`.
 Eq. (6)'s constant and ``l_AB`` term follow from eq. (5) to 4 digits
 (22929.72 vs 22929.7359; -56.2068 vs -56.2089).  Its optimum within
 90 <= l_AB <= 130 mm, 310 <= l_BC <= 380 mm is interior, at about
@@ -36,19 +37,19 @@ __all__ = ["ResponseSurface", "Optimum", "SurfaceStudy", "fit_response_surface",
            "minimise_surface", "minimise_direct", "study", "seed_equation_5", "seed_equation_6",
            "SEED_BOUNDS"]
 
-#: Seed 001 bounds (mm) of l_AB and l_BC.
+#: Bu et al. (2010) bounds (mm) of l_AB and l_BC.
 SEED_BOUNDS = ((90.0, 130.0), (310.0, 380.0))
 
 
 def seed_equation_5(m, l_ab, l_bc):
-    """Seed 001 eq. (5): ``a_v`` (mm/s^2) for rider mass ``m`` (kg), ``l_AB``, ``l_BC`` (mm)."""
+    """Bu et al. (2010) eq. (5): ``a_v`` (mm/s^2) for rider mass ``m`` (kg), ``l_AB``, ``l_BC`` (mm)."""
     m, a, b = (np.asarray(v, dtype=float) for v in (m, l_ab, l_bc))
     return (23563.9417 - 11.3783 * m - 32.9793 * a - 94.4416 * b - 0.3097 * m * a + 0.08626 * m * b
             + 0.06432 * a * b + 0.03896 * m**2 + 0.1434 * a**2 + 0.1148 * b**2)
 
 
 def seed_equation_6(l_ab, l_bc):
-    """Seed 001 eq. (6) (eq. (5) at m = 75 kg as printed): ``a_v`` (mm/s^2)."""
+    """Bu et al. (2010) eq. (6) (eq. (5) at m = 75 kg as printed): ``a_v`` (mm/s^2)."""
     a, b = np.asarray(l_ab, dtype=float), np.asarray(l_bc, dtype=float)
     return 22929.7359 - 56.2089 * a - 87.9722 * b + 0.06432 * a * b + 0.1434 * a**2 + 0.1148 * b**2
 

@@ -57,7 +57,7 @@ def _positive(name: str, value: float, unit: str) -> float:
 class SineRoad:
     """``h(x) = amplitude sin(2 pi x / wavelength)`` (mm).
 
-    The second seed's road is ``SineRoad(amplitude=25, wavelength=500)``.
+    The road of Bu et al. (2010) is ``SineRoad(amplitude=25, wavelength=500)``.
     """
 
     amplitude: float

@@ -18,7 +18,7 @@ Conventions chosen here
   nonlinear simulation takes the rear suspension's static force and the tyre
   loads from the mass-centre split (:meth:`RideSetup.static_loads`), so it
   runs about the target sag.  (The model's own statics would share the
-  rider's weight between saddle and bar by their stiffness, since the seed's
+  rider's weight between saddle and bar by their stiffness, since the report's
   model has no feet on the pedals; :meth:`RideModel.static_forces` shows it.)
 """
 

@@ -432,9 +432,9 @@ def size_damper(*, wheel_rate: float, sprung_mass: float, leverage_ratio: float,
 
 @dataclass(frozen=True)
 class SeedSizing:
-    """The first seed's section 4 rear spring/damper sizing, reproduced.
+    """The section 4 rear spring/damper sizing of the report, reproduced.
 
-    The seed writes the rear-wheel case as a rotation: inertia ``J`` (its
+    The report writes the rear-wheel case as a rotation: inertia ``J`` (its
     ``Jr = 0.2 kg m^2``) and the spring acting through a factor it prints as
     ``0.19`` (read here as a squared lever arm, m^2)::
 
@@ -451,13 +451,13 @@ class SeedSizing:
     Attributes
     ----------
     k4 : float
-        N/m, as the seed.
+        N/m, as the report.
     c4 : float
-        N s/m, the seed's formula.
+        N s/m, the report's formula.
     consistent_c4 : float
         N s/m, dimensionally consistent.
     k4_front_case : float
-        N/m, the seed's case 2.
+        N/m, the report's case 2.
     """
 
     frequency: float
@@ -470,7 +470,7 @@ class SeedSizing:
 
 def seed_rear_sizing(*, frequency: float = 8.0, damping_ratio: float = 0.5, inertia: float = 0.2,
                      lever_squared: float = 0.19, front_lever_squared: float = 0.26) -> SeedSizing:
-    """Reproduce the seed's K4 and C4 from its own numbers (see :class:`SeedSizing`)."""
+    """Reproduce the report's K4 and C4 from its own numbers (see :class:`SeedSizing`)."""
     w = 2.0 * math.pi * frequency
     k4 = w**2 * inertia / lever_squared
     c4 = 2.0 * damping_ratio * math.sqrt(k4 * inertia) / lever_squared
