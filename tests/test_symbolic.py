@@ -451,9 +451,12 @@ def test_generated_module_for_other_kernels_is_an_error(monkeypatch):
         runtime.kernels.__wrapped__()
 
 
-def test_command_line_check(capsys):
+def test_command_line_check(capsys, monkeypatch, tmp_path):
     assert sym.main(["--check"]) == 0
     assert "up to date" in capsys.readouterr().out
+    monkeypatch.setattr(generate, "GENERATED", tmp_path / "_generated_kernels.py")
+    assert sym.main(["--check"]) == 1
+    assert capsys.readouterr().out.strip() == "_generated_kernels.py is stale: it is missing"
 
 
 def test_lambdified_in_process_equals_generated():
