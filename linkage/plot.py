@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "save_figure"]
+__all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "save_figure", "off_screen"]
 
 _CURVE_LABELS = {
     "leverage_ratio": "leverage ratio",
@@ -207,3 +207,17 @@ def save_figure(axes, path) -> None:
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
     fig.savefig(buf, format=fmt, dpi=130)
     atomic_write_bytes(path, buf.getvalue())
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def off_screen() -> None:
+    """Let a command that only writes image files draw off-screen.
+
+    Sets ``MPLBACKEND=Agg`` unless the user chose a backend; it takes effect
+    when matplotlib is first imported and never switches one already in use.
+    """
+    import os
+
+    os.environ.setdefault("MPLBACKEND", "Agg")

@@ -135,11 +135,9 @@ def run(args) -> int:
                                          samples=args.samples, seed=args.seed, workers=args.workers, client=client,
                                          **options)
             if args.plot:
-                from ..plot import save_figure
+                from ..plot import off_screen, save_figure
 
-                import matplotlib
-
-                matplotlib.use("Agg")
+                off_screen()
                 save_figure(res.plot(), args.plot)
         else:
             if args.plot:

@@ -124,23 +124,15 @@ def _check_plot_path(path):
 
 
 def _save_plot(ax, path):
-    import io
-    from pathlib import Path
+    from ..plot import save_figure
 
-    from ..fileio import atomic_write_bytes
-
-    buf = io.BytesIO()
-    ax.figure.savefig(buf, format=Path(path).suffix.lower().lstrip("."), dpi=130)
-    atomic_write_bytes(path, buf.getvalue())
-    import matplotlib.pyplot as plt
-
-    plt.close(ax.figure)
+    save_figure(ax, path)
 
 
 def _plot_backend():
-    import matplotlib
+    from ..plot import off_screen
 
-    matplotlib.use("Agg")
+    off_screen()
 
 
 def _emit(args, result, choice, fmt, asked):

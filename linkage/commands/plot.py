@@ -33,10 +33,9 @@ def run(args) -> int:
         raise UsageError(f"{args.out}: output must end in .png, .svg or .pdf")
     bikes = [load_bike_argument(b) for b in (args.bike or [None])]
     results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude) for b in bikes]
-    import matplotlib
+    from ..plot import off_screen, plot_analyses, save_figure
 
-    matplotlib.use("Agg")
-    from ..plot import plot_analyses, save_figure
+    off_screen()
 
     save_figure(plot_analyses(results, title=args.title), args.out)
     print(f"wrote {args.out}")

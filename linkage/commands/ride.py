@@ -60,16 +60,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_plot(result, path) -> None:
-    import io
-
-    from ..fileio import atomic_write_bytes
+    from ..plot import off_screen, save_figure
     from ..ride.plot import ride_figure
 
+    off_screen()
     fig = ride_figure(result.response, result.frequency, modes=result.modes)
-    buf = io.BytesIO()
-    fmt = str(path).rsplit(".", 1)[-1].lower() if "." in str(path) else "png"
-    fig.savefig(buf, format=fmt, dpi=120)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure(fig.axes[0], path)
