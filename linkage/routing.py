@@ -301,46 +301,75 @@ def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", in
 
     d = bike.drivetrain
     m = len(d.idlers)
-    r_front, r_cog = np.broadcast_to(r_front, shape), np.broadcast_to(r_cog, shape)
     r_idlers = sprocket_radius(np.array([i.teeth for i in d.idlers], dtype=float), d.pitch, mode=radius)
-    sides = [i.side for i in d.idlers]
+    r_idlers = r_idlers * signed_radii(np.ones(m + 2), [i.side for i in d.idlers])[1:-1]
     names = [i.point for i in d.idlers]
-    front = None if state.front_sprocket is None else np.broadcast_to(state.front_sprocket, shape + (2,))
+    front = state.front_sprocket
 
-    def sprocket_data(axle, idlers, ax):
-        """Centres (..., k, 2) and signed radii (..., k) on the batch shape picked by index ``ax``."""
-        sub = np.broadcast_to(axle, shape + (2,))[ax]
-        c = np.empty(sub.shape[:-1] + (m + 2, 2))
-        c[..., 0, :] = 0.0 if front is None else front[ax]
+    def sprocket_data(axle, idlers, ax, sub):
+        """Centres (sub + (k, 2)) and signed radii (sub + (k,)) of the batch part picked by index ``ax``."""
+        c = np.empty(sub + (m + 2, 2))
+        nb = len(shape)
+        c[..., 0, :] = 0.0 if front is None else _part(front, ax, nb, 1)
         if m:
-            c[..., 1:-1, :] = np.broadcast_to(idlers, shape + (m, 2))[ax]
-        c[..., -1, :] = sub
-        rho = np.empty(sub.shape[:-1] + (m + 2,))
-        rho[..., 0] = r_front[ax]
-        rho[..., 1:-1] = r_idlers * signed_radii(np.ones(m + 2), sides)[1:-1]
-        rho[..., -1] = r_cog[ax]
+            c[..., 1:-1, :] = _part(idlers, ax, nb, 2)
+        c[..., -1, :] = _part(axle, ax, nb, 1)
+        rho = np.empty(sub + (m + 2,))
+        rho[..., 0] = _part(r_front, ax, nb, 0)
+        rho[..., 1:-1] = r_idlers
+        rho[..., -1] = _part(r_cog, ax, nb, 0)
         return c, rho
 
-    full = (Ellipsis,)
-    c, rho = sprocket_data(state.axle, state.idlers, full)
-    run = chain_run(c, rho, invalid=invalid, names=names, stroke=np.broadcast_to(state.stroke, shape), gear=gear)
-    ax0 = _constant_axes(shape, state.axle_topout, state.idler_topout, front, r_front, r_cog)
-    c0, rho0 = sprocket_data(state.axle_topout, state.idler_topout, ax0)
+    c, rho = sprocket_data(state.axle, state.idlers, None, shape)
+    run = chain_run(c, rho, invalid=invalid, names=names, stroke=state.stroke, gear=gear)
+    ax0 = _constant_axes(shape, (state.axle_topout, 1), (state.idler_topout, 2), (front, 1), (r_front, 0),
+                         (r_cog, 0))
+    sub0 = tuple(1 if isinstance(i, slice) and i.stop == 1 else n for i, n in zip(ax0, shape))
+    c0, rho0 = sprocket_data(state.axle_topout, state.idler_topout, ax0, sub0)
     gear0 = None if gear is None else tuple(np.broadcast_to(g, shape)[ax0] for g in gear)
-    run0 = chain_run(c0, rho0, invalid=invalid, names=names, stroke=np.zeros(c0.shape[:-2]), gear=gear0)
+    run0 = chain_run(c0, rho0, invalid=invalid, names=names, stroke=np.zeros(sub0), gear=gear0)
     vel = np.zeros(shape + (m + 2, 2))
     if m:
         vel[..., 1:-1, :] = state.idler_velocity
     vel[..., -1, :] = state.axle_velocity
-    rate = length_rate(run, vel, np.broadcast_to(state.axle_omega, shape))
+    rate = length_rate(run, vel, state.axle_omega)
     return RunStage(run, run_growth(run, run0), rate)
 
 
+def _part(a, ax, nbatch: int, tail: int):
+    """``a`` (batch dims, possibly fewer than ``nbatch``, then ``tail`` trailing dims) restricted by index ``ax``.
+
+    ``ax`` (None: everything) holds one slice per batch axis; an array lacking
+    leading batch axes broadcasts along them, so only its own axes are cut.
+    """
+    if ax is None:
+        return a
+    a = np.asarray(a)
+    own = a.ndim - tail
+    if own <= 0:
+        return a
+    return a[tuple(ax[nbatch - own:])]
+
+
 def _constant_axes(shape, *arrays):
-    """An index taking element 0 along every batch axis on which all ``arrays`` are broadcast (stride 0)."""
+    """An index taking element 0 along every batch axis on which all ``arrays`` are broadcast.
+
+    ``arrays`` are ``(array or None, number of trailing dims)``; an array's
+    batch axes are aligned to the right of ``shape`` (numpy broadcasting);
+    along an axis it lacks, has size 1 on, or has stride 0 on, it is constant.
+    """
+    nb = len(shape)
     index = []
-    for i in range(len(shape)):
-        const = all(a is None or np.ndim(a) <= i or np.shape(a)[i] == 1 or np.asarray(a).strides[i] == 0
-                    for a in arrays)
+    for i in range(nb):
+        const = True
+        for a, tail in arrays:
+            if a is None:
+                continue
+            a = np.asarray(a)
+            own = a.ndim - tail
+            j = i - (nb - own)  # this batch axis in a's own axes
+            if j >= 0 and a.shape[j] != 1 and a.strides[j] != 0:
+                const = False
+                break
         index.append(slice(0, 1) if const else slice(None))
     return tuple(index)
