@@ -234,7 +234,13 @@ class Bike:
         text : str, optional
             The file's text, used to give line numbers in error messages.
         """
-        return _Validator(data, source=Path(source) if source else None, text=text).bike()
+        source = Path(source) if source else None
+        _check_counts(data, source)
+        bike = _Validator(data, source=source, text=text).bike()
+        from .sanity import check_static
+
+        check_static(bike)
+        return bike
 
 
 def load_bike(path: str | Path) -> Bike:
@@ -248,7 +254,7 @@ def load_bike(path: str | Path) -> Bike:
     from .fileio import read_text
 
     path = Path(path)
-    text = read_text(path, what="bike file", error=BikeFileError)
+    text = read_text(path, what="bike file", error=BikeFileError, limit=MAX_FILE_BYTES)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -259,6 +265,25 @@ def load_bike(path: str | Path) -> Bike:
             raise BikeFileError(f"{path}:{m.group(1)}: malformed TOML: {msg} (column {m.group(2)})") from None
         raise BikeFileError(f"{path}: malformed TOML: {msg}") from None
     return Bike.from_dict(data, source=path, text=text)
+
+
+#: Most points, and most [[links]] bodies, a bike may have (validation grows faster than linearly).
+MAX_POINTS = 1000
+MAX_LINKS = 1000
+#: Largest bike file read (bytes).
+MAX_FILE_BYTES = 1 << 20
+
+
+def _check_counts(data, source) -> None:
+    """Refuse bike data with more points or links than :data:`MAX_POINTS` / :data:`MAX_LINKS`."""
+    if not isinstance(data, Mapping):
+        return
+    where = f"{source}: " if source else ""
+    for table, limit in (("points", MAX_POINTS), ("links", MAX_LINKS)):
+        value = data.get(table)
+        if isinstance(value, (Mapping, list)) and len(value) > limit:
+            what = "[points]" if table == "points" else "[[links]]"
+            raise BikeFileError(f"{where}{what} has {len(value)} entries, more than the {limit} a bike file may have")
 
 
 def parse_gear(text: str) -> tuple[int, int]:

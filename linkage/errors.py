@@ -7,7 +7,8 @@ with status 2.
 
 from __future__ import annotations
 
-__all__ = ["LinkageError", "BikeFileError", "GeometryError", "AssemblyError", "UsageError"]
+__all__ = ["LinkageError", "BikeFileError", "GeometryError", "AssemblyError", "ImplausibleError", "UsageError",
+           "LinkageWarning"]
 
 
 class LinkageError(ValueError):
@@ -37,6 +38,14 @@ class AssemblyError(GeometryError):
         super().__init__(message)
         self.bodies = tuple(bodies)
         self.stroke = stroke
+
+
+class ImplausibleError(GeometryError):
+    """The mechanism moves, but not as a rear suspension can (see :mod:`linkage.sanity`)."""
+
+
+class LinkageWarning(UserWarning):
+    """A result that is valid but near a limit (the command line prints it as one line)."""
 
 
 class UsageError(LinkageError):

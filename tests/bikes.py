@@ -388,6 +388,9 @@ def random_single_pivot(draw) -> Bike:
     frame_eye = (eye[0] + length * math.cos(shock_angle), eye[1] + length * math.sin(shock_angle))
     d = math.dist(pivot, frame_eye)
     assume(abs(d - eye_arm) + 15.0 < length < d + eye_arm - 15.0)  # not drawn near a toggle
+    # compressing the shock must turn the swingarm clockwise (axle behind the pivot rises)
+    turn = (eye[0] - pivot[0]) * (frame_eye[1] - eye[1]) - (eye[1] - pivot[1]) * (frame_eye[0] - eye[0])
+    assume(turn < -0.05 * eye_arm * length)
     # compressing the shock by s turns the arm until the toggle at |d - r|
     stroke = min(draw(c(30.0, 70.0)), 0.7 * (length - abs(d - eye_arm)))
     assume(stroke > 10.0)

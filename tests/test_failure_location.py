@@ -8,7 +8,7 @@ import pytest
 import bikes
 import linkage
 import linkage.cli
-from linkage.errors import AssemblyError
+from linkage.errors import AssemblyError, ImplausibleError
 
 
 def _failure(stroke):
@@ -29,8 +29,14 @@ def test_failing_stroke_is_where_the_brute_force_closure_stops():
     # an independent closure still closes just before the reported stroke ...
     bikes.brute_force(good, np.array([s_fail - 0.01]), step=0.5)
     # ... and the solver's own check says the dyad's half-chord vanishes there:
-    # a bike whose stroke ends 0.01 mm short of it solves, one 0.01 mm past it does not
-    linkage.solve(bikes.bike("cannot_assemble", shock={"stroke": s_fail - 0.01}))
+    # the stroke 0.01 mm short of it assembles, 0.01 mm past it does not
+    strokes = np.array([0.0, s_fail - 0.01, s_fail + 0.01])
+    batch = linkage.solve_batch(good, good.coords[None], strokes[:2])
+    assert batch.valid[0]
+    assert not linkage.solve_batch(good, good.coords[None], strokes[[0, 2]]).valid[0]
+    # so close to the toggle the leverage ratio is absurd: solve refuses it, but not as an assembly failure
+    with pytest.raises(ImplausibleError, match="leverage ratio reaches"):
+        linkage.solve(bikes.bike("cannot_assemble", shock={"stroke": s_fail - 0.01}))
     with pytest.raises(AssemblyError):
         linkage.solve(bikes.bike("cannot_assemble", shock={"stroke": s_fail + 0.01}))
 

@@ -258,7 +258,9 @@ def _single(name, base, coords, e2e):
 
 
 @pytest.mark.parametrize("name, count", [("horst", 40), ("single_pivot", 30), ("floating_shock", 8)])
-def test_solve_batch_agrees_with_solve_and_masks_invalid(name, count):
+def test_solve_batch_agrees_with_solve_and_masks_invalid(name, count, monkeypatch):
+    # the batch masks what cannot assemble; physical plausibility is solve's own later check
+    monkeypatch.setattr("linkage.kinematics.solver.check_motion", lambda *a, **k: None)
     base, coords, e2e = _perturbed(name, count, 30.0, seed=7)
     s = np.linspace(0.0, base.shock.stroke, 31)
     batch = solve_batch(base, coords, s, eye_to_eye=e2e)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
+from ..sanity import check_motion
 from .topology import Dyad, Plan, Rigid, Rotate, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
@@ -321,12 +322,14 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     if plan.shock_driven:
         px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
         _first_failure(plan, ref, e2e, checks, q, where=where)
-        if not dense:
-            pick = np.searchsorted(q, s)
-            px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
-                                     for arrs in (px, py, vx, vy, omega))
     else:
-        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, where)
+        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, q, full, where)
+    axle = bike.index(bike.wheels.rear_axle)
+    check_motion(bike, q, np.broadcast_to(py[axle], q.shape), np.broadcast_to(vy[axle], q.shape))
+    if not dense:
+        pick = np.searchsorted(q, s)
+        px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
+                                 for arrs in (px, py, vx, vy, omega))
     return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
                     bike.point_names, plan.body_names)
 
