@@ -17,7 +17,7 @@ from linkage import examples
 from linkage.analysis import curves_from_solution
 from linkage.bike import Bike
 from linkage.cli import main
-from linkage.errors import AssemblyError, UsageError
+from linkage.errors import AssemblyError, ImplausibleError, UsageError
 from linkage.pivots.maps import METRICS, drive_state, moved_bike, pivot_torque, sensitivity_map, torque_map
 from linkage.pivots.regions import (annulus, best_candidate, feasible_region, grid_over, load_region, make_grid,
                              polygon, rectangle, region_from_bike, tyre_envelope)
@@ -283,7 +283,10 @@ def test_masked_candidates_really_fail_to_assemble():
             linkage.solve(moved_bike(bike, "rocker_stay", (g.x[i], g.y[j])))
     good = np.argwhere(res.valid)
     for j, i in good[np.linspace(0, len(good) - 1, 6).astype(int)]:
-        linkage.solve(moved_bike(bike, "rocker_stay", (g.x[i], g.y[j])))
+        try:  # assembles; a candidate may still move the wheel the wrong way (a map shows it, solve refuses it)
+            linkage.solve(moved_bike(bike, "rocker_stay", (g.x[i], g.y[j])))
+        except ImplausibleError:
+            pass
 
 
 def test_sensitivity_chunking_does_not_change_results():
