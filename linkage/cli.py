@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
+import warnings
 
-from .errors import LinkageError
+from .errors import LinkageError, LinkageWarning
+
+_default_show = warnings.showwarning
 
 #: Sub-command modules, in the order ``linkage --help`` lists them.
 COMMAND_MODULES = (
@@ -25,11 +29,31 @@ COMMAND_MODULES = (
 )
 
 
+#: What argparse must take as a negative number, not an option: -1, -.5, -2.5e3, -1E-6.
+_NEGATIVE_NUMBER = re.compile(r"^-(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?$")
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports usage errors as one line and exit status 2."""
+    """argparse that reports usage errors as one line and exit status 2.
+
+    Negative numbers in scientific notation (``--grid -1e6 ...``) are
+    values, not options.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # pragma: no cover - exercised via CLI tests
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """A :class:`~linkage.errors.LinkageWarning` as one ``linkage: warning: ...`` line on stderr."""
+    if issubclass(category, LinkageWarning):
+        print(f"linkage: warning: {message}", file=sys.stderr)
+    else:
+        _default_show(message, category, filename, lineno, file, line)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,7 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        status = args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", LinkageWarning)
+            warnings.showwarning = _show_warning
+            status = args.func(args)
     except LinkageError as exc:
         print(f"linkage: error: {exc}", file=sys.stderr)
         return 2

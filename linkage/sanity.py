@@ -123,9 +123,8 @@ def check_motion(bike, stroke: np.ndarray, axle_y: np.ndarray, leverage: np.ndar
                                f"(rear axle {axle!r} at y = {y[k]:g} mm)")
     if np.max(lr) > MAX_LEVERAGE:
         k = int(np.argmax(lr))
-        raise ImplausibleError(f"{where}leverage ratio reaches {lr[k]:.4g} at stroke {s[k]:.3f} mm, above "
-                               f"{MAX_LEVERAGE:g}: the shock is at a toggle (dead-centre) position of "
-                               f"{body!r} there")
+        raise ImplausibleError(f"{where}leverage ratio of {body!r} reaches {lr[k]:.4g} at stroke {s[k]:.3f} mm, "
+                               f"above {MAX_LEVERAGE:g}: the linkage is at a toggle (dead-centre) position there")
     mid = float(np.interp(0.5 * (s[0] + s[-1]), s, lr))
     for k, end in ((0, "top-out"), (-1, "bottom-out")):
         ratio = lr[k] / mid

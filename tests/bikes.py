@@ -221,10 +221,70 @@ def one_point_body(drop=(), **overrides) -> dict:
     return merge(base, overrides, drop)
 
 
+# ------------------------------------- bikes that assemble but are no suspension
+def rigid_axle(drop=(), **overrides) -> dict:
+    """The axle on a swingarm braced to the frame by a strut; the shock turns a separate rocker."""
+    base = zero_dof(points={"rocker_pivot": [100.0, 300.0], "shock_rocker": [0.0, 350.0]},
+                    bike={"name": "test rigid axle"},
+                    frame={"points": ["main_pivot", "shock_frame", "front_axle", "strut_frame", "rocker_pivot"]},
+                    links=[{"name": "swingarm", "points": ["main_pivot", "rear_axle", "shock_swingarm"]},
+                           {"name": "strut", "points": ["strut_frame", "rear_axle"]},
+                           {"name": "rocker", "points": ["rocker_pivot", "shock_rocker"]}],
+                    shock={"eyes": ["shock_frame", "shock_rocker"]})
+    return merge(base, overrides, drop)
+
+
+def zero_length_rocker(drop=(), **overrides) -> dict:
+    """The Horst bike with the seatstay pinned 1 um from the rocker's own pivot: the rocker cannot move it."""
+    return horst(drop, **merge({"points": {"rocker_stay": [-40.0, 420.001]},
+                                "bike": {"name": "test zero-length rocker"}}, overrides))
+
+
+def inverted_shock(drop=(), **overrides) -> dict:
+    """A single pivot whose shock eye is below the main pivot: compressing the shock drops the axle."""
+    return single_pivot(drop, **merge({"points": {"shock_swingarm": [-15.0, -10.0], "shock_frame": [185.0, -40.0]},
+                                       "bike": {"name": "test inverted shock"}}, overrides))
+
+
+def front_behind(drop=(), **overrides) -> dict:
+    """The front axle drawn behind the rear axle."""
+    return single_pivot(drop, **merge({"points": {"front_axle": [-900.0, 30.0]}}, overrides))
+
+
+def wheels_overlap(drop=(), **overrides) -> dict:
+    """Axles 732 mm apart with 372 mm wheels."""
+    return single_pivot(drop, **merge({"points": {"front_axle": [300.0, 30.0]}}, overrides))
+
+
+def mass_underground(drop=(), **overrides) -> dict:
+    """The mass centre below the ground line (rear axle 8 mm up, 372 mm wheel: ground at y = -364)."""
+    return single_pivot(drop, **merge({"mass": {"centre": [330.0, -400.0]}}, overrides))
+
+
+def near_toggle(margin: float, drop=(), **overrides) -> dict:
+    """The Horst bike whose stroke ends ``margin`` mm before rocker and shock reach dead centre (66.37 mm)."""
+    limit = _toggle_stroke()
+    return horst(drop, **merge({"shock": {"stroke": limit - margin}, "bike": {"name": "test near toggle"}},
+                               overrides))
+
+
+def _toggle_stroke() -> float:
+    from linkage.kinematics.solver import solve
+
+    try:
+        solve(Bike.from_dict(cannot_assemble()), [0.0])
+    except AssemblyError as exc:
+        return float(exc.stroke)
+    raise AssertionError("the cannot_assemble fixture assembles")  # pragma: no cover
+
+
+IMPLAUSIBLE = ("rigid_axle", "zero_length_rocker", "inverted_shock", "front_behind", "wheels_overlap",
+               "mass_underground")
+
 GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock")
 BAD = ("cannot_assemble", "toggle", "two_dof", "zero_dof", "non_dyad", "eyes_on_one_body",
        "point_in_no_body", "one_point_body")
-FIXTURES = {name: globals()[name] for name in GOOD + BAD}
+FIXTURES = {name: globals()[name] for name in GOOD + BAD + IMPLAUSIBLE}
 
 
 def data(name: str, drop=(), **overrides) -> dict:

@@ -35,7 +35,7 @@ def test_failing_stroke_is_where_the_brute_force_closure_stops():
     assert batch.valid[0]
     assert not linkage.solve_batch(good, good.coords[None], strokes[[0, 2]]).valid[0]
     # so close to the toggle the leverage ratio is absurd: solve refuses it, but not as an assembly failure
-    with pytest.raises(ImplausibleError, match="leverage ratio reaches"):
+    with pytest.raises(ImplausibleError, match="leverage ratio of .* reaches"):
         linkage.solve(bikes.bike("cannot_assemble", shock={"stroke": s_fail - 0.01}))
     with pytest.raises(AssemblyError):
         linkage.solve(bikes.bike("cannot_assemble", shock={"stroke": s_fail + 0.01}))
