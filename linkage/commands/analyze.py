@@ -19,6 +19,26 @@ def load_bike_argument(value):
     return examples.load() if value is None else load_bike(value)
 
 
+def finite_float(text: str) -> float:
+    """argparse type: a finite number (``nan``, ``inf`` and overflowing values such as 1e400 are refused)."""
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, not {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, not {text!r}")
+    return value
+
+
+def add_yes_argument(parser):
+    """``--yes``: run work estimated to take more than a minute."""
+    parser.add_argument("--yes", action="store_true",
+                        help="run even when the work is estimated to take more than a minute")
+
+
 def emit(text: str, out: str | None) -> None:
     """Print ``text``, or write it atomically to ``out``."""
     if out:
@@ -39,12 +59,15 @@ def register(sub) -> None:
                    help="where the ground is (default level)")
     p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
     p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from .. import budget
     from ..analysis import analyze
 
+    budget.confirm(budget.analysis(budget.check_steps(args.steps)), yes=args.yes)
     bike = load_bike_argument(args.bike)
     result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude)
     text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()

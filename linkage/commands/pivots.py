@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..fileio import json_safe
 
-from .analyze import add_bike_argument, emit, load_bike_argument
+from .analyze import add_bike_argument, add_yes_argument, emit, finite_float, load_bike_argument
 
 #: Default torque-map grid: a 500 mm square around the BB (XMIN XMAX YMIN YMAX NX NY).
 DEFAULT_TORQUE_GRID = (-200.0, 300.0, -100.0, 400.0, 101, 101)
@@ -12,6 +12,9 @@ DEFAULT_TORQUE_GRID = (-200.0, 300.0, -100.0, 400.0, 101, 101)
 DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES = 40.0, 41
 #: Nodes per side of a grid laid over a region's bounding box.
 DEFAULT_REGION_NODES_TORQUE, DEFAULT_REGION_NODES_MOVE = 101, 41
+
+#: Option ranges: crank torque (N*m; a sprinting rider peaks near 200) and tyre clearance (mm).
+MAX_CRANK_TORQUE, MAX_TYRE_CLEARANCE = 10_000.0, 1000.0
 
 _TORQUE_METRICS = ("torque", "anti_squat", "anti_rise", "chain_growth_end", "kickback_end")
 _MOVE_METRICS = ("anti_squat", "anti_rise", "leverage_ratio", "progression", "kickback_end", "travel")
@@ -26,8 +29,8 @@ def register(sub) -> None:
                      "move one point of the bike over a grid and map a metric at sag."))
     add_bike_argument(p)
     p.add_argument("--gear", help="CHAINRINGxCOG, e.g. 32x24 (default: first chainring, middle cog)")
-    p.add_argument("--stroke", type=float, metavar="S", help="shock stroke (mm) of the state (default: sag)")
-    p.add_argument("--crank-torque", type=float, default=100.0, metavar="NM",
+    p.add_argument("--stroke", type=finite_float, metavar="S", help="shock stroke (mm) of the state (default: sag)")
+    p.add_argument("--crank-torque", type=finite_float, default=100.0, metavar="NM",
                    help="crank torque (N*m, default 100)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
     p.add_argument("--grid", nargs=6, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "NX", "NY"),
@@ -50,15 +53,16 @@ def register(sub) -> None:
                         "region is the intersection of these annuli")
     p.add_argument("--keep-out", action="append", default=[], metavar="FILE",
                    help="polygon file of an area candidates may not occupy (repeatable)")
-    p.add_argument("--tyre-clearance", type=float, metavar="MM",
+    p.add_argument("--tyre-clearance", type=finite_float, metavar="MM",
                    help="keep candidates out of the rear tyre's swept envelope plus MM")
-    p.add_argument("--target", type=float, help="report the candidate whose metric is closest to this "
+    p.add_argument("--target", type=finite_float, help="report the candidate whose metric is closest to this "
                                                 "(default 100 for anti_squat/anti_rise, 0 for torque)")
-    p.add_argument("--max-kickback", type=float, metavar="DEG",
+    p.add_argument("--max-kickback", type=finite_float, metavar="DEG",
                    help="best candidate only among |kickback at end of travel| <= DEG")
     p.add_argument("--format", choices=("json", "csv"), default="json", help="output format (default json)")
     p.add_argument("--plot", metavar="PNG", help="also draw the map over the bike to this image")
     p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
@@ -202,6 +206,11 @@ def run(args) -> int:
     from ..errors import UsageError
 
     _check_plot_path(args.plot)
+    if not 0.0 < args.crank_torque <= MAX_CRANK_TORQUE:
+        raise UsageError(f"--crank-torque must be above 0 and at most {MAX_CRANK_TORQUE:g} N*m, "
+                         f"not {args.crank_torque:g}")
+    if args.tyre_clearance is not None and not 0.0 <= args.tyre_clearance <= MAX_TYRE_CLEARANCE:
+        raise UsageError(f"--tyre-clearance must be 0 to {MAX_TYRE_CLEARANCE:g} mm, not {args.tyre_clearance:g}")
     bike = load_bike_argument(args.bike)
     if args.move is not None:
         return _run_move(args, bike)
@@ -223,6 +232,9 @@ def _run_torque(args, bike, metric):
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
                         attitude=args.attitude)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
+    from .. import budget
+
+    budget.confirm(budget.torque_map(grid.x.size, grid.y.size), yes=args.yes)
     res = torque_map(bike, grid, state=state)
     best, wanted = _best(args, res, metric or "anti_squat")
     x0, x1, y0, y1 = grid.bounds
@@ -277,6 +289,11 @@ def _run_move(args, bike):
     px, py = bike.point(args.move)
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
+    from .. import budget
+    from ..kinematics.topology import plan_for
+
+    budget.confirm(budget.sensitivity_map(grid.x.size, grid.y.size, budget.check_steps(args.steps),
+                                          shock_driven=plan_for(bike).shock_driven), yes=args.yes)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
                           attitude=args.attitude, steps=args.steps)
     best, wanted = _best(args, res, metric)

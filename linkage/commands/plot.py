@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument
+from .analyze import add_bike_argument, add_yes_argument
 
 _FORMATS = ("png", "svg", "pdf")
 
@@ -18,6 +18,7 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, default=201, help="stroke samples (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level")
     p.add_argument("--title", help="figure title")
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
@@ -31,6 +32,9 @@ def run(args) -> int:
     suffix = Path(args.out).suffix.lstrip(".").lower()
     if suffix not in _FORMATS:
         raise UsageError(f"{args.out}: output must end in .png, .svg or .pdf")
+    from .. import budget
+
+    budget.confirm(budget.analysis(budget.check_steps(args.steps), bikes=len(args.bike or [None])), yes=args.yes)
     bikes = [load_bike_argument(b) for b in (args.bike or [None])]
     results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude) for b in bikes]
     import matplotlib

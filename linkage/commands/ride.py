@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..fileio import json_safe
+from .analyze import finite_float
 
 
 def register(subparsers) -> None:
@@ -17,18 +18,22 @@ def register(subparsers) -> None:
                     "ISO 2631-1 weighted accelerations, VDV, crest factor and comfort wording at the saddle "
                     "and the handlebar.")
     _spring_arguments(p)
-    p.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="riding speed in m/s (default 5)")
+    p.add_argument("--speed", type=finite_float, default=5.0, metavar="M/S", help="riding speed in m/s (default 5)")
     p.add_argument("--road", default="sine:amplitude=25,wavelength=500", metavar="SPEC",
                    help="sine:amplitude=MM,wavelength=MM | bump:height=MM,length=MM | iso8608:CLASS[,seed=N] "
                         "(default sine:amplitude=25,wavelength=500)")
-    p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds (default 10)")
-    p.add_argument("--sample-rate", type=float, default=1000.0, metavar="HZ", help="output rate (default 1000)")
+    p.add_argument("--duration", type=finite_float, default=10.0, metavar="S", help="simulated seconds (default 10)")
+    p.add_argument("--sample-rate", type=finite_float, default=1000.0, metavar="HZ", help="output rate (default 1000)")
     p.add_argument("--linear", action="store_true",
                    help="linear model about sag (default: wheel rate along the leverage curve, end stops, "
                         "tyre lift-off)")
     p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
     p.add_argument("--out", metavar="FILE", help="write the report to FILE (atomically)")
-    p.add_argument("--plot", metavar="FILE.png", help="write a figure of the time response and transmissibility")
+    p.add_argument("--plot", metavar="FILE.png", help="write a figure of the time response and transmissibility "
+                                                      "(.png, .svg or .pdf)")
+    from .analyze import add_yes_argument
+
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
@@ -41,11 +46,21 @@ def run(args: argparse.Namespace) -> int:
     from .analyze import emit
     from .spring import build_setup
 
+    from .. import budget
+
+    if args.plot is not None and not str(args.plot).lower().endswith((".png", ".svg", ".pdf")):
+        raise UsageError(f"--plot {args.plot}: the figure must end in .png, .svg or .pdf")
     road = parse_road(args.road)
-    if not args.speed > 0:
-        raise UsageError(f"--speed must be positive, not {args.speed:g} m/s")
-    if not args.duration > 0:
-        raise UsageError(f"--duration must be positive, not {args.duration:g} s")
+    if not budget.MIN_SPEED <= args.speed <= budget.MAX_SPEED:
+        raise UsageError(f"--speed must be {budget.MIN_SPEED:g} to {budget.MAX_SPEED:g} m/s, not {args.speed:g}")
+    if not budget.MIN_SAMPLE_RATE <= args.sample_rate <= budget.MAX_SAMPLE_RATE:
+        raise UsageError(f"--sample-rate must be {budget.MIN_SAMPLE_RATE:g} to {budget.MAX_SAMPLE_RATE:g} Hz, "
+                         f"not {args.sample_rate:g}")
+    if not args.duration > 0 or not args.duration * args.sample_rate <= budget.MAX_RIDE_SAMPLES:
+        raise UsageError(f"--duration must be positive and at most {budget.MAX_RIDE_SAMPLES:g} samples long "
+                         f"({budget.MAX_RIDE_SAMPLES / args.sample_rate:g} s at {args.sample_rate:g} Hz), "
+                         f"not {args.duration:g} s")
+    budget.confirm(budget.ride(args.duration, args.sample_rate, nonlinear=not args.linear), yes=args.yes)
     setup = build_setup(args)
     result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
                       nonlinear=not args.linear)

@@ -5,27 +5,28 @@ from __future__ import annotations
 import argparse
 
 from ..fileio import json_safe
+from .analyze import finite_float
 
 
 def _spring_arguments(p) -> None:
     from .analyze import add_bike_argument
 
     add_bike_argument(p)
-    p.add_argument("--rider-mass", type=float, default=None, metavar="KG",
+    p.add_argument("--rider-mass", type=finite_float, default=None, metavar="KG",
                    help="rider mass in kg (default [ride] rider_mass or 70)")
-    p.add_argument("--sag", type=float, default=None, metavar="FRACTION",
+    p.add_argument("--sag", type=finite_float, default=None, metavar="FRACTION",
                    help="target sag as a fraction of the shock stroke (default: the bike file's)")
     kind = p.add_mutually_exclusive_group()
     kind.add_argument("--coil", action="store_true", help="size a coil spring (the default unless [ride] air_volume is set)")
-    kind.add_argument("--air", type=float, default=None, metavar="VOLUME",
+    kind.add_argument("--air", type=finite_float, default=None, metavar="VOLUME",
                       help="size an air spring of VOLUME cm^3 (positive chamber at top-out)")
-    p.add_argument("--piston-diameter", type=float, default=None, metavar="MM",
+    p.add_argument("--piston-diameter", type=finite_float, default=None, metavar="MM",
                    help="air piston diameter in mm (default [ride] air_piston_diameter or 30)")
-    p.add_argument("--spacers", type=float, default=None, metavar="CM3",
+    p.add_argument("--spacers", type=finite_float, default=None, metavar="CM3",
                    help="volume spacers in cm^3 (default [ride] air_spacers or 0)")
-    p.add_argument("--polytropic", type=float, default=None, metavar="N",
+    p.add_argument("--polytropic", type=finite_float, default=None, metavar="N",
                    help="polytropic index: 1 isothermal (default), 1.4 adiabatic")
-    p.add_argument("--damping-ratio", type=float, default=None, metavar="ZETA",
+    p.add_argument("--damping-ratio", type=finite_float, default=None, metavar="ZETA",
                    help="target rear damping ratio (default [ride] rear_damping_ratio or 0.5)")
 
 
@@ -42,11 +43,34 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+#: Physical ranges of the spring options: (option, attribute, low, high, unit); None where unbounded.
+OPTION_RANGES = (("--rider-mass", "rider_mass", 10.0, 300.0, "kg"),
+                 ("--sag", "sag", 0.05, 0.7, "of the stroke"),
+                 ("--air", "air", 1.0, 10_000.0, "cm^3"),
+                 ("--piston-diameter", "piston_diameter", 5.0, 200.0, "mm"),
+                 ("--spacers", "spacers", 0.0, 10_000.0, "cm^3"),
+                 ("--polytropic", "polytropic", 1.0, 1.67, ""),
+                 ("--damping-ratio", "damping_ratio", 0.0, 5.0, ""))
+
+
+def check_options(args) -> None:
+    """Refuse a spring option outside its physical range, with one line naming it."""
+    from ..errors import UsageError
+
+    for option, attr, lo, hi, unit in OPTION_RANGES:
+        value = getattr(args, attr, None)
+        if value is not None and not lo <= value <= hi:
+            raise UsageError(f"{option} must be {lo:g} to {hi:g}{' ' + unit if unit else ''}, not {value:g}")
+    if args.air is not None and args.spacers is not None and not args.spacers < args.air:
+        raise UsageError(f"--spacers {args.spacers:g} cm^3 must be less than the air volume {args.air:g} cm^3")
+
+
 def build_setup(args):
     """The :class:`~linkage.ride.setup.RideSetup` the spring options describe."""
     from ..ride.setup import AirSpec, from_bike
     from .analyze import load_bike_argument
 
+    check_options(args)
     bike = load_bike_argument(args.bike)
     section = dict(bike.sections.get("ride", {}) or {})
     air = None

@@ -39,6 +39,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import UsageError
+from ..sanity import COORDINATE_BOUND
 
 __all__ = ["MAX_GRID", "Grid", "Candidate", "make_grid", "grid_over", "rectangle", "polygon", "annulus",
            "load_region", "region_from_bike", "feasible_region", "tyre_envelope", "best_candidate"]
@@ -207,6 +208,9 @@ def polygon(vertices, *, what: str = "polygon"):
                 or not all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in v)
                 or not all(math.isfinite(c) for c in v)):
             raise UsageError(f"{what} vertex {k + 1} must be [x, y] with finite numbers, not {v!r}")
+        if max(abs(float(c)) for c in v) > COORDINATE_BOUND:
+            raise UsageError(f"{what} vertex {k + 1} {list(v)!r} lies beyond the coordinate bound "
+                             f"+-{COORDINATE_BOUND:g} mm")
         pts.append((float(v[0]), float(v[1])))
     if len(pts) >= 2 and pts[0] == pts[-1]:
         pts = pts[:-1]
@@ -232,6 +236,13 @@ def annulus(centre, r_min: float, r_max: float, *, quad_segs: int = QUAD_SEGS):
     r_min, r_max = _finite(r_min, "annulus inner radius"), _finite(r_max, "annulus outer radius")
     if not 0.0 <= r_min < r_max:
         raise UsageError(f"link-length range {r_min:g}..{r_max:g} mm must have 0 <= min < max")
+    # Beyond the coordinate bound nothing can lie: a radius past 3x the bound already covers the whole
+    # bounded square from any centre in it, and keeps shapely's arithmetic exact.
+    reach = 3.0 * COORDINATE_BOUND
+    if r_min >= reach:
+        raise UsageError(f"link-length range {r_min:g}..{r_max:g} mm lies beyond the coordinate bound "
+                         f"+-{COORDINATE_BOUND:g} mm")
+    r_max = min(r_max, reach)
     outer = Point(c[0], c[1]).buffer(r_max, quad_segs=quad_segs)
     if r_min == 0.0:
         return outer

@@ -46,10 +46,16 @@ def _class(road_class: str) -> str:
     return c
 
 
-def _positive(name: str, value: float, unit: str) -> float:
+#: Largest road feature (mm): heights and amplitudes up to 1 m, lengths up to 1 km.
+MAX_ROAD_HEIGHT, MAX_ROAD_LENGTH = 1000.0, 1e6
+
+
+def _positive(name: str, value: float, unit: str, most: float = math.inf) -> float:
     value = float(value)
     if not math.isfinite(value) or value <= 0:
         raise UsageError(f"{name} must be positive, not {value:g} {unit}")
+    if value > most:
+        raise UsageError(f"{name} must be at most {most:g} {unit}, not {value:g}")
     return value
 
 
@@ -64,8 +70,8 @@ class SineRoad:
     wavelength: float
 
     def __post_init__(self):
-        _positive("sine amplitude", self.amplitude, "mm")
-        _positive("sine wavelength", self.wavelength, "mm")
+        _positive("sine amplitude", self.amplitude, "mm", MAX_ROAD_HEIGHT)
+        _positive("sine wavelength", self.wavelength, "mm", MAX_ROAD_LENGTH)
 
     def elevation(self, x) -> np.ndarray:
         """Road height (mm) at ``x`` (mm)."""
@@ -95,9 +101,12 @@ class BumpRoad:
     start: float = 1000.0
 
     def __post_init__(self):
-        if not math.isfinite(self.height) or self.height == 0:
-            raise UsageError(f"bump height must be non-zero, not {self.height:g} mm")
-        _positive("bump length", self.length, "mm")
+        if not math.isfinite(self.height) or self.height == 0 or abs(self.height) > MAX_ROAD_HEIGHT:
+            raise UsageError(f"bump height must be non-zero and at most {MAX_ROAD_HEIGHT:g} mm, "
+                             f"not {self.height:g} mm")
+        _positive("bump length", self.length, "mm", MAX_ROAD_LENGTH)
+        if not math.isfinite(self.start) or abs(self.start) > MAX_ROAD_LENGTH:
+            raise UsageError(f"bump start must be within {MAX_ROAD_LENGTH:g} mm, not {self.start:g} mm")
 
     def elevation(self, x) -> np.ndarray:
         """Road height (mm) at ``x`` (mm)."""
@@ -281,7 +290,10 @@ def parse_road(spec: str):
         if not items or "=" in items[0]:
             raise UsageError(f"road {spec!r}: give a class, as in iso8608:C")
         opts = _options(spec, items[1:], {"seed"})
-        return ISO8608Road(items[0], seed=int(opts.get("seed", 0)))
+        seed = opts.get("seed", 0.0)
+        if not (seed >= 0 and seed == int(seed) and seed < 2.0 ** 63):
+            raise UsageError(f"road {spec!r}: seed must be a whole number from 0 to 2**63 - 1, not {seed:g}")
+        return ISO8608Road(items[0], seed=int(seed))
     if kind == "sine":
         opts = _options(spec, items, {"amplitude", "wavelength"})
         return SineRoad(amplitude=opts.get("amplitude", 25.0), wavelength=opts.get("wavelength", 500.0))
@@ -303,4 +315,6 @@ def _options(spec, items, allowed):
             out[key] = float(value)
         except ValueError:
             raise UsageError(f"road {spec!r}: {key} must be a number, not {value.strip()!r}") from None
+        if not math.isfinite(out[key]):
+            raise UsageError(f"road {spec!r}: {key} must be finite, not {value.strip()!r}")
     return out
