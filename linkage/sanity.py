@@ -47,12 +47,29 @@ def check_static(bike) -> None:
     Raises
     ------
     ImplausibleError
-        The front axle is not ahead of the rear axle, the two wheels overlap,
+        A point, the mass centre, a wheel radius or the shock beyond
+        :data:`COORDINATE_BOUND`; the front axle is not ahead of the rear axle, the two wheels overlap,
+        the mass centre is not between the axles,
         or the mass centre is at or below the ground (level attitude: the line
         ``rear_axle_y - rear_radius``).
     """
     w = bike.wheels
     where = _where(bike)
+    far = np.abs(bike.coords).max(axis=1) > COORDINATE_BOUND
+    if np.any(far):
+        name = bike.point_names[int(np.argmax(far))]
+        raise ImplausibleError(f"{where}point {name!r} {bike.point(name).tolist()} lies beyond the coordinate "
+                               f"bound +-{COORDINATE_BOUND:g} mm")
+    if np.abs(bike.mass_centre).max() > COORDINATE_BOUND:
+        raise ImplausibleError(f"{where}[mass] centre {bike.mass_centre.tolist()} lies beyond the coordinate "
+                               f"bound +-{COORDINATE_BOUND:g} mm")
+    for key in ("rear_radius", "front_radius"):
+        if getattr(w, key) > COORDINATE_BOUND:
+            raise ImplausibleError(f"{where}[wheels] {key} {getattr(w, key):g} mm is beyond the coordinate "
+                                   f"bound {COORDINATE_BOUND:g} mm")
+    if bike.shock.eye_to_eye > COORDINATE_BOUND:
+        raise ImplausibleError(f"{where}[shock] eye_to_eye {bike.shock.eye_to_eye:g} mm is beyond the "
+                               f"coordinate bound {COORDINATE_BOUND:g} mm")
     rear, front = bike.point(w.rear_axle), bike.point(w.front_axle)
     if not front[0] > rear[0]:
         raise ImplausibleError(f"{where}front axle {w.front_axle!r} (x = {front[0]:g} mm) is not ahead of the "
@@ -62,6 +79,10 @@ def check_static(bike) -> None:
         raise ImplausibleError(f"{where}the wheels overlap: axles {w.rear_axle!r} and {w.front_axle!r} are "
                                f"{gap:.1f} mm apart, less than the radii's sum "
                                f"{w.rear_radius + w.front_radius:g} mm")
+    if not rear[0] < bike.mass_centre[0] < front[0]:
+        raise ImplausibleError(f"{where}[mass] centre (x = {bike.mass_centre[0]:g} mm) is not between the axles "
+                               f"{w.rear_axle!r} (x = {rear[0]:g} mm) and {w.front_axle!r} (x = {front[0]:g} mm): "
+                               "the bike would tip over")
     ground = rear[1] - w.rear_radius
     if not bike.mass_centre[1] > ground:
         raise ImplausibleError(f"{where}[mass] centre (y = {bike.mass_centre[1]:g} mm) is at or below the ground "

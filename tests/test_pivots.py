@@ -505,7 +505,7 @@ def test_cli_feasible_region_and_best(tmp_path, capsys):
     (["--feasible"], "--feasible needs --move"),
     (["--move", "horst_pivot", "--feasible"], "no [regions.horst_pivot]"),
     (["--stroke", "500"], "outside the shock's stroke"),
-    (["--crank-torque", "-3"], "crank torque"),
+    (["--crank-torque", "-3"], "--crank-torque must be above 0"),
     (["--plot", "map.gif"], ".png, .svg or .pdf"),
     (["--gear", "99x1"], "gear"),
 ])

@@ -44,11 +44,11 @@ def test_ride_iso_road_linear(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, fragment", [
-    (["spring", "--rider-mass", "-5"], "rider_mass must be positive, not -5"),
-    (["spring", "--sag", "0"], "sag must be a fraction of the stroke strictly between 0 and 1, not 0"),
+    (["spring", "--rider-mass", "-5"], "--rider-mass must be 10 to 300 kg, not -5"),
+    (["spring", "--sag", "0"], "--sag must be 0.05 to 0.7 of the stroke, not 0"),
     (["spring", "--sag", "1"], "not 1"),
     (["spring", "--air", "20"], "air volume 20 cm^3 is too small"),
-    (["ride", "--speed", "0"], "--speed must be positive, not 0 m/s"),
+    (["ride", "--speed", "0"], "--speed must be 0.1 to 100 m/s, not 0"),
     (["ride", "--road", "iso8608:Q"], "unknown ISO 8608 road class 'Q'"),
     (["ride", "--road", "cobbles"], "unknown road 'cobbles'"),
 ])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
 
@@ -31,6 +32,20 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, not {text!r}")
     return value
+
+
+@contextlib.contextmanager
+def about(bike):
+    """Name ``bike``'s file in any :class:`~linkage.errors.LinkageError` raised inside that does not yet."""
+    from ..errors import LinkageError
+
+    try:
+        yield
+    except LinkageError as exc:
+        source = getattr(bike, "source", None)
+        if source is not None and str(source) not in str(exc):
+            exc.args = (f"{source}: {exc}",) + exc.args[1:]
+        raise
 
 
 def add_yes_argument(parser):
@@ -69,7 +84,8 @@ def run(args) -> int:
 
     budget.confirm(budget.analysis(budget.check_steps(args.steps)), yes=args.yes)
     bike = load_bike_argument(args.bike)
-    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude)
-    text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
+    with about(bike):
+        result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude)
+        text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
     emit(text, args.out)
     return 0

@@ -212,13 +212,16 @@ def run(args) -> int:
     if args.tyre_clearance is not None and not 0.0 <= args.tyre_clearance <= MAX_TYRE_CLEARANCE:
         raise UsageError(f"--tyre-clearance must be 0 to {MAX_TYRE_CLEARANCE:g} mm, not {args.tyre_clearance:g}")
     bike = load_bike_argument(args.bike)
-    if args.move is not None:
-        return _run_move(args, bike)
-    metric = args.metric
-    if metric is not None and metric not in _TORQUE_METRICS:
-        raise UsageError(f"unknown torque-map metric {metric!r} (choose from {', '.join(_TORQUE_METRICS)}; "
-                         "sensitivity metrics need --move POINT)")
-    return _run_torque(args, bike, metric)
+    from .analyze import about
+
+    with about(bike):
+        if args.move is not None:
+            return _run_move(args, bike)
+        metric = args.metric
+        if metric is not None and metric not in _TORQUE_METRICS:
+            raise UsageError(f"unknown torque-map metric {metric!r} (choose from {', '.join(_TORQUE_METRICS)}; "
+                             "sensitivity metrics need --move POINT)")
+        return _run_torque(args, bike, metric)
 
 
 def _run_torque(args, bike, metric):

@@ -67,11 +67,17 @@ def check_options(args) -> None:
 
 def build_setup(args):
     """The :class:`~linkage.ride.setup.RideSetup` the spring options describe."""
-    from ..ride.setup import AirSpec, from_bike
-    from .analyze import load_bike_argument
+    from .analyze import about, load_bike_argument
 
     check_options(args)
     bike = load_bike_argument(args.bike)
+    with about(bike):
+        return _setup(args, bike)
+
+
+def _setup(args, bike):
+    from ..ride.setup import AirSpec, from_bike
+
     section = dict(bike.sections.get("ride", {}) or {})
     air = None
     if args.air is not None:

@@ -231,8 +231,9 @@ def _shock_length(px, py, vx, vy, eyes):
     e1, e2 = eyes
     dx = px[e1] - px[e2]
     dy = py[e1] - py[e2]
-    length = np.sqrt(dx * dx + dy * dy)
-    dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
+    with np.errstate(invalid="ignore", divide="ignore"):  # NaN where a dyad does not close: masked by callers
+        length = np.sqrt(dx * dx + dy * dy)
+        dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
     return length, dlen
 
 
