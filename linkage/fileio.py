@@ -7,7 +7,7 @@ node, a FIFO, a socket or a folder is refused; a symbolic link is written
 through to the file it points at (the link stays a link).  The temporary
 file is removed on every error and on SIGINT/SIGTERM; one left behind by a
 process killed outright (``kill -9``) carries a recognisable name
-(``.NAME.PID.XXXX.linkage-tmp``) and is removed by the next write to the same
+(``.NAME.PID.XXXX.linkage.tmp``) and is removed by the next write to the same
 target once that process is gone (:func:`sweep_temporaries`).
 
 Reads accept regular files only (``/dev/zero`` or a FIFO is refused at once,
@@ -34,7 +34,7 @@ __all__ = ["read_text", "atomic_write_text", "atomic_write_bytes", "rewrite_text
 #: Largest file :func:`read_text` reads unless told otherwise (bytes).
 MAX_READ_BYTES = 1 << 20
 #: Suffix of every temporary file the writers create.
-TEMP_SUFFIX = ".linkage-tmp"
+TEMP_SUFFIX = ".linkage.tmp"
 
 _KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
           (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"))
