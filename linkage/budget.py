@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from .errors import UsageError
 
-__all__ = ["Estimate", "confirm", "sensitivity_map", "torque_map", "analysis", "ride", "CONFIRM_SECONDS",
+__all__ = ["Estimate", "confirm", "sensitivity_map", "torque_map", "analysis", "ride", "optimize", "CONFIRM_SECONDS",
            "MAX_STEPS", "MAX_RIDE_SAMPLES", "MAX_SAMPLE_RATE", "MIN_SAMPLE_RATE", "MIN_SPEED", "MAX_SPEED"]
 
 #: Work estimated to take longer than this (s) needs ``--yes``.
@@ -86,6 +86,13 @@ def ride(duration: float, sample_rate: float, *, nonlinear: bool) -> Estimate:
     """A ride of ``duration`` s sampled at ``sample_rate`` Hz."""
     n = duration * sample_rate
     return Estimate(f"a {duration:g} s ride at {sample_rate:g} Hz", n * _RIDE_SAMPLE[bool(nonlinear)])
+
+
+def optimize(candidates: int, steps: int, *, shock_driven: bool) -> Estimate:
+    """A search or sweep over ``candidates`` designs (at most: a search may stop early), ``steps`` strokes each."""
+    per = (_SHOCK_DRIVEN_SAMPLE * 3.0 * steps if shock_driven
+           else _ROTATION_SAMPLE * 1.5 * (2161 + 10 * steps))
+    return Estimate(f"a search over up to {candidates} designs at {steps} steps", float(candidates) * per)
 
 
 def check_steps(steps, option: str = "--steps") -> int:

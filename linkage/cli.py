@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "linkage.commands.analyze",
     "linkage.commands.plot",
     "linkage.commands.pivots",
+    "linkage.commands.optimize",
     "linkage.commands.view",
     "linkage.commands.spring",
     "linkage.commands.ride",
@@ -57,6 +58,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``linkage`` argument parser, with every sub-command registered."""
     parser = _Parser(prog="linkage", description="Bicycle rear-suspension linkage kinematics and pivot analysis.")
     from . import __version__
 

@@ -8,7 +8,7 @@ with status 2.
 from __future__ import annotations
 
 __all__ = ["LinkageError", "BikeFileError", "GeometryError", "AssemblyError", "ImplausibleError", "UsageError",
-           "LinkageWarning"]
+           "GeneratedCodeError", "LinkageWarning"]
 
 
 class LinkageError(ValueError):
@@ -50,3 +50,7 @@ class LinkageWarning(UserWarning):
 
 class UsageError(LinkageError):
     """A command-line or API option is out of range or unknown."""
+
+
+class GeneratedCodeError(LinkageError):
+    """A generated numpy module of the package is missing or does not match the code that calls it."""

@@ -29,7 +29,7 @@ from pathlib import Path
 from .errors import UsageError
 
 __all__ = ["read_text", "atomic_write_text", "atomic_write_bytes", "rewrite_text", "match_line_endings",
-           "sweep_temporaries", "json_safe", "report_freshness", "MAX_READ_BYTES", "TEMP_SUFFIX"]
+           "sweep_temporaries", "json_safe", "MAX_READ_BYTES", "TEMP_SUFFIX"]
 
 #: Largest file :func:`read_text` reads unless told otherwise (bytes).
 MAX_READ_BYTES = 1 << 20
@@ -309,13 +309,3 @@ def json_safe(value):
     if isinstance(value, (list, tuple)):
         return [json_safe(v) for v in value]
     return value
-
-
-def report_freshness(path: Path, source: str) -> int:
-    """Print whether the generated module at ``path`` holds exactly ``source``; 0 if so, else 1."""
-    try:
-        fresh = path.read_text(encoding="utf-8") == source
-    except FileNotFoundError:
-        fresh = False
-    print(f"{path.name} is {'up to date' if fresh else 'stale'}")
-    return 0 if fresh else 1

@@ -22,12 +22,13 @@ import warnings
 import numpy as np
 
 from .errors import ImplausibleError, LinkageWarning
+from .schema import COORDINATE_LIMIT
 
 __all__ = ["check_static", "check_motion", "COORDINATE_BOUND", "MIN_LEVERAGE", "MAX_LEVERAGE",
            "TOGGLE_WARN_RATIO"]
 
-#: Largest coordinate (mm) a bike, a region or a length range may use: 100 m.
-COORDINATE_BOUND = 1e5
+#: Largest coordinate (mm) a bike, a region or a length range may use: the schema's bound (100 m).
+COORDINATE_BOUND = COORDINATE_LIMIT
 #: A rear axle whose leverage ratio stays below this everywhere does not move (mm wheel per mm shock).
 MIN_LEVERAGE = 0.05
 #: A leverage ratio above this anywhere in the stroke is refused: the shock is at a toggle.
@@ -47,29 +48,13 @@ def check_static(bike) -> None:
     Raises
     ------
     ImplausibleError
-        A point, the mass centre, a wheel radius or the shock beyond
-        :data:`COORDINATE_BOUND`; the front axle is not ahead of the rear axle, the two wheels overlap,
+        The front axle is not ahead of the rear axle, the two wheels overlap,
         the mass centre is not between the axles,
         or the mass centre is at or below the ground (level attitude: the line
         ``rear_axle_y - rear_radius``).
     """
     w = bike.wheels
     where = _where(bike)
-    far = np.abs(bike.coords).max(axis=1) > COORDINATE_BOUND
-    if np.any(far):
-        name = bike.point_names[int(np.argmax(far))]
-        raise ImplausibleError(f"{where}point {name!r} {bike.point(name).tolist()} lies beyond the coordinate "
-                               f"bound +-{COORDINATE_BOUND:g} mm")
-    if np.abs(bike.mass_centre).max() > COORDINATE_BOUND:
-        raise ImplausibleError(f"{where}[mass] centre {bike.mass_centre.tolist()} lies beyond the coordinate "
-                               f"bound +-{COORDINATE_BOUND:g} mm")
-    for key in ("rear_radius", "front_radius"):
-        if getattr(w, key) > COORDINATE_BOUND:
-            raise ImplausibleError(f"{where}[wheels] {key} {getattr(w, key):g} mm is beyond the coordinate "
-                                   f"bound {COORDINATE_BOUND:g} mm")
-    if bike.shock.eye_to_eye > COORDINATE_BOUND:
-        raise ImplausibleError(f"{where}[shock] eye_to_eye {bike.shock.eye_to_eye:g} mm is beyond the "
-                               f"coordinate bound {COORDINATE_BOUND:g} mm")
     rear, front = bike.point(w.rear_axle), bike.point(w.front_axle)
     if not front[0] > rear[0]:
         raise ImplausibleError(f"{where}front axle {w.front_axle!r} (x = {front[0]:g} mm) is not ahead of the "

@@ -55,7 +55,7 @@ def test_analyze_json_in_a_process_matches_the_library(tmp_path):
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout, parse_constant=no_constants)
     expected = analyze(examples.load(), steps=21).to_json_dict()
-    assert list(doc) == ["bike", "gear", "attitude", "summary", "curves"]
+    assert list(doc) == ["bike", "gear", "attitude", "sprocket_radius", "summary", "curves"]
     assert doc["bike"] == expected["bike"] and doc["gear"] == expected["gear"]
     assert list(doc["curves"]) == list(CURVE_NAMES)
     for key in CURVE_NAMES:
@@ -180,9 +180,10 @@ def test_out_to_an_impossible_place(capsys, tmp_path, where):
 
 
 def test_analyze_imports_neither_sympy_nor_matplotlib():
-    """The core command stays light: no sympy, matplotlib, scipy, shapely or viser on its path."""
+    """The core command stays light: no sympy, matplotlib, scipy, shapely, viser, dask or numba on its path."""
     code = ("import sys, linkage.cli; status = linkage.cli.main(['analyze', '--format', 'json']); "
-            "heavy = [m for m in ('sympy', 'matplotlib', 'scipy', 'shapely', 'viser') if m in sys.modules]; "
+            "heavy = [m for m in ('sympy', 'matplotlib', 'scipy', 'shapely', 'viser', 'dask', 'distributed', 'numba') "
+            "if m in sys.modules]; "
             "print(heavy, file=sys.stderr); sys.exit(status)")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr

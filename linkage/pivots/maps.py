@@ -43,14 +43,19 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
-from .. import anti_squat as _as
-from ..chain import chain_growth, chain_line, pedal_kickback, sprocket_radius
+from ..curves import RearState, rear_curves, rear_state
 from ..errors import UsageError
+from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
+
+if TYPE_CHECKING:
+    from .regions import Grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -111,7 +116,7 @@ class DriveState:
     rear_radius: float
     cog_point: np.ndarray
     chain_direction: np.ndarray
-    ground: _as.Ground
+    ground: Ground
     chain_tension: float
     traction: float
     load_transfer: float
@@ -200,7 +205,14 @@ class PivotTorque:
 
 
 class _OnGrid:
-    """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
+    """Grid axes of a map result (``x`` (NX,) and ``y`` (NY,) in mm) and its outputs."""
+
+    # fields of the map classes that use it
+    grid: Any
+    state: Any
+    point: str
+    metric: str
+    stroke: float
 
     @property
     def x(self) -> np.ndarray:
@@ -210,8 +222,57 @@ class _OnGrid:
     def y(self) -> np.ndarray:
         return self.grid.y
 
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every field."""
+        return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
 
-@dataclass(frozen=True)
+    def to_json_dict(self, *, choice=None) -> dict:
+        """The JSON document of ``linkage pivots`` (NaN as None).
+
+        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        """
+        from .output import json_dict
+
+        return json_dict(self, choice)
+
+    def to_json(self, *, choice=None) -> str:
+        """:meth:`to_json_dict` as one line of JSON."""
+        from .output import to_json
+
+        return to_json(self, choice)
+
+    def to_csv(self) -> str:
+        """One row per grid node: x, y and every field; undefined values empty."""
+        from .output import to_csv
+
+        return to_csv(self)
+
+    def to_table(self, *, choice=None) -> str:
+        """A readable summary: state, grid, zero line, field ranges and the best candidate of ``choice``."""
+        from .output import to_table
+
+        return to_table(self, choice)
+
+    def write(self, path, *, format: str = "json", choice=None):
+        """Write JSON, CSV or the table to ``path`` atomically."""
+        from ..fileio import atomic_write_text
+
+        if format not in ("json", "csv", "table"):
+            raise UsageError(f"unknown format {format!r} (choose from json, csv, table)")
+        text = self.to_csv() if format == "csv" else getattr(self, f"to_{format}")(choice=choice)
+        return atomic_write_text(path, text)
+
+    def __repr__(self) -> str:
+        x0, x1, y0, y1 = self.grid.bounds
+        ny, nx = self.grid.shape
+        what = "state" if hasattr(self, "zero_line") else f"{self.metric} of {self.point!r}"
+        st = self.state.stroke if hasattr(self, "zero_line") else self.stroke
+        return (f"{type(self).__name__}({what}, {nx} x {ny} nodes over x {x0:g}..{x1:g}, y {y0:g}..{y1:g} mm, "
+                f"stroke {st:.1f} mm)")
+
+
+@dataclass(frozen=True, repr=False)
 class TorqueMap(_OnGrid, PivotTorque):
     """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
 
@@ -221,7 +282,8 @@ class TorqueMap(_OnGrid, PivotTorque):
         Nodes outside ``grid.region`` hold NaN.
     """
 
-    grid: object = None
+    grid: Any = None
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> np.ndarray:
@@ -229,7 +291,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         return self.grid.inside
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SensitivityMap(_OnGrid):
     """A metric at sag as one point of the bike moves over a grid.
 
@@ -263,7 +325,7 @@ class SensitivityMap(_OnGrid):
 
     point: str
     metric: str
-    grid: object
+    grid: Grid
     values: np.ndarray
     metrics: dict
     valid: np.ndarray
@@ -274,6 +336,7 @@ class SensitivityMap(_OnGrid):
     steps: int
     gear: tuple[int, int]
     attitude: str
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def points(self) -> np.ndarray:
@@ -300,8 +363,8 @@ def _state_stroke(bike, stroke) -> float:
 
 
 def _check_attitude(attitude):
-    if attitude not in _as.ATTITUDES:
-        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(_as.ATTITUDES)})")
+    if attitude not in ATTITUDES:
+        raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
 
 
 def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level") -> DriveState:
@@ -318,11 +381,9 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     w = bike.wheels
     sol = solve(bike, [0.0, s, bike.shock.stroke])
     axle0, axle, axle1 = sol[w.rear_axle]
-    r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
-    r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
-    line = chain_line(axle, r_ring, r_cog)
-    gr = _as.ground(axle, sol[w.front_axle][1], w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
+    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2)), gear=(ring, cog), attitude=attitude).take(0)
+    line, gr = at.chain, at.ground
+    r_ring, r_cog = float(line.r_ring), float(line.r_cog)
     tension = tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
     traction = tension * r_cog / w.rear_radius
     transfer = traction * float(gr.cg_height) / float(gr.wheelbase)
@@ -336,7 +397,7 @@ def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
     """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
     pts, forces = state.forces()
     mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
-    return -mz / 1000.0
+    return np.asarray(-mz / 1000.0)
 
 
 def _zero_line(state: DriveState) -> ZeroLine:
@@ -376,12 +437,6 @@ def single_pivot_axle(P, axle, height) -> np.ndarray:
     return np.stack([x, np.where(np.isfinite(x), P[..., 1] + dy, np.nan)], axis=-1)
 
 
-def _chain_line_or_nan(axle, r_ring, r_cog):
-    axle = np.where((np.hypot(axle[..., 0], axle[..., 1]) > abs(r_ring - r_cog))[..., None], axle, np.nan)
-    with np.errstate(invalid="ignore"):
-        return chain_line(axle, r_ring, r_cog)
-
-
 def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
                  state: DriveState | None = None) -> PivotTorque:
     """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
@@ -407,6 +462,17 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
         ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
         ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
         ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import pivot_torque
+    >>> bike = examples.load("single_pivot")
+    >>> r = pivot_torque(bike, [(0.0, 0.0), bike.point("main_pivot")], gear="32x24")
+    >>> [f"{m:.1f}" for m in r.torque]  # N*m about the BB and about the main pivot
+    ['126.0', '-21.3']
+    >>> [f"{a:.0f}" for a in r.anti_squat]  # % of a single pivot there
+    ['-49', '126']
     """
     P = np.asarray(P, dtype=float)
     if P.ndim < 1 or P.shape[-1] != 2:
@@ -416,22 +482,37 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
                                                      attitude=attitude)
     torque = _moment(st, P)
-    v = perp(st.axle - P)  # axle velocity of a swingarm about P turning at unit rate
-    squat = _as.anti_squat(v, st.chain_direction, st.ground, st.r_cog, st.rear_radius)
-    rise = _as.anti_rise(st.axle, v, np.ones(P.shape[:-1]), st.ground)
-    top = single_pivot_axle(P, st.axle, st.axle_topout[1])
-    end = single_pivot_axle(P, st.axle, st.axle_end[1])
-    growth = chain_growth(_chain_line_or_nan(end, st.r_ring, st.r_cog), _chain_line_or_nan(top, st.r_ring, st.r_cog),
-                          st.r_ring, st.r_cog)
-    kick = pedal_kickback(growth, top[..., 0] - end[..., 0], st.r_ring, st.r_cog, st.rear_radius)
+    c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan")
+    squat, rise = c.anti_squat[..., 2], c.anti_rise[..., 2]
+    growth, kick = c.chain_growth[..., 1], c.pedal_kickback[..., 1]
     return PivotTorque(P, torque, squat, rise, growth, kick, st, _zero_line(st))
 
 
+def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
+    """Hypothetical single pivots at ``P`` (..., 2), samples [top-out, full stroke, state] on a last axis of 3.
+
+    A swingarm pinned at ``P`` through the state's axle, turning at unit
+    rate (``omega = 1``, axle velocity ``z x (axle - P)``), its brake on the
+    swingarm; its axle at the bike's top-out and full-stroke heights.
+    """
+    top = single_pivot_axle(P, st.axle, st.axle_topout[1])
+    end = single_pivot_axle(P, st.axle, st.axle_end[1])
+    axle = np.stack([top, end, np.broadcast_to(st.axle, top.shape)], axis=-2)
+    shape = axle.shape[:-1]
+    ones = np.ones(shape)
+    return RearState(stroke=np.broadcast_to(np.array([0.0, bike.shock.stroke, st.stroke]), shape),
+                     axle=axle, axle_velocity=perp(axle - P[..., None, :]), axle_topout=top[..., None, :],
+                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle))
+
+
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`).
+
+    NaN outside the grid's region.
+    """
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
-    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
+    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, bike=bike, **masked)
 
 
 # ------------------------------------------------------- sensitivity maps
@@ -443,11 +524,12 @@ def moved_bike(bike, point: str, xy):
     ``point`` is a shock eye, the top-out eye-to-eye length changes with the
     drawn shock length.
     """
-    moved = bike.with_points({point: xy})
-    e2e = _eye_to_eye(bike, point, moved.coords[None])[0]
-    if e2e != bike.shock.eye_to_eye:
-        moved = replace(moved, shock=replace(moved.shock, eye_to_eye=float(e2e)))
-    return moved
+    e2e = None
+    if bike.shock.eye_to_eye_given and point in bike.shock.eyes:
+        coords = np.array(bike.coords, dtype=float)
+        coords[bike.index(point)] = np.asarray(xy, dtype=float)
+        e2e = float(_eye_to_eye(bike, point, coords[None])[0])
+    return bike.with_points({point: xy}, eye_to_eye=e2e)  # validated; else the top-out length is the drawn one
 
 
 def _eye_to_eye(bike, point, coords):
@@ -460,27 +542,15 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, ks: int, *, gear, attitude, front) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at ``ks``."""
-    w = bike.wheels
-    ia = sol.point_names.index(w.rear_axle)
-    r_ring = float(sprocket_radius(gear[0], bike.drivetrain.pitch))
-    r_cog = float(sprocket_radius(gear[1], bike.drivetrain.pitch))
-    pts, vel = sol.points, sol.velocities
-    axle0, axle1, axle = pts[:, 0, ia], pts[:, -2, ia], pts[:, ks, ia]
-    lr0, lr1, v = vel[:, 0, ia, 1], vel[:, -2, ia, 1], vel[:, ks, ia]
-    growth = chain_growth(_chain_line_or_nan(axle1, r_ring, r_cog), _chain_line_or_nan(axle0, r_ring, r_cog),
-                          r_ring, r_cog)
-    kick = pedal_kickback(growth, axle0[:, 0] - axle1[:, 0], r_ring, r_cog, w.rear_radius)
+def _metrics(bike, sol, *, gear, attitude, front) -> dict[str, np.ndarray]:
+    """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
+    c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
+                    attitude=attitude, invalid="nan")
+    lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
-        gr = _as.ground(axle, front, w.rear_radius, w.front_radius, bike.mass_centre, attitude=attitude)
-        line = _chain_line_or_nan(axle, r_ring, r_cog)
-        squat = _as.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
-        omega_b = sol.omega[:, ks, sol.body_names.index(bike.brake_link)]
-        rise = _as.anti_rise(axle, v, omega_b, gr)
-        prog = 100.0 * (lr0 - lr1) / lr0
-    return {"anti_squat": squat, "anti_rise": rise, "leverage_ratio": v[:, 1].copy(), "progression": prog,
-            "kickback_end": kick, "travel": axle1[:, 1] - axle0[:, 1]}
+        prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
+    return {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2], "leverage_ratio": lr[:, 2].copy(),
+            "progression": prog, "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
 
 
 def _progress_bar(total, progress, desc):
@@ -532,6 +602,18 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     SensitivityMap
         Candidates where the mechanism does not assemble (or toggles) at any
         sample are masked (NaN) and counted in ``failed``, never an error.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import sensitivity_map
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> m = sensitivity_map(examples.load("horst"), "horst_pivot", grid, "anti_squat", steps=21)
+    >>> m.values.shape, int(m.valid.sum()), m.failed
+    ((5, 5), 25, 0)
+    >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
+    anti-squat at sag 94.9 to 126.4 %
     """
     from .regions import Grid, grid_over
 
@@ -567,7 +649,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=(bike.wheels.rear_axle,))
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            vals = _metrics(bike, sol, strokes.size - 1, gear=gear, attitude=attitude, front=front)
+            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front)
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)
             valid[a:b] = ok
@@ -585,4 +667,4 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     vmask = np.zeros(grid.shape, dtype=bool)
     vmask[grid.inside] = valid[1:]
     return SensitivityMap(point, metric, grid, maps[metric], maps, vmask, int(G - valid[1:].sum()),
-                          int(grid.inside.size - G), current, s, int(steps), gear, attitude)
+                          int(grid.inside.size - G), current, s, int(steps), gear, attitude, bike=bike)
