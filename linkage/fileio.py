@@ -109,7 +109,7 @@ def _target(path: Path) -> Path:
 
 
 _TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.[A-Za-z0-9_]+" + re.escape(TEMP_SUFFIX) + "$")
-_live = set()  # temporary files this process is writing now
+_live: set[str] = set()  # temporary files this process is writing now
 _live_lock = threading.Lock()
 
 
@@ -134,7 +134,7 @@ def sweep_temporaries(path: str | Path) -> list[Path]:
     """
     target = _target(Path(path))
     folder = target.parent if str(target.parent) else Path(".")
-    removed = []
+    removed: list[Path] = []
     try:
         names = os.listdir(folder)
     except OSError:

@@ -13,7 +13,6 @@ import math
 import signal
 import tomllib
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import bikes
 import linkage
 import linkage.cli
 from linkage import examples
-from linkage.errors import AssemblyError, BikeFileError
+from linkage.errors import AssemblyError
 
 
 # ----------------------------------------------------- the Stephenson limit

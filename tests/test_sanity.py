@@ -81,9 +81,8 @@ def test_bottom_out_near_a_toggle_warns_with_the_leverage_ratio(capsys, tmp_path
     bike = Bike.from_dict(data)
     with pytest.warns(LinkageWarning, match=r"bottom-out .* near a toggle: the leverage ratio reaches") as rec:
         sol = linkage.solve(bike, steps=101)
-    # the leverage ratio it names is d axle_y / ds at bottom-out, by a central difference of the closure
+    # the leverage ratio it names is d axle_y / ds at bottom-out: a one-sided second-order difference of positions
     full = bike.shock.stroke
-    k = bike.index("rear_axle")
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("linkage.kinematics.solver.check_motion", lambda *a, **kw: None)
         h = 1e-4
