@@ -15,17 +15,18 @@ is an :class:`~linkage.errors.AssemblyError` naming the bodies and the stroke.
 from __future__ import annotations
 
 import os
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
-from .topology import Dyad, Plan, Rigid, Rotate, plan_for
+from .kernel import DYAD, TOGGLE_TOLERANCE, backend, constants, program, run
+from .topology import Dyad, Plan, plan_for
 
-__all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
+__all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "check_strokes", "TOGGLE_TOLERANCE",
+           "CHECK_STEPS"]
 
-#: A dyad whose half-chord is below this fraction of its shorter side is at a toggle.
-TOGGLE_TOLERANCE = 1e-6
 #: Stroke samples used to check assembly between the requested samples.
 CHECK_STEPS = 1001
 
@@ -80,9 +81,13 @@ class BatchSolution(Solution):
     valid : ndarray of bool, shape (G,)
         Geometries that assemble without a toggle over the whole stroke; the
         others hold NaN and are counted by the caller, never silently used.
+    ic : ndarray, shape (G, N, 2), or None
+        Instant centre of the axle-carrying body when asked for
+        (``instant_centre=True``); NaN where it is at infinity.
     """
 
     valid: np.ndarray = None
+    ic: np.ndarray | None = None
 
 
 def stroke_grid(bike, steps: int) -> np.ndarray:
@@ -96,134 +101,53 @@ def stroke_grid(bike, steps: int) -> np.ndarray:
 # The numeric kernel: evaluate a plan for driver values q.
 
 def _evaluate(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
-    """Evaluate ``plan`` (NaN, without warnings, where a dyad cannot close); see :func:`_evaluate_raw`."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return _evaluate_raw(plan, ref, e2e, q)
-
-
-def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
-    """Evaluate ``plan`` at driver values ``q``.
+    """Evaluate every point and body of ``plan`` at driver values ``q`` (NaN where a dyad cannot close).
 
     Parameters
     ----------
-    ref : ndarray, shape (..., n, 2)
+    ref : ndarray, shape (n, 2) or (G, n, 2)
         Drawn coordinates (one set per geometry).
-    e2e : float or ndarray, shape (...)
+    e2e : float or ndarray, shape (G,)
         Eye-to-eye length at top-out.
-    q : ndarray, shape (..., N)
+    q : ndarray, shape (N,) or (G, N)
         Driver values: shock stroke (mm) for a shock-driven plan, else the
         driver body's rotation from its drawn angle (rad).
 
     Returns
     -------
-    px, py, vx, vy : list of ndarray, each (..., N), per point; v = d/dq
-    omega : list of ndarray (..., N) per body; d(angle)/dq
-    checks : list of (ndarray (..., N) relative half-chord squared, Dyad)
+    px, py, vx, vy : list of ndarray, each broadcastable to q's shape, per point; v = d/dq
+    omega : list of ndarray, per body; d(angle)/dq
+    checks : list of (ndarray relative half-chord squared, Dyad, ndarray drawn off the toggle), per dyad
     """
-    n = ref.shape[-2]
-    px = [None] * n
-    py = [None] * n
-    vx = [None] * n  # None: a fixed (frame) point, zero velocity
-    vy = [None] * n
-    zeros = np.zeros(np.broadcast_shapes(q.shape, ref.shape[:-2] + (1,)))
-    omega = [zeros] * len(plan.body_names)
-    rx = [ref[..., i, 0][..., None] for i in range(n)]  # (..., 1) each
-    ry = [ref[..., i, 1][..., None] for i in range(n)]
-    for p in _frame_points(plan, n):  # fixed points stay (..., 1) and broadcast
-        px[p] = rx[p]
-        py[p] = ry[p]
-    checks = []
-    e2e = np.asarray(e2e, dtype=float)[..., None]
-    for step in plan.steps:
-        if isinstance(step, Rotate):
-            c, s = np.cos(q), np.sin(q)
-            p0 = step.pivot
-            for t in step.targets:
-                dx = rx[t] - rx[p0]
-                dy = ry[t] - ry[p0]
-                ex = c * dx - s * dy
-                ey = s * dx + c * dy
-                px[t] = px[p0] + ex
-                py[t] = py[p0] + ey
-                vx[t] = -ey
-                vy[t] = ex
-            omega[step.body] = zeros + 1.0
-        elif isinstance(step, Dyad):
-            j, a, c_ = step.joint, step.a, step.c
-            if step.a_shock:
-                ra, dra = e2e - q, -1.0
-            else:
-                ra, dra = np.hypot(rx[j] - rx[a], ry[j] - ry[a]), 0.0
-            if step.c_shock:
-                rc, drc = e2e - q, -1.0
-            else:
-                rc, drc = np.hypot(rx[j] - rx[c_], ry[j] - ry[c_]), 0.0
-            # branch: the side of a->c the joint was drawn on
-            sign = np.sign((rx[c_] - rx[a]) * (ry[j] - ry[a]) - (ry[c_] - ry[a]) * (rx[j] - rx[a]))
-            dx = px[c_] - px[a]
-            dy = py[c_] - py[a]
-            dd = dx * dx + dy * dy
-            inv = 1.0 / np.sqrt(dd)
-            ra2 = ra * ra
-            along = (ra2 - rc * rc + dd) * (0.5 * inv)
-            h2 = ra2 - along * along
-            sh = sign * np.sqrt(np.maximum(h2, 0.0))
-            ux = dx * inv
-            uy = dy * inv
-            jx = px[a] + along * ux - sh * uy
-            jy = py[a] + along * uy + sh * ux
-            px[j], py[j] = jx, jy
-            # velocity: (J-A).(J'-A') = ra ra', (J-C).(J'-C') = rc rc'
-            u1x, u1y = jx - px[a], jy - py[a]
-            u2x, u2y = jx - px[c_], jy - py[c_]
-            b1 = ra * dra if step.a_shock else 0.0
-            b2 = rc * drc if step.c_shock else 0.0
-            if vx[a] is not None:
-                b1 = b1 + u1x * vx[a] + u1y * vy[a]
-            if vx[c_] is not None:
-                b2 = b2 + u2x * vx[c_] + u2y * vy[c_]
-            det = u1x * u2y - u1y * u2x
-            vx[j] = (b1 * u2y - b2 * u1y) / det
-            vy[j] = (u1x * b2 - u2x * b1) / det
-            rmin = np.minimum(ra, rc)
-            checks.append((h2 / (rmin * rmin), step, np.abs(sign) > 0))
-        else:  # Rigid
-            a, b = step.a, step.b
-            d0x = rx[b] - rx[a]
-            d0y = ry[b] - ry[a]
-            dx = px[b] - px[a]
-            dy = py[b] - py[a]
-            il2 = 1.0 / (d0x * d0x + d0y * d0y)  # |b - a| is rigid: drawn length
-            if step.targets:
-                cos = (d0x * dx + d0y * dy) * il2
-                sin = (d0x * dy - d0y * dx) * il2
-            dvx = vx[b] if vx[a] is None else (-vx[a] if vx[b] is None else vx[b] - vx[a])
-            dvy = vy[b] if vy[a] is None else (-vy[a] if vy[b] is None else vy[b] - vy[a])
-            w = (dx * dvy - dy * dvx) * il2
-            omega[step.body] = w
-            for t in step.targets:
-                ox = rx[t] - rx[a]
-                oy = ry[t] - ry[a]
-                ex = cos * ox - sin * oy
-                ey = sin * ox + cos * oy
-                px[t] = px[a] + ex
-                py[t] = py[a] + ey
-                vx[t] = -w * ey if vx[a] is None else vx[a] - w * ey
-                vy[t] = w * ex if vy[a] is None else vy[a] + w * ex
-    vx = [zeros if v is None else v for v in vx]
-    vy = [zeros if v is None else v for v in vy]
+    ref = np.asarray(ref, dtype=float)
+    q = np.asarray(q, dtype=float)
+    single = ref.ndim == 2  # then q is (N,)
+    ref3 = ref[None] if single else ref
+    G, n = ref3.shape[:2]
+    everything = tuple(range(n))
+    prog = program(plan, n, everything, everything, tuple(range(len(plan.body_names))))
+    const = constants(prog, ref3)
+    q2 = q[None] if single else q
+    e = np.broadcast_to(np.asarray(e2e, dtype=float), (G,))[:, None]
+    full = np.broadcast_shapes((G, 1), q2.shape)
+    zeros = np.zeros(full)
+
+    def shaped(a):
+        a = zeros if a is None else np.broadcast_to(a, full)
+        return a[0] if single else a
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        blk = run(prog, const[:, :, None], ref3[..., 0].T[:, :, None], ref3[..., 1].T[:, :, None], e, q2)
+        dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+        signs = const[prog.table[prog.table[:, 0] == DYAD, 5] + 2]  # (n_dyads, G)
+        checks = [(shaped(h2 / (rmin * rmin)), st, np.abs(sg[0] if single else sg[:, None]) > 0)
+                  for (h2, rmin), st, sg in zip(blk.checks, dyads, signs)]
+    px = [shaped(blk.px[i]) for i in range(n)]
+    py = [shaped(blk.py[i]) for i in range(n)]
+    vx = [shaped(blk.vx[i]) for i in range(n)]
+    vy = [shaped(blk.vy[i]) for i in range(n)]
+    omega = [shaped(blk.omega.get(b)) for b in range(len(plan.body_names))]
     return px, py, vx, vy, omega, checks
-
-
-def _frame_points(plan: Plan, n):
-    # Points the plan never computes are the frame's.
-    computed = set()
-    for step in plan.steps:
-        if isinstance(step, Dyad):
-            computed.add(step.joint)
-        else:
-            computed.update(step.targets)
-    return [p for p in range(n) if p not in computed]
 
 
 def _shock_length(px, py, vx, vy, eyes):
@@ -233,15 +157,6 @@ def _shock_length(px, py, vx, vy, eyes):
     length = np.sqrt(dx * dx + dy * dy)
     dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
     return length, dlen
-
-
-def _stack(px, py):
-    shape = np.broadcast_shapes(*(a.shape for a in px))
-    out = np.empty(shape + (len(px), 2))
-    for i, (x, y) in enumerate(zip(px, py)):
-        out[..., i, 0] = x
-        out[..., i, 1] = y
-    return out
 
 
 def _first_bad(checks, s):
@@ -282,8 +197,28 @@ def _first_failure(plan, ref, e2e, checks, s, *, where=""):
                         bodies=step.bodies, stroke=float(hi))
 
 
+def check_strokes(full: float, stroke: np.ndarray) -> np.ndarray:
+    """The strokes (mm) at which assembly is checked besides the requested ones, shape (M,).
+
+    The one validity rule of :func:`solve` and :func:`solve_batch` for a
+    shock-driven plan: every dyad must close with a relative half-chord above
+    :data:`TOGGLE_TOLERANCE` at each requested stroke, at the drawn stroke and
+    on :data:`CHECK_STEPS` uniform strokes over ``[0, full]`` -- the last
+    unless the requested strokes already cover ``[0, full]`` at least that
+    finely.  This returns that uniform grid, or an empty array.
+    """
+    ordered = np.sort(stroke)
+    dense = (stroke.size >= CHECK_STEPS and ordered[0] <= 0.0 and ordered[-1] >= full
+             and np.max(np.diff(ordered)) <= full / (CHECK_STEPS - 1) * (1 + 1e-9))
+    return np.empty(0) if dense else np.linspace(0.0, full, CHECK_STEPS)
+
+
 def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     """Solve ``bike`` at shock strokes ``stroke`` (mm).
+
+    Assembly is checked by the one rule of :func:`check_strokes` (shock-driven
+    plans) or on the driver-angle scan of :func:`solve_batch` (rotation-driven
+    plans), exactly as :func:`solve_batch` checks each of its geometries.
 
     Parameters
     ----------
@@ -304,7 +239,8 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
         configuration and any stroke in [0, full stroke].
     """
     where = f"{bike.source}: " if bike.source else ""
-    plan, ref, drawn_s = _prepared(bike)
+    prep = _prepared(bike)
+    plan, ref = prep.plan, prep.ref
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     if s.ndim != 1 or not np.all(np.isfinite(s)):
         raise GeometryError(f"{where}stroke samples must be a finite 1-d array")
@@ -312,56 +248,78 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     if np.any(s < -1e-9) or np.any(s > full + 1e-9):
         raise GeometryError(f"{where}stroke samples must lie in 0..{full:g} mm")
     e2e = bike.shock.eye_to_eye
-    # Assembly is checked on a grid at least CHECK_STEPS fine over [0, full]
-    # and at the drawn stroke; sparse requests are evaluated on the union.
-    ordered = np.sort(s)
-    dense = (s.size >= CHECK_STEPS and ordered[0] <= 0.0 and ordered[-1] >= full
-             and np.max(np.diff(ordered)) <= full / (CHECK_STEPS - 1) * (1 + 1e-9))
-    q = s if dense else np.union1d(np.linspace(0.0, full, CHECK_STEPS), np.append(s, np.clip(drawn_s, 0.0, full)))
-    if plan.shock_driven:
-        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, q)
-        _first_failure(plan, ref, e2e, checks, q, where=where)
-        if not dense:
-            pick = np.searchsorted(q, s)
-            px, py, vx, vy, omega = ([np.broadcast_to(a, q.shape)[..., pick] for a in arrs]
-                                     for arrs in (px, py, vx, vy, omega))
-    else:
-        px, py, vx, vy, omega = _solve_rotation(plan, ref, e2e, s, full, where)
-    return Solution(s, _stack(px, py), _stack(vx, vy), np.stack(omega, axis=-1),
-                    bike.point_names, plan.body_names)
+    n, m = ref.shape[0], len(plan.body_names)
+    everything = tuple(range(n))
+    out = _solve_many(plan, ref[None], np.array([e2e]), s, full, points=everything, bodies=tuple(range(m)),
+                      chunk=1 << 15)
+    if not out.valid[0]:
+        if plan.shock_driven:
+            # locate and name the failure on the union of the checked strokes
+            grid = check_strokes(full, s)
+            q = np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
+            *_, checks = _evaluate(plan, ref, e2e, q)
+            _first_failure(plan, ref, e2e, checks, q, where=where)
+            raise AssemblyError(f"{where}the mechanism does not assemble as drawn")  # pragma: no cover
+        _raise_rotation(plan, out.failure[0], full, where)
+    return Solution(s, out.points[0], out.velocities[0], out.omega[0], bike.point_names, plan.body_names)
 
 
-def _prepared(bike):
-    """Plan, drawn coordinates and drawn stroke of ``bike``, checked once and kept on the bike."""
-    cached = bike.__dict__.get("_solver_cache")
-    if cached is None:
-        plan = plan_for(bike)
-        ref = np.asarray(bike.coords, dtype=float)
-        _check_drawn(plan, ref, f"{bike.source}: " if bike.source else "")
-        drawn_s = bike.shock.eye_to_eye - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
-        cached = (plan, ref, drawn_s)
-        bike.__dict__["_solver_cache"] = cached  # a frozen value: derived data may be memoised
-    return cached
+@dataclass(frozen=True)
+class _Prepared:
+    plan: Plan
+    ref: np.ndarray
+    drawn_stroke: float
+
+
+#: Solver data derived from each live bike (bikes are immutable values that compare by identity).
+_PREPARED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _prepared(bike) -> _Prepared:
+    """Plan, drawn coordinates and drawn stroke of ``bike``, checked once and kept by the solver."""
+    try:
+        return _PREPARED[bike]
+    except (KeyError, TypeError):
+        pass
+    plan = plan_for(bike)
+    ref = np.array(bike.coords, dtype=float)
+    ref.setflags(write=False)
+    _check_drawn(plan, ref, f"{bike.source}: " if bike.source else "")
+    drawn_s = bike.shock.eye_to_eye - float(np.hypot(*(ref[plan.eyes[0]] - ref[plan.eyes[1]])))
+    prep = _Prepared(plan, ref, drawn_s)
+    try:
+        _PREPARED[bike] = prep
+    except TypeError:  # pragma: no cover - not weak-referenceable
+        pass
+    return prep
+
+
+def _drawn_at_toggle(plan, ref):
+    """Geometries ``ref`` (G, n, 2) drawn at a toggle of some dyad (the branch is ambiguous), (G,) bool."""
+    bad = np.zeros(ref.shape[0], dtype=bool)
+    for step in plan.steps:
+        if isinstance(step, Dyad):
+            a, c, j = ref[:, step.a], ref[:, step.c], ref[:, step.joint]
+            side = (c[:, 0] - a[:, 0]) * (j[:, 1] - a[:, 1]) - (c[:, 1] - a[:, 1]) * (j[:, 0] - a[:, 0])
+            scale = np.hypot(*(c - a).T) * np.hypot(*(j - a).T)
+            bad |= ~(np.abs(side) > TOGGLE_TOLERANCE * scale)
+    return bad
 
 
 def _check_drawn(plan, ref, where):
     for step in plan.steps:
-        if isinstance(step, Dyad):
-            (ax, ay), (cx, cy), (jx, jy) = ref[step.a], ref[step.c], ref[step.joint]
-            side = (cx - ax) * (jy - ay) - (cy - ay) * (jx - ax)
-            scale = np.hypot(cx - ax, cy - ay) * np.hypot(jx - ax, jy - ay)
-            if abs(side) <= TOGGLE_TOLERANCE * scale:
-                a, b = step.bodies
-                raise AssemblyError(f"{where}bodies {a!r} and {b!r} are drawn at a toggle "
-                                    "(dead-centre) position: the assembly branch is ambiguous",
-                                    bodies=step.bodies)
+        if isinstance(step, Dyad) and _drawn_at_toggle(Plan((step,), True, plan.body_names, plan.eyes), ref[None])[0]:
+            a, b = step.bodies
+            raise AssemblyError(f"{where}bodies {a!r} and {b!r} are drawn at a toggle "
+                                "(dead-centre) position: the assembly branch is ambiguous",
+                                bodies=step.bodies)
 
 
 #: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
 _SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
 
 
-def _rotation_batch(plan, ref, e2e, s, full):
+def _rotation_angles(plan, ref, e2e, s, full):
     """Stroke -> driver angle for G geometries at once (rotation-driven plans).
 
     Each geometry's angle scan is cut to the segment around the drawn angle
@@ -377,7 +335,10 @@ def _rotation_batch(plan, ref, e2e, s, full):
 
     Returns
     -------
-    px, py, vx, vy, omega : lists of ndarray (G, N), velocities per unit stroke
+    t : ndarray, shape (G, N)
+        Driver angles (rad), 0 where invalid.
+    dsdq : ndarray, shape (G, N)
+        ``d stroke / d angle`` there.
     valid : ndarray of bool, shape (G,)
     failure : list of (str, float, tuple) or None, per geometry
         Why and at what stroke a geometry failed: ``("assemble" | "toggle" |
@@ -385,18 +346,31 @@ def _rotation_batch(plan, ref, e2e, s, full):
     """
     G = ref.shape[0]
     T = _SCAN.size
+    n = ref.shape[1]
     driver = plan.body_names[plan.steps[0].body]
-    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, np.broadcast_to(_SCAN, (G, T)))
-    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+    eyes = plan.eyes
+    scan = program(plan, n, eyes)
+    newton = program(plan, n, eyes, eyes)
+    cs, cn = constants(scan, ref), constants(newton, ref)
+    rx, ry = ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None]
+    e = e2e[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        blk = run(scan, cs[:, :, None], rx, ry, e, _SCAN[None, :])
+        dx = blk.px[eyes[0]] - blk.px[eyes[1]]
+        dy = blk.py[eyes[0]] - blk.py[eyes[1]]
+        length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (G, T))
+        at0 = run(newton, cn[:, :, None], rx, ry, e, np.zeros((1, 1)))
+        dlen0 = _eye_rate(at0, eyes)[:, 0]
     ok = np.ones((G, T), dtype=bool)
     blame = np.full((G, T), -1)
-    for k, (rel, _, _) in enumerate(checks):
-        bad = ~(np.broadcast_to(rel, (G, T)) > TOGGLE_TOLERANCE ** 2)
+    for k, (h2, rmin) in enumerate(blk.checks):
+        bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (G, T))
         blame[bad & ok] = k
         ok &= ~bad
-    sc = np.broadcast_to(e2e[:, None] - length, (G, T))
+    dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+    sc = e2e[:, None] - length
     i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
-    rising = -dlen[:, i0] >= 0.0  # ds/dtheta at the drawn angle
+    rising = -dlen0 >= 0.0  # ds/dtheta at the drawn angle
     # normalise each row so that the stroke rises with the index around i0
     order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
     rows = np.arange(G)[:, None]
@@ -424,7 +398,7 @@ def _rotation_batch(plan, ref, e2e, s, full):
             k = int(bad_lo[g])
             last = k + 1
         if 0 <= k < T and not ok_n[g, k]:
-            step = checks[blame_n[g, k]][1]
+            step = dyads[blame_n[g, k]]
             failure[g] = ("assemble", float(sc_n[g, last]), step.bodies)
         elif 0 <= k < T:
             failure[g] = ("toggle", float(sc_n[g, last]), (driver, "shock"))
@@ -438,41 +412,47 @@ def _rotation_batch(plan, ref, e2e, s, full):
         a, b = int(reach_lo[g]), int(reach_hi[g])
         t[g] = np.interp(s, sc_n[g, a:b + 1], theta_n[g, a:b + 1])
         t_lo[g], t_hi[g] = sorted((theta_n[g, a], theta_n[g, b]))
-    for _ in range(30):
-        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
-        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        resid = (e2e[:, None] - length) - s[None, :]
-        if not np.any(valid) or np.max(np.abs(resid[valid])) < 1e-11 * max(1.0, full):
-            break
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.where(valid[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), 0.0)
-    else:  # pragma: no cover - Newton on a monotone bracketed segment converges
-        raise GeometryError("stroke iteration did not converge")
     with np.errstate(invalid="ignore", divide="ignore"):
-        dsdq = -dlen
-        vx = [v / dsdq for v in vx]
-        vy = [v / dsdq for v in vy]
-        omega = [w / dsdq for w in omega]
-    return px, py, vx, vy, omega, valid, failure
+        for _ in range(30):
+            blk = run(newton, cn[:, :, None], rx, ry, e, t)
+            dx = blk.px[eyes[0]] - blk.px[eyes[1]]
+            dy = blk.py[eyes[0]] - blk.py[eyes[1]]
+            length = np.sqrt(dx * dx + dy * dy)
+            dlen = _eye_rate(blk, eyes, dx, dy, length)
+            resid = (e - length) - s[None, :]
+            if not np.any(valid) or np.max(np.abs(resid[valid])) < 1e-11 * max(1.0, full):
+                break
+            t = np.where(valid[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), 0.0)
+        else:  # pragma: no cover - Newton on a monotone bracketed segment converges
+            raise GeometryError("stroke iteration did not converge")
+    return t, np.broadcast_to(-dlen, (G, N)), valid, failure
 
 
-def _solve_rotation(plan, ref, e2e, s, full, where):
-    """Rotation-driven solve of one geometry; raises AssemblyError on failure."""
-    px, py, vx, vy, omega, valid, failure = _rotation_batch(plan, ref[None], np.array([e2e]), s, full)
-    if not valid[0]:
-        what, sk, bodies = failure[0]
-        driver = plan.body_names[plan.steps[0].body]
-        if what == "assemble" and not np.isfinite(sk):
-            msg = f"{where}the mechanism does not assemble as drawn"
-        elif what == "assemble":
-            msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.2f} mm"
-        elif what == "toggle":
-            msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.2f} mm"
-        else:
-            msg = f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}"
-        raise AssemblyError(msg, bodies=bodies, stroke=None if not np.isfinite(sk) else sk)
-    pick = (lambda arrs: [np.broadcast_to(a, (1, s.size))[0] for a in arrs])
-    return pick(px), pick(py), pick(vx), pick(vy), pick(omega)
+def _eye_rate(blk, eyes, dx=None, dy=None, length=None):
+    """d(shock length)/dq from a block holding the eyes' positions and velocities."""
+    e1, e2 = eyes
+    if dx is None:
+        dx = blk.px[e1] - blk.px[e2]
+        dy = blk.py[e1] - blk.py[e2]
+        length = np.sqrt(dx * dx + dy * dy)
+    zero = 0.0
+    dvx = (zero if blk.vx[e1] is None else blk.vx[e1]) - (zero if blk.vx[e2] is None else blk.vx[e2])
+    dvy = (zero if blk.vy[e1] is None else blk.vy[e1]) - (zero if blk.vy[e2] is None else blk.vy[e2])
+    return (dx * dvx + dy * dvy) / length
+
+
+def _raise_rotation(plan, failure, full, where):
+    what, sk, bodies = failure
+    driver = plan.body_names[plan.steps[0].body]
+    if what == "assemble" and not np.isfinite(sk):
+        msg = f"{where}the mechanism does not assemble as drawn"
+    elif what == "assemble":
+        msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.2f} mm"
+    elif what == "toggle":
+        msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.2f} mm"
+    else:
+        msg = f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}"
+    raise AssemblyError(msg, bodies=bodies, stroke=None if not np.isfinite(sk) else sk)
 
 
 def _threads() -> int:
@@ -496,9 +476,139 @@ def _map_chunks(work, starts) -> None:
         list(pool.map(work, starts))
 
 
+@dataclass(frozen=True)
+class _Many:
+    points: np.ndarray      # (G, N, k, 2) views of structure-of-arrays storage
+    velocities: np.ndarray  # (G, N, k, 2)
+    omega: np.ndarray       # (G, N, b)
+    ic: np.ndarray | None   # (G, N, 2)
+    valid: np.ndarray       # (G,)
+    failure: list | None
+
+
+def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None, velocities=True,
+                chunk=1 << 15) -> _Many:
+    """Solve G geometries, checking each by the one validity rule; invalid ones hold NaN."""
+    G, n = ref.shape[:2]
+    N = s.size
+    kp = len(points)
+    vel = tuple(points) if velocities else ()
+    icspec = (axle[0], axle[1]) if ic else ()
+    q_shape = None
+    prog = program(plan, n, points, vel, bodies, icspec)
+    P = np.empty((2, kp, G, N))
+    V = np.empty((2, len(vel), G, N))
+    W = np.empty((len(bodies), G, N))
+    C = np.empty((2, G, N)) if ic else None
+    valid = np.all(np.isfinite(ref), axis=(1, 2))
+    failure = None
+    if plan.shock_driven:
+        drawn_s = e2e - np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
+        valid &= (drawn_s >= -1e-9) & (drawn_s <= full + 1e-9) & ~_drawn_at_toggle(plan, ref)
+        q = s[None, :]
+        dsdq = None
+        # the extra strokes of the validity rule: the uniform check grid (if
+        # the request is sparse) and each geometry's drawn stroke
+        grid = check_strokes(full, s)
+        extra = np.concatenate([np.broadcast_to(grid, (G, grid.size)), np.clip(drawn_s, 0.0, full)[:, None]], axis=1)
+        checker = program(plan, n)
+    else:
+        t, dsdq, ok, failure = _rotation_angles(plan, ref, e2e, s, full)
+        valid &= ok
+        q = t
+    const = constants(prog, ref)
+    rx, ry = ref[..., 0].T, ref[..., 1].T  # (n, G)
+    kernel = backend()
+    rows = max(1, chunk // max(N, 1))
+    cols = N if rows > 1 else min(N, chunk)
+    blocks = [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)]
+    nb = (N + cols - 1) // cols
+    ok_blocks = np.ones((G, nb), dtype=bool)
+    if kernel == "numba":
+        from . import _numba
+
+        _numba.solve(prog, const, ref, e2e, q, P, V, W, C, ok_blocks[:, 0])
+        if dsdq is not None:
+            _rescale(P, V, W, C, dsdq, slice(None), slice(None))
+        if plan.shock_driven:
+            cc = constants(checker, ref)
+            okc = np.ones(G, dtype=bool)
+            _numba.solve(checker, cc, ref, e2e, extra, None, None, None, None, okc)
+            valid &= okc
+    else:
+        def work(block):
+            g0, k0 = block
+            g, k = slice(g0, min(G, g0 + rows)), slice(k0, min(N, k0 + cols))
+            qb = q[:, k] if q.shape[0] == 1 else q[g, k]
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb)
+                good = ok_blocks[g, k0 // cols]
+                tol2 = TOGGLE_TOLERANCE ** 2
+                for h2, rmin in blk.checks:
+                    good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
+                shape = (g.stop - g.start, k.stop - k.start)
+                for i, p in enumerate(points):
+                    P[0, i, g, k] = blk.px[p]
+                    P[1, i, g, k] = blk.py[p]
+                for i, p in enumerate(vel):
+                    if blk.vx[p] is None:
+                        V[:, i, g, k] = 0.0
+                    else:
+                        V[0, i, g, k] = blk.vx[p]
+                        V[1, i, g, k] = blk.vy[p]
+                        good &= np.isfinite(np.add.reduce(blk.vx[p], axis=-1) + np.add.reduce(blk.vy[p], axis=-1))
+                for i, b in enumerate(bodies):
+                    W[i, g, k] = blk.omega.get(b, 0.0)
+                if ic:
+                    C[0, g, k], C[1, g, k] = blk.ic
+                if dsdq is not None:
+                    _rescale(P, V, W, C, dsdq[g, k], g, k)
+                del shape
+
+        def check(g0):
+            g = slice(g0, min(G, g0 + crow))
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                blk = run(checker, cc[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], extra[g])
+                for h2, rmin in blk.checks:
+                    okc[g] &= np.all(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), axis=-1)
+
+        _map_chunks(work, blocks)
+        if plan.shock_driven:
+            cc = constants(checker, ref)
+            okc = np.ones(G, dtype=bool)
+            crow = max(1, chunk // extra.shape[1])
+            _map_chunks(check, range(0, G, crow))
+            valid &= okc
+    valid &= ok_blocks.all(axis=1)
+    if kp:
+        valid &= np.isfinite(P.sum(axis=(0, 1, 3)))
+    bad = ~valid
+    if np.any(bad):
+        P[:, :, bad] = np.nan
+        V[:, :, bad] = np.nan
+        W[:, bad] = np.nan
+        if ic:
+            C[:, bad] = np.nan
+    del q_shape
+    return _Many(P.transpose(2, 3, 1, 0), V.transpose(2, 3, 1, 0), W.transpose(1, 2, 0),
+                 None if C is None else C.transpose(1, 2, 0), valid, failure)
+
+
+def _rescale(P, V, W, C, dsdq, g, k):
+    """Velocities per unit driver angle -> per unit stroke (rotation-driven plans)."""
+    inv = 1.0 / dsdq
+    V[:, :, g, k] *= inv
+    W[:, g, k] *= inv
+
+
 def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
-                chunk: int = 1 << 15) -> BatchSolution:
-    """Solve G geometries of one topology at once (shock-driven plans vectorised).
+                bodies=None, instant_centre: bool = False, chunk: int = 1 << 15) -> BatchSolution:
+    """Solve G geometries of one topology at once.
+
+    Each geometry is checked by the same rule as :func:`solve` (see
+    :func:`check_strokes`; rotation-driven plans on the driver-angle scan), so
+    a geometry is valid here exactly when :func:`solve` accepts it, with the
+    same numbers.
 
     Parameters
     ----------
@@ -511,7 +621,13 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     eye_to_eye : float or array_like, shape (G,), optional
         Top-out eye-to-eye lengths; default: the bike's.
     points : sequence of str, optional
-        Return only these points (default: all); saves memory on large batches.
+        Return only these points (default: all); the plan is pruned to what
+        they need, which saves time and memory on large batches.
+    bodies : sequence of str, optional
+        Return the angular velocities of only these bodies (default: all).
+    instant_centre : bool
+        Also compute ``ic``, the instant centre of the axle-carrying body, in
+        the same pass (NaN where it is at infinity).
     chunk : int
         Samples evaluated at once (geometries x strokes), sized to stay in cache.
 
@@ -519,8 +635,9 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     -------
     BatchSolution
         ``points``/``velocities`` have shape (G, N, k, 2) for the k requested
-        points.  Geometries that do not assemble, or reach a toggle, at any of
-        the requested strokes hold NaN and are False in ``valid``.
+        points, ``omega`` (G, N, b) for the b requested bodies.  Geometries
+        that do not assemble, or reach a toggle, hold NaN and are False in
+        ``valid``.
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)
@@ -528,39 +645,12 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         raise GeometryError(f"coords must have shape (G, {bike.coords.shape[0]}, 2), not {ref.shape}")
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     e2e = bike.shock.eye_to_eye if eye_to_eye is None else np.asarray(eye_to_eye, dtype=float)
-    e2e = np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1])
+    e2e = np.ascontiguousarray(np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1]))
     names = tuple(bike.point_names) if points is None else tuple(points)
-    keep = [bike.index(name) for name in names]
-    G, N, m = ref.shape[0], s.size, len(plan.body_names)
-    out_p = np.empty((G, N, len(keep), 2))
-    out_v = np.empty((G, N, len(keep), 2))
-    out_w = np.empty((G, N, m))
-    valid = np.all(np.isfinite(ref), axis=(1, 2))
-    if plan.shock_driven:
-        drawn_len = np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
-        valid &= (e2e - drawn_len >= -1e-9) & (e2e - drawn_len <= bike.shock.stroke + 1e-9)
-        rows = max(1, chunk // max(N, 1))
-    else:
-        rows = max(1, chunk // max(_SCAN.size, N))
-
-    def work(g0):
-        g = slice(g0, min(G, g0 + rows))
-        if plan.shock_driven:
-            px, py, vx, vy, omega, checks = _evaluate(plan, ref[g], e2e[g], np.broadcast_to(s, (g.stop - g0, N)))
-            for rel, _, drawn_ok in checks:
-                valid[g] &= np.all(rel > TOGGLE_TOLERANCE ** 2, axis=-1) & np.all(drawn_ok, axis=-1)
-        else:
-            px, py, vx, vy, omega, ok, _ = _rotation_batch(plan, ref[g], e2e[g], s, bike.shock.stroke)
-            valid[g] &= ok
-        for k, i in enumerate(keep):
-            out_p[g, :, k, 0], out_p[g, :, k, 1] = px[i], py[i]
-            out_v[g, :, k, 0], out_v[g, :, k, 1] = vx[i], vy[i]
-        for b in range(m):
-            out_w[g, :, b] = omega[b]
-
-    _map_chunks(work, range(0, G, rows))
-    valid &= np.all(np.isfinite(out_p), axis=(1, 2, 3)) & np.all(np.isfinite(out_v), axis=(1, 2, 3))
-    out_p[~valid] = np.nan
-    out_v[~valid] = np.nan
-    out_w[~valid] = np.nan
-    return BatchSolution(s, out_p, out_v, out_w, names, plan.body_names, valid)
+    bnames = tuple(plan.body_names) if bodies is None else tuple(bodies)
+    keep = tuple(bike.index(name) for name in names)
+    bkeep = tuple(plan.body_names.index(bike.body(b).name) for b in bnames)
+    axle = (bike.index(bike.wheels.rear_axle), plan.body_names.index(bike.axle_body.name))
+    out = _solve_many(plan, ref, e2e, s, bike.shock.stroke, points=keep, bodies=bkeep, ic=instant_centre,
+                      axle=axle, chunk=int(chunk))
+    return BatchSolution(s, out.points, out.velocities, out.omega, names, bnames, out.valid, out.ic)
