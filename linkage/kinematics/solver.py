@@ -420,9 +420,12 @@ def _rotation_angles(plan, ref, e2e, s, full):
             length = np.sqrt(dx * dx + dy * dy)
             dlen = _eye_rate(blk, eyes, dx, dy, length)
             resid = (e - length) - s[None, :]
-            if not np.any(valid) or np.max(np.abs(resid[valid])) < 1e-11 * max(1.0, full):
+            # each geometry stops on its own residual, so that its result does
+            # not depend on the rest of the batch
+            active = valid & ~(np.max(np.abs(resid), axis=1) < 1e-11 * max(1.0, full))
+            if not np.any(active):
                 break
-            t = np.where(valid[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), 0.0)
+            t = np.where(active[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), t)
         else:  # pragma: no cover - Newton on a monotone bracketed segment converges
             raise GeometryError("stroke iteration did not converge")
     return t, np.broadcast_to(-dlen, (G, N)), valid, failure
@@ -494,7 +497,6 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     kp = len(points)
     vel = tuple(points) if velocities else ()
     icspec = (axle[0], axle[1]) if ic else ()
-    q_shape = None
     prog = program(plan, n, points, vel, bodies, icspec)
     P = np.empty((2, kp, G, N))
     V = np.empty((2, len(vel), G, N))
@@ -546,7 +548,6 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                 tol2 = TOGGLE_TOLERANCE ** 2
                 for h2, rmin in blk.checks:
                     good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
-                shape = (g.stop - g.start, k.stop - k.start)
                 for i, p in enumerate(points):
                     P[0, i, g, k] = blk.px[p]
                     P[1, i, g, k] = blk.py[p]
@@ -556,14 +557,12 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                     else:
                         V[0, i, g, k] = blk.vx[p]
                         V[1, i, g, k] = blk.vy[p]
-                        good &= np.isfinite(np.add.reduce(blk.vx[p], axis=-1) + np.add.reduce(blk.vy[p], axis=-1))
                 for i, b in enumerate(bodies):
                     W[i, g, k] = blk.omega.get(b, 0.0)
                 if ic:
                     C[0, g, k], C[1, g, k] = blk.ic
                 if dsdq is not None:
                     _rescale(P, V, W, C, dsdq[g, k], g, k)
-                del shape
 
         def check(g0):
             g = slice(g0, min(G, g0 + crow))
@@ -580,8 +579,10 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             _map_chunks(check, range(0, G, crow))
             valid &= okc
     valid &= ok_blocks.all(axis=1)
-    if kp:
-        valid &= np.isfinite(P.sum(axis=(0, 1, 3)))
+    if not plan.shock_driven:
+        # passing every dyad check implies finite values for shock-driven
+        # plans; a rotation-driven one can still meet d stroke / d angle = 0
+        valid &= np.isfinite(V.sum(axis=(0, 1, 3))) & np.isfinite(W.sum(axis=(0, 2)))
     bad = ~valid
     if np.any(bad):
         P[:, :, bad] = np.nan
@@ -589,7 +590,6 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         W[:, bad] = np.nan
         if ic:
             C[:, bad] = np.nan
-    del q_shape
     return _Many(P.transpose(2, 3, 1, 0), V.transpose(2, 3, 1, 0), W.transpose(1, 2, 0),
                  None if C is None else C.transpose(1, 2, 0), valid, failure)
 

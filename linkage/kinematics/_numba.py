@@ -1,0 +1,215 @@
+"""The dyad program of :mod:`linkage.kinematics.kernel`, compiled with numba (the ``fast`` extra).
+
+The same operations as :func:`linkage.kinematics.kernel.run`, in the same
+floating-point order, one configuration at a time, parallel over blocks of
+the batch, compiled once and cached on disk (``cache=True``).  Imported only
+when ``LINKAGE_KERNEL=numba`` and a mechanism is solved.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    import numba
+except ImportError as exc:  # pragma: no cover - depends on the environment
+    from ..errors import UsageError
+
+    raise UsageError('LINKAGE_KERNEL=numba needs numba: pip install -e ".[fast]"') from exc
+
+from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXED, IC, OMEGA, PLACE, PLACE_R,
+                     POS, RIGID, ROTATE, TOGGLE_TOLERANCE, VEL, Program)
+
+__all__ = ["solve"]
+
+_BLOCK = 256  # configurations per parallel work item
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _kernel(table, const, refx, refy, fixed, e2e, q, P, pidx, V, vidx, W, widx, C, ic_p, ic_b, ok, nbodies):
+    n = refx.shape[0]
+    G = refx.shape[1]
+    N = q.shape[1]
+    per_row = q.shape[0] > 1
+    total = G * N
+    tol2 = TOGGLE_TOLERANCE * TOGGLE_TOLERANCE
+    inf2 = AT_INFINITY * AT_INFINITY
+    nblocks = (total + _BLOCK - 1) // _BLOCK
+    nops = table.shape[0]
+    for blk in numba.prange(nblocks):
+        px = np.zeros(n)
+        py = np.zeros(n)
+        vx = np.zeros(n)
+        vy = np.zeros(n)
+        om = np.zeros(nbodies)
+        start = blk * _BLOCK
+        stop = min(total, start + _BLOCK)
+        for idx in range(start, stop):
+            g = idx // N
+            k = idx - g * N
+            qv = q[g, k] if per_row else q[0, k]
+            for f in range(fixed.shape[0]):
+                p = fixed[f]
+                px[p] = refx[p, g]
+                py[p] = refy[p, g]
+                vx[p] = 0.0
+                vy[p] = 0.0
+            shock = e2e[g] - qv
+            good = True
+            dx = 0.0
+            dy = 0.0
+            w = 0.0
+            rj = 0
+            cq = 0.0
+            sq = 0.0
+            icx = 0.0
+            icy = 0.0
+            for r in range(nops):
+                op = table[r, 0]
+                i = table[r, 1]
+                j = table[r, 2]
+                kk = table[r, 3]
+                flags = table[r, 4]
+                c = table[r, 5]
+                if op == DYAD:
+                    ra = shock if flags & A_SHOCK else const[c, g]
+                    rc = shock if flags & C_SHOCK else const[c + 1, g]
+                    if flags & FIXED:
+                        ux = const[c + 3, g]
+                        uy = const[c + 4, g]
+                        dd = const[c + 5, g]
+                        inv = const[c + 6, g]
+                    else:
+                        ddx = px[kk] - px[j]
+                        ddy = py[kk] - py[j]
+                        dd = ddx * ddx
+                        dd += ddy * ddy
+                        inv = 1.0 / np.sqrt(dd)
+                        ux = ddx * inv
+                        uy = ddy * inv
+                    ra2 = ra * ra
+                    along = (ra2 - rc * rc) + dd
+                    along *= inv
+                    along *= 0.5
+                    h2 = ra2 - along * along
+                    rmin = min(ra, rc)
+                    if not (h2 > tol2 * (rmin * rmin)):
+                        good = False
+                    if flags & POS:
+                        sh = np.sqrt(max(h2, 0.0)) * const[c + 2, g]
+                        u1x = along * ux - sh * uy
+                        u1y = along * uy + sh * ux
+                        px[i] = px[j] + u1x
+                        py[i] = py[j] + u1y
+                        if flags & VEL:
+                            u2x = px[i] - px[kk]
+                            u2y = py[i] - py[kk]
+                            b1 = -ra if flags & A_SHOCK else 0.0
+                            b2 = -rc if flags & C_SHOCK else 0.0
+                            has1 = (flags & A_SHOCK) != 0
+                            has2 = (flags & C_SHOCK) != 0
+                            if flags & A_MOVES:
+                                t = u1x * vx[j] + u1y * vy[j]
+                                b1 = b1 + t if has1 else t
+                                has1 = True
+                            if flags & C_MOVES:
+                                t = u2x * vx[kk] + u2y * vy[kk]
+                                b2 = b2 + t if has2 else t
+                                has2 = True
+                            det = 1.0 / (u1x * u2y - u1y * u2x)
+                            if not has1:
+                                vxi = -(b2 * u1y)
+                                vyi = u1x * b2
+                            elif not has2:
+                                vxi = b1 * u2y
+                                vyi = -(u2x * b1)
+                            else:
+                                vxi = b1 * u2y - b2 * u1y
+                                vyi = u1x * b2 - u2x * b1
+                            vx[i] = vxi * det
+                            vy[i] = vyi * det
+                elif op == RIGID:
+                    dx = px[kk] - px[j]
+                    dy = py[kk] - py[j]
+                    rj = j
+                    if flags & OMEGA:
+                        dvx = vx[kk] - vx[j]
+                        dvy = vy[kk] - vy[j]
+                        w = (dx * dvy - dy * dvx) * const[c, g]
+                        om[i] = w
+                elif op == PLACE:
+                    A = const[c, g]
+                    B = const[c + 1, g]
+                    ex = A * dx + B * dy
+                    ey = A * dy - B * dx
+                    px[i] = px[rj] + ex
+                    py[i] = py[rj] + ey
+                    if flags & VEL:
+                        vx[i] = -(w * ey) + vx[rj]
+                        vy[i] = w * ex + vy[rj]
+                elif op == ROTATE:
+                    cq = np.cos(qv)
+                    sq = np.sin(qv)
+                    w = 1.0
+                    om[i] = 1.0
+                elif op == PLACE_R:
+                    ox = const[c, g]
+                    oy = const[c + 1, g]
+                    ex = cq * ox - sq * oy
+                    ey = sq * ox + cq * oy
+                    px[i] = px[j] + ex
+                    py[i] = py[j] + ey
+                    vx[i] = -ey
+                    vy[i] = ex
+                else:  # IC
+                    wv = om[j]
+                    speed2 = vx[i] * vx[i] + vy[i] * vy[i]
+                    lim = wv * wv * inf2
+                    winv = 1.0 / wv
+                    if speed2 >= lim or np.isnan(lim):
+                        icx = np.nan
+                        icy = np.nan
+                    else:
+                        icx = px[i] - vy[i] * winv
+                        icy = vx[i] * winv + py[i]
+            if not good:
+                ok[g] = False
+            for m in range(pidx.shape[0]):
+                P[0, m, g, k] = px[pidx[m]]
+                P[1, m, g, k] = py[pidx[m]]
+            for m in range(vidx.shape[0]):
+                V[0, m, g, k] = vx[vidx[m]]
+                V[1, m, g, k] = vy[vidx[m]]
+            for m in range(widx.shape[0]):
+                W[m, g, k] = om[widx[m]]
+            if ic_p >= 0:
+                C[0, g, k] = icx
+                C[1, g, k] = icy
+
+
+def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
+    """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).
+
+    Parameters
+    ----------
+    const : ndarray, shape (n_consts, G)
+    ref : ndarray, shape (G, n, 2)
+    e2e : ndarray, shape (G,)
+    q : ndarray, shape (1, N) or (G, N)
+    P, V : ndarray, shape (2, k, G, N), or None
+    W : ndarray, shape (b, G, N), or None
+    C : ndarray, shape (2, G, N), or None
+    ok : ndarray of bool, shape (G,)
+        Cleared where a dyad fails its assembly check at some sample.
+    """
+    G = ref.shape[0]
+    N = q.shape[1]
+    none4 = np.empty((2, 0, 1, 1))
+    idx = np.asarray
+    _kernel(prog.table, np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
+            np.ascontiguousarray(ref[..., 1].T), idx(prog.fixed, dtype=np.int64), np.ascontiguousarray(e2e),
+            np.ascontiguousarray(q), none4 if P is None else P, idx(prog.points if P is not None else (), dtype=np.int64),
+            none4 if V is None else V, idx(prog.velocities if V is not None else (), dtype=np.int64),
+            np.empty((0, 1, 1)) if W is None else W, idx(prog.bodies if W is not None else (), dtype=np.int64),
+            np.empty((2, G, N)) if C is None and prog.ic else (np.empty((2, 1, 1)) if C is None else C),
+            prog.ic[0] if prog.ic else -1, prog.ic[1] if prog.ic else -1, ok, prog.n_bodies)

@@ -1,0 +1,29 @@
+"""Suite-wide options: ``--kernel numpy|numba`` runs the tests on one solver kernel.
+
+The option sets ``LINKAGE_KERNEL`` for the test process and its children
+(the CLI tests); without it the environment's value (default ``numpy``) is
+used.  ``--kernel numba`` needs the ``fast`` extra.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+
+def pytest_addoption(parser):
+    parser.addoption("--kernel", choices=("numpy", "numba"), default=None,
+                     help="solver kernel to test (sets LINKAGE_KERNEL; default: the environment's, else numpy)")
+
+
+def pytest_configure(config):
+    kernel = config.getoption("--kernel")
+    if kernel:
+        os.environ["LINKAGE_KERNEL"] = kernel
+    if os.environ.get("LINKAGE_KERNEL", "numpy") == "numba":
+        pytest.importorskip("numba", reason='--kernel numba needs pip install -e ".[fast]"')
+
+
+def pytest_report_header(config):
+    return f"linkage solver kernel: {os.environ.get('LINKAGE_KERNEL', 'numpy')}"

@@ -1,0 +1,138 @@
+"""The solver's one validity rule, and the numpy and compiled kernels against each other.
+
+``solve`` and ``solve_batch`` must give the same verdict and the same numbers
+for the same geometry, also for a sparse request whose failure lies between
+the requested strokes; the numba kernel (``fast`` extra) must reproduce the
+numpy kernel to 1e-9 with the same verdicts.  Positions are also checked
+against the brute-force closure here, so neither kernel is only checked
+against the other.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import bikes
+from linkage.bike import Bike
+from linkage.errors import AssemblyError, BikeFileError
+from linkage.kinematics import kernel
+from linkage.kinematics.solver import CHECK_STEPS, check_strokes, solve, solve_batch
+
+
+def _batch(name, count, scale, seed):
+    base = bikes.bike(name)
+    rng = np.random.default_rng(seed)
+    coords = base.coords[None] + rng.normal(0.0, scale, (count,) + base.coords.shape)
+    coords[0] = base.coords
+    e1, e2 = (base.index(e) for e in base.shock.eyes)
+    e2e = np.hypot(*(coords[:, e1] - coords[:, e2]).T)  # each geometry drawn at top-out
+    return base, coords, e2e
+
+
+def _single(name, base, coords, e2e):
+    data = bikes.data(name, points={n: list(map(float, xy)) for n, xy in zip(base.point_names, coords)},
+                      shock={"eye_to_eye": float(e2e)})
+    return Bike.from_dict(data)
+
+
+def test_a_failure_between_sparse_strokes_is_the_same_verdict_in_both():
+    """Requested strokes 0 and 1 mm assemble; the mechanism fails further in: both refuse it."""
+    bad = bikes.bike("cannot_assemble")
+    s = np.array([0.0, 1.0])
+    batch = solve_batch(bad, bad.coords[None], s)
+    assert not batch.valid[0] and np.all(np.isnan(batch.points))
+    with pytest.raises(AssemblyError) as info:
+        solve(bad, s)
+    assert info.value.stroke > 1.0  # the failure is beyond every requested stroke
+
+
+@pytest.mark.parametrize("name, count", [("horst", 60), ("single_pivot", 40), ("parallel_four_bar", 30),
+                                         ("split_pivot", 30), ("floating_shock", 10)])
+@pytest.mark.parametrize("strokes", [3, 31, CHECK_STEPS])
+def test_solve_and_solve_batch_give_the_same_verdict_and_numbers(name, count, strokes):
+    base, coords, e2e = _batch(name, count, 25.0, seed=11)
+    s = np.linspace(0.0, base.shock.stroke, strokes)
+    batch = solve_batch(base, coords, s, eye_to_eye=e2e)
+    for g in range(count):
+        try:
+            bike = _single(name, base, coords[g], e2e[g])
+            sol = solve(bike, s)
+        except (AssemblyError, BikeFileError):
+            assert not batch.valid[g], f"geometry {g}: solve refuses what solve_batch accepts"
+            continue
+        assert batch.valid[g], f"geometry {g}: solve_batch refuses what solve accepts"
+        np.testing.assert_array_equal(batch.points[g], sol.points)
+        np.testing.assert_array_equal(batch.velocities[g], sol.velocities)
+        np.testing.assert_array_equal(batch.omega[g], sol.omega)
+    if name == "horst":
+        assert 0 < batch.valid.sum() < count  # both outcomes are exercised
+
+
+def test_the_check_grid_is_dropped_only_for_a_dense_request():
+    assert check_strokes(60.0, np.linspace(0.0, 60.0, 11)).size == CHECK_STEPS
+    assert check_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS - 1)).size == CHECK_STEPS
+    assert check_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS)).size == 0
+    assert check_strokes(60.0, np.linspace(1.0, 60.0, 5000)).size == CHECK_STEPS  # misses top-out
+
+
+@pytest.mark.parametrize("name", bikes.GOOD)
+def test_fused_instant_centre_and_pruned_points_match_the_full_solve(name):
+    base, coords, e2e = _batch(name, 12, 5.0, seed=3)
+    s = np.linspace(0.0, base.shock.stroke, 17)
+    axle = base.wheels.rear_axle
+    full = solve_batch(base, coords, s, eye_to_eye=e2e)
+    small = solve_batch(base, coords, s, eye_to_eye=e2e, points=[axle], bodies=(), instant_centre=True)
+    np.testing.assert_array_equal(small.valid, full.valid)
+    v = full.velocity(axle)
+    w = full.body_omega(base.axle_body.name)
+    # the instant centre as the point of zero velocity, axle + z x v / omega, and
+    # at infinity (NaN) where that lies farther than AT_INFINITY from the axle
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ic = np.stack([full[axle][..., 0] - v[..., 1] / w, full[axle][..., 1] + v[..., 0] / w], axis=-1)
+    far = ~(np.hypot(*np.moveaxis(ic - full[axle], -1, 0)) <= kernel.AT_INFINITY)
+    ic[far] = np.nan
+    ok = full.valid
+    np.testing.assert_allclose(small.ic[ok], ic[ok], rtol=1e-12, atol=1e-9)
+    if name == "parallel_four_bar":
+        assert np.any(np.isnan(small.ic[ok]))  # the parallel links put it at infinity
+    np.testing.assert_allclose(small.points[ok][..., 0, :], full[axle][ok], rtol=0, atol=1e-12)
+    # the positions are the brute-force closure's
+    g = int(np.flatnonzero(ok)[-1])
+    ref = bikes.brute_force(_single(name, base, coords[g], e2e[g]), s)
+    np.testing.assert_allclose(full.points[g], ref, atol=1e-7)
+
+
+def test_kernel_choice_is_validated():
+    env = dict(os.environ, LINKAGE_KERNEL="fortran")
+    out = subprocess.run([sys.executable, "-m", "linkage", "analyze"], env=env, capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == ["linkage: error: LINKAGE_KERNEL must be one of numpy, numba, not 'fortran'"]
+
+
+@pytest.mark.parametrize("name", bikes.GOOD + ("cannot_assemble",))
+def test_numba_kernel_reproduces_the_numpy_kernel(name, monkeypatch):
+    pytest.importorskip("numba")
+    base, coords, e2e = _batch(name, 40, 20.0, seed=5)
+    s = np.linspace(0.0, base.shock.stroke, 41)
+    out = {}
+    for which in ("numpy", "numba"):
+        monkeypatch.setenv("LINKAGE_KERNEL", which)
+        out[which] = solve_batch(base, coords, s, eye_to_eye=e2e, instant_centre=True)
+    a, b = out["numpy"], out["numba"]
+    np.testing.assert_array_equal(a.valid, b.valid)
+    for field in ("points", "velocities", "omega", "ic"):
+        np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=0, atol=1e-9, equal_nan=True)
+
+
+def test_numba_is_not_imported_unless_asked():
+    code = ("import sys, linkage; b = linkage.examples.load('horst'); linkage.analyze(b); "
+            "linkage.solve_batch(b, b.coords[None], [0.0, 1.0]); print('numba' in sys.modules)")
+    env = {k: v for k, v in os.environ.items() if k != "LINKAGE_KERNEL"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    assert kernel.backend() in ("numpy", "numba")
