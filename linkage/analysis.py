@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -159,7 +158,11 @@ class Analysis:
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
     def to_json(self) -> str:
-        return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
+        """The JSON text of ``linkage analyze --format json`` (the same document as :meth:`to_json_dict`)."""
+        from .jsonio import dumps
+
+        return dumps({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
+                      "summary": self.summary, "curves": self.curves.as_dict()})
 
     def to_csv(self) -> str:
         """One column per curve, one row per stroke sample; undefined values empty."""

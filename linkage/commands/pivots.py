@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..fileio import json_safe
+from ..jsonio import dumps
 
 from .analyze import add_bike_argument, emit, load_bike_argument
 
@@ -214,8 +214,6 @@ def run(args) -> int:
 
 def _run_torque(args, bike, metric):
     """Torque map; ``metric`` (None: plot torque, target anti-squat) is plotted and targeted."""
-    import json
-
     import numpy as np
 
     from ..pivots.maps import TORQUE_FIELDS, drive_state, torque_map
@@ -236,7 +234,7 @@ def _run_torque(args, bike, metric):
                "units": {"x": "mm", "y": "mm", **TORQUE_FIELDS, "zero_line": "mm", "forces": "N"},
                "x": res.x.tolist(), "y": res.y.tolist()}
         for k in TORQUE_FIELDS:
-            doc[k] = getattr(res, k).tolist()
+            doc[k] = getattr(res, k)
         doc["zero_line"] = seg.tolist()
         doc["zero_line_point"] = res.zero_line.point.tolist()
         doc["zero_line_direction"] = res.zero_line.direction.tolist()
@@ -244,10 +242,10 @@ def _run_torque(args, bike, metric):
         doc["forces"] = {"chain_tension": state.chain_tension, "traction": state.traction,
                          "load_transfer": state.load_transfer, "resultant": state.resultant.tolist()}
         if grid.region is not None:
-            doc["inside"] = grid.inside.tolist()
+            doc["inside"] = grid.inside
         if wanted:
             doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
+        text = dumps(doc, indent=False)
     else:
         text = _csv(res.x, res.y, {k: getattr(res, k) for k in TORQUE_FIELDS}, TORQUE_FIELDS)
     emit(text, args.out)
@@ -264,8 +262,6 @@ def _run_torque(args, bike, metric):
 
 
 def _run_move(args, bike):
-    import json
-
     from ..errors import UsageError
     from ..pivots.maps import METRICS, sensitivity_map
 
@@ -285,14 +281,14 @@ def _run_move(args, bike):
                "stroke": res.stroke, "steps": res.steps, "gear": list(res.gear), "attitude": res.attitude,
                "units": {"x": "mm", "y": "mm", **METRICS}, "x": res.x.tolist(), "y": res.y.tolist()}
         for k in METRICS:
-            doc[k] = res.metrics[k].tolist()
-        doc["valid"] = res.valid.tolist()
+            doc[k] = res.metrics[k]
+        doc["valid"] = res.valid
         doc["failed"] = res.failed
         doc["outside"] = res.outside
         doc["current"] = {"x": float(px), "y": float(py), **res.current}
         if wanted:
             doc["best"] = None if best is None else best.to_dict()
-        text = json.dumps(json_safe(doc), allow_nan=False) + "\n"
+        text = dumps(doc, indent=False)
     else:
         text = _csv(res.x, res.y, {"valid": res.valid, **res.metrics}, METRICS)
     emit(text, args.out)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..fileio import json_safe
+from ..jsonio import dumps
 
 
 def register(subparsers) -> None:
@@ -33,8 +33,6 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
     from ..errors import UsageError
     from ..ride.result import run_ride
     from ..ride.roads import parse_road
@@ -49,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     setup = build_setup(args)
     result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
                       nonlinear=not args.linear)
-    text = json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False) + "\n" if args.format == "json" else result.to_table()
+    text = dumps(result.to_dict()) if args.format == "json" else result.to_table()
     if args.plot:
         _write_plot(result, args.plot)
     emit(text, args.out)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..fileio import json_safe
+from ..jsonio import dumps
 
 
 def _spring_arguments(p) -> None:
@@ -88,12 +88,10 @@ def format_spring(summary: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
     from .analyze import emit
 
     setup = build_setup(args)
     summary = setup.spring_summary()
-    text = json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n" if args.format == "json" else format_spring(summary)
+    text = dumps(summary) if args.format == "json" else format_spring(summary)
     emit(text, args.out)
     return 0

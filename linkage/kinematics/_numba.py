@@ -25,7 +25,7 @@ __all__ = ["solve"]
 _BLOCK = 256  # configurations per parallel work item
 
 
-@numba.njit(parallel=True, cache=True, nogil=True)
+@numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
 def _kernel(table, const, refx, refy, fixed, e2e, q, P, pidx, V, vidx, W, widx, C, ic_p, ic_b, ok, nbodies):
     n = refx.shape[0]
     G = refx.shape[1]
