@@ -107,18 +107,21 @@ class Analysis:
         }
 
     # -- outputs (edges)
+    def _document(self) -> dict:
+        return {"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
+                "sprocket_radius": self.radius, "summary": self.summary, "curves": self.curves.as_dict()}
+
     def to_json_dict(self) -> dict:
-        """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
-        return json_safe({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                          "sprocket_radius": self.radius, "summary": self.summary,
-                             "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
+        """The JSON document of ``linkage analyze --format json`` (NaN as None, arrays as lists)."""
+        doc = self._document()
+        doc["curves"] = {k: v.tolist() for k, v in doc["curves"].items()}
+        return json_safe(doc)
 
     def to_json(self) -> str:
-        """The JSON text of ``linkage analyze --format json`` (the same document as :meth:`to_json_dict`)."""
+        """The JSON text of :meth:`to_json_dict`, written by :func:`linkage.jsonio.dumps`."""
         from .jsonio import dumps
 
-        return dumps({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                      "summary": self.summary, "curves": self.curves.as_dict()})
+        return dumps(self._document())
 
     def to_csv(self) -> str:
         """One column per curve, one row per stroke sample; undefined values empty."""
