@@ -110,32 +110,83 @@ def weighting_zpk(name: str):
     return signal.TransferFunction(num.coeffs, den.coeffs).to_zpk()
 
 
+def _analog_sections(name: str) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+    """The weighting's Annex A stages as analog biquads ``(b2, b1, b0), (a2, a1, a0)`` in ``p`` (rad/s)."""
+    p = _params(name)
+    w = lambda f: 2 * math.pi * f  # noqa: E731
+    w1, w2 = w(p.f1), w(p.f2)
+    sections = [((1.0, 0.0, 0.0), (1.0, math.sqrt(2) * w1, w1**2)),    # high pass
+                ((0.0, 0.0, w2**2), (1.0, math.sqrt(2) * w2, w2**2))]  # low pass
+    if p.f3 is not None:
+        w3, w4 = w(p.f3), w(p.f4)
+        sections.append(((0.0, w4**2 / w3, w4**2), (1.0, w4 / p.q4, w4**2)))
+    if p.f5 is not None:
+        w5, w6 = w(p.f5), w(p.f6)
+        sections.append(((1.0, w5 / p.q5, w5**2), (1.0, w6 / p.q6, w6**2)))
+    return sections
+
+
 def weighting_magnitude(name: str, f) -> np.ndarray:
     """``|W(j 2 pi f)|`` of the analog weighting at ``f`` (Hz); same shape as ``f``."""
-    from scipy import signal
-
     f = np.asarray(f, dtype=float)
-    zpk = weighting_zpk(name)
-    _, h = signal.freqs_zpk(zpk.zeros, zpk.poles, zpk.gain, worN=2 * np.pi * f.ravel())
-    return np.abs(h).reshape(f.shape)
+    jw = 2j * np.pi * f
+    out = np.ones(f.shape)
+    for b, a in _analog_sections(name):
+        out = out * np.abs(np.polyval(b, jw)) / np.abs(np.polyval(a, jw))
+    return out
 
 
 def weighting_sos(name: str, fs: float) -> np.ndarray:
-    """Digital weighting filter (bilinear transform) as second-order sections, shape (n, 6)."""
-    from scipy import signal
+    """Digital weighting filter as second-order sections ``[b0, b1, b2, 1, a1, a2]``, shape (n, 6).
 
+    Each Annex A stage is bilinear-transformed on its own (``p = 2 fs (z - 1)
+    / (z + 1)``), so the sections are the standard's stages and the cascade is
+    the bilinear transform of ``W``.
+    """
     if not fs > 2 * _params(name).f2:
         raise UsageError(f"sampling rate {fs:g} Hz is too low for ISO 2631 weighting (needs > 200 Hz)")
-    zpk = weighting_zpk(name)
-    z, p, k = signal.bilinear_zpk(zpk.zeros, zpk.poles, zpk.gain, fs)
-    return signal.zpk2sos(z, p, k)
+    K = 2.0 * fs
+    rows = []
+    for b, a in _analog_sections(name):
+        def z_coeffs(c):
+            c2, c1, c0 = c[0] * K * K, c[1] * K, c[2]
+            return np.array([c2 + c1 + c0, 2.0 * (c0 - c2), c2 - c1 + c0])
+        B, A = z_coeffs(b), z_coeffs(a)
+        rows.append(np.concatenate([B / A[0], A / A[0]]))
+    return np.array(rows)
 
 
 def weight(acceleration, fs: float, name: str = "Wk") -> np.ndarray:
-    """Frequency-weighted acceleration, same shape as ``acceleration`` (filtered along the last axis)."""
-    from scipy import signal
+    """Frequency-weighted acceleration, same shape as ``acceleration`` (filtered along the last axis).
 
-    return signal.sosfilt(weighting_sos(name, fs), np.asarray(acceleration, dtype=float), axis=-1)
+    The cascade runs in direct form II transposed from rest; compiled with
+    numba when ``LINKAGE_KERNEL=numba``, else a plain loop.
+    """
+    sos = weighting_sos(name, fs)
+    x = np.asarray(acceleration, dtype=float)
+    flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]) if x.ndim else x.reshape(1, 1))
+    from ..kinematics.kernel import backend
+
+    if backend() == "numba":
+        from ._fast import sosfilt
+
+        out = sosfilt(sos, flat)
+    else:
+        out = np.array([_sosfilt_row(sos.tolist(), row) for row in flat])
+    return out.reshape(x.shape)
+
+
+def _sosfilt_row(sos, row: np.ndarray) -> list:
+    """One signal through the sections (direct form II transposed, zero initial state)."""
+    out = row.tolist()
+    for b0, b1, b2, _, a1, a2 in sos:
+        z0 = z1 = 0.0
+        for n, x in enumerate(out):
+            y = b0 * x + z0
+            z0 = b1 * x - a1 * y + z1
+            z1 = b2 * x - a2 * y
+            out[n] = y
+    return out
 
 
 #: (lower, upper, wording) from Annex C.2.3; bands overlap as in the standard.

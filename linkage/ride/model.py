@@ -391,9 +391,9 @@ class RideModel:
 
     def modes(self) -> Modes:
         """Natural frequencies and mode shapes (see :class:`Modes`)."""
-        from scipy import linalg
+        from ._linalg import eigh_generalized
 
-        w2, phi = linalg.eigh(self.K, self.M)
+        w2, phi = eigh_generalized(self.K, self.M)
         w2 = np.clip(w2, 0.0, None)
         freqs = np.sqrt(w2) / (2 * math.pi)
         idx = np.argmax(np.abs(phi), axis=0)

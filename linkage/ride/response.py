@@ -160,8 +160,6 @@ def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | 
     rtol, atol : float
         Nonlinear tolerances (residual-force iteration; integrator).
     """
-    from scipy import signal
-
     A, B = model.state_space()
     U = road.values()
     t = road.t
@@ -173,6 +171,8 @@ def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | 
         x0 = _steady_state_x0(model, road)
     b = _rear_row(model)
     if suspension is None:
+        from scipy import signal
+
         sys = signal.StateSpace(A, B, np.eye(10), np.zeros((10, 4)))
         _, _, x = signal.lsim(sys, U, t, X0=x0)
         q, qd = x[:, :5], x[:, 5:]
@@ -198,7 +198,7 @@ def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
 
     ``x[k+1] = Phi x[k] + G0 w[k] + G1 w[k+1]``.
     """
-    from scipy.linalg import expm
+    from ._linalg import expm
 
     n, m = B.shape
     blk = np.zeros((n + 2 * m, n + 2 * m))
@@ -328,6 +328,17 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
         Pm[0, [1, 2, 4]] = 1.0, ar, -1.0
         Pm[1, [6, 7, 9]] = 1.0, ar, -1.0
         Pm[2, 3] = Pm[3, 4] = Pm[4, 8] = Pm[5, 9] = 1.0
+        from ..kinematics.kernel import backend
+
+        if backend() == "numba":
+            from ._fast import discrete
+
+            r0 = residual(x0.tolist(), U[0].tolist())
+            consts = (w0, F0, w_end, k_stop, kw, cw, ktf, ctf, ktr, ctr, F0f, F0r)
+            X = discrete(PhiG, drive, Pm, Pm @ G1r, G1r, U, x0, r0, rtol * max(abs(F0), abs(F0f), abs(F0r), 1.0),
+                         consts, susp.travel, susp.force, susp.damping, liftoff)
+            return _nonlinear_outputs(model, road, susp, X, U, A, B, G, b, ar, w0, F0, F0f, F0r, w_end, k_stop,
+                                      kw, cw, ktf, ctf, ktr, ctr, liftoff)
         Q = (Pm @ G1r).tolist()
         Q0, Q1, Q2, Q3, Q4, Q5 = Q
 
@@ -362,6 +373,13 @@ def _simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, meth
             z[:10] = xn
     else:
         raise UsageError(f"unknown simulation method {method!r} (use discrete or ivp)")
+    return _nonlinear_outputs(model, road, susp, X, U, A, B, G, b, ar, w0, F0, F0f, F0r, w_end, k_stop,
+                              kw, cw, ktf, ctf, ktr, ctr, liftoff)
+
+
+def _nonlinear_outputs(model, road, susp, X, U, A, B, G, b, ar, w0, F0, F0f, F0r, w_end, k_stop,
+                       kw, cw, ktf, ctf, ktr, ctr, liftoff):
+    t = road.t
     q, qd = X[:, :5], X[:, 5:]
     R = _residual_array(X, U, ar, w0, F0, F0f, F0r, w_end, k_stop, susp, kw, cw, ktf, ctf, ktr, ctr, liftoff)
     qdd = X @ A[5:].T + U @ B[5:].T + R @ G[5:].T
