@@ -46,6 +46,10 @@ UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "
          "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
          "anti_rise": "%", "frame_pitch": "deg"}
 
+#: Samples :func:`rear_curves` composes at once: its temporaries stay this small (and in cache),
+#: so time and memory grow linearly with the batch.
+CHUNK = 1 << 14
+
 #: How sprocket pitch radii are computed (see :func:`linkage.chain.sprocket_radius`).
 RADIUS_MODES = ("exact", "approx")
 
@@ -190,7 +194,7 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
-                invalid: str = "raise") -> Curves:
+                invalid: str = "raise", chunk: int | None = CHUNK) -> Curves:
     """Every curve of the rear end from its kinematic state (the one composition of the chain).
 
     Parameters
@@ -208,6 +212,9 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
         Where the cog lies inside the chainring (no chain line): raise a
         :class:`~linkage.errors.GeometryError`, or give NaN there (batches
         of candidates, masked by the caller).
+    chunk : int or None
+        Samples composed at once (blocks of the first batch axis), default
+        :data:`CHUNK`; the values do not depend on it.  None: all at once.
 
     Returns
     -------
@@ -216,6 +223,11 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     """
     if attitude not in ATTITUDES:
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(gear[0]), np.shape(gear[1]))
+    size = int(np.prod(shape)) if shape else 1
+    if chunk is not None and shape and size > chunk:
+        return _chunked(bike, state, shape, gear, max(1, int(chunk) // max(1, size // shape[0])),
+                        attitude=attitude, radius=radius, invalid=invalid)
     w = bike.wheels
     r_ring, r_cog = gear_radii(bike, gear, radius=radius)
     shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(r_ring), np.shape(r_cog))
@@ -247,6 +259,30 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
               "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
               "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
     return Curves(values, line, gr)
+
+
+#: The RearState fields that are points or vectors (a trailing axis of 2).
+_VECTORS = ("axle", "axle_velocity", "axle_topout", "front_axle")
+
+
+def _chunked(bike, state: RearState, shape, gear, rows: int, **options) -> Curves:
+    """:func:`rear_curves` over blocks of ``rows`` along the first batch axis, into full-size outputs."""
+    def cut(a, sl, tail):
+        return np.broadcast_to(a, shape + tail)[sl]
+
+    teeth = [np.broadcast_to(np.asarray(t), shape) for t in gear]
+    out = None
+    for r0 in range(0, shape[0], rows):
+        sl = slice(r0, min(shape[0], r0 + rows))
+        part_state = RearState(**{k: cut(v, sl, (2,) if k in _VECTORS else ()) for k, v in vars(state).items()})
+        part = rear_curves(bike, part_state, gear=(teeth[0][sl], teeth[1][sl]), chunk=None, **options)
+        if out is None:
+            out = [{k: np.empty(shape + np.shape(v)[len(shape):]) for k, v in values.items()}
+                   for values in (part.data, vars(part.chain), vars(part.ground))]
+        for store, values in zip(out, (part.data, vars(part.chain), vars(part.ground))):
+            for k, v in values.items():
+                store[k][sl] = v
+    return Curves(out[0], type(part.chain)(**out[1]), type(part.ground)(**out[2]))
 
 
 def _chain_line(axle, r_ring, r_cog, invalid: str) -> ChainLine:

@@ -432,10 +432,31 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
-    res = pivot_torque(bike, grid.points, **options)
-    masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
-    return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, **masked)
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region.
+
+    The grid is evaluated in blocks of rows (about :data:`linkage.curves.CHUNK`
+    nodes each) into the map's arrays, so time and memory grow linearly with
+    the number of nodes.
+    """
+    from ..curves import CHUNK
+
+    P = grid.points
+    state = options.pop("state", None)
+    if state is None:
+        state = drive_state(bike, **options)
+    ny = P.shape[0]
+    rows = max(1, CHUNK // max(1, P[0].size // 2 * 3))
+    fields = None
+    for r0 in range(0, ny, rows):
+        sl = slice(r0, min(ny, r0 + rows))
+        part = pivot_torque(bike, P[sl], state=state)
+        if fields is None:
+            fields = {k: np.empty(P.shape[:-1]) for k in TORQUE_FIELDS}
+            res = part
+        inside = grid.inside[sl]
+        for k, v in part.fields().items():
+            np.copyto(fields[k][sl], np.where(inside, v, np.nan))
+    return TorqueMap(P, state=state, zero_line=res.zero_line, grid=grid, **fields)
 
 
 # ------------------------------------------------------- sensitivity maps
