@@ -3,7 +3,7 @@
     python benchmarks/bench_scaling.py [--max 1000000]
 
 Each size runs in a fresh process (so that peak RSS is that run's own); the
-table gives the time per sample, its ratio to the 10^4 run (target <= 1.3),
+table gives the best time per sample of a few runs, its ratio to the 10^4 run (target <= 1.3),
 the peak RSS above the process's baseline (numpy and linkage imported, the
 bike loaded), and that peak over the size of the result's own arrays (target
 <= 1.5).
@@ -43,7 +43,7 @@ def _nbytes(obj, seen=None) -> int:
     return 0
 
 
-def child(case: str, size: int) -> None:
+def child(case: str, size: int, repeat: int) -> None:
     import numpy as np
 
     import linkage
@@ -54,27 +54,37 @@ def child(case: str, size: int) -> None:
     bike = linkage.examples.load(name)
     linkage.analyze(bike, steps=101)  # warm: imports, plan, caches
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    t = time.perf_counter()
-    if case == "analyze":
-        res = linkage.analyze(bike, steps=size)
-    elif case == "torque_map":
-        side = int(round(size ** 0.5))
-        res = torque_map(bike, make_grid(-600, 200, -200, 600, side, side))
-        size = side * side
-    else:  # sensitivity maps: candidates x 101 strokes
-        side = int(round((size / 101) ** 0.5))
-        x, y = bike.point("main_pivot" if name == "horst" else bike.links[0].points[0])
-        res = sensitivity_map(bike, "rocker_pivot" if name == "horst" else "main_pivot",
-                              make_grid(x - 20, x + 20, y - 20, y + 20, side, side), steps=101, progress=False)
-        size = side * side * 102
-    dt = time.perf_counter() - t
+    def once():
+        if case == "analyze":
+            return linkage.analyze(bike, steps=size), size
+        if case == "torque_map":
+            side = int(round(size ** 0.5))
+            return torque_map(bike, make_grid(-600, 200, -200, 600, side, side)), side * side
+        # sensitivity maps: candidates x 102 strokes (101 steps and the state)
+        side = int(round((size / 102) ** 0.5))
+        point = "rocker_pivot" if name == "horst" else "main_pivot"
+        x, y = bike.point(point)
+        res = sensitivity_map(bike, point, make_grid(x - 20, x + 20, y - 20, y + 20, side, side), steps=101,
+                              progress=False)
+        return res, side * side * 102
+
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res, count = once()
+        best = min(best, time.perf_counter() - t)
+        if _ < repeat - 1:
+            del res
+    size = count
+    dt = best
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base
     print(json.dumps({"case": case, "size": size, "seconds": dt, "peak": peak, "result": _nbytes(res)}))
     del np
 
 
 def run(case: str, size: int) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--child", case, str(size)], check=True,
+    repeat = 3 if size >= 1_000_000 else 5
+    out = subprocess.run([sys.executable, __file__, "--child", case, str(size), str(repeat)], check=True,
                          capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -82,10 +92,10 @@ def run(case: str, size: int) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max", type=int, default=1_000_000)
-    ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        child(args.child[0], int(args.child[1]))
+        child(args.child[0], int(args.child[1]), int(args.child[2]))
         return 0
     sizes = [s for s in (10_000, 100_000, 1_000_000) if s <= args.max]
     print(f"{'case':<22}{'samples':>10}{'time (s)':>10}{'us/sample':>11}{'vs 10^4':>9}{'peak MB':>9}"

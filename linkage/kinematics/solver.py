@@ -321,6 +321,8 @@ def _check_drawn(plan, ref, where):
 
 #: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
 _SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
+#: Smallest half-width (samples) of the scan windows evaluated outwards from the drawn angle.
+_WINDOWS = (64,)
 
 
 def _rotation_angles(plan, ref, e2e, s, full):
@@ -359,36 +361,77 @@ def _rotation_angles(plan, ref, e2e, s, full):
     rx, ry = ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None]
     e = e2e[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
-        blk = run(scan, cs[:, :, None], rx, ry, e, _SCAN[None, :])
-        dx = blk.px[eyes[0]] - blk.px[eyes[1]]
-        dy = blk.py[eyes[0]] - blk.py[eyes[1]]
-        length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (G, T))
         at0 = run(newton, cn[:, :, None], rx, ry, e, np.zeros((1, 1)))
-        dlen0 = _eye_rate(at0, eyes)[:, 0]
-    ok = np.ones((G, T), dtype=bool)
-    blame = np.full((G, T), -1)
-    for k, (h2, rmin) in enumerate(blk.checks):
-        bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (G, T))
-        blame[bad & ok] = k
-        ok &= ~bad
-    dyads = [st for st in plan.steps if isinstance(st, Dyad)]
-    sc = e2e[:, None] - length
-    i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
+        dlen0 = np.broadcast_to(_eye_rate(at0, eyes), (G, 1))[:, 0]
     rising = -dlen0 >= 0.0  # ds/dtheta at the drawn angle
-    # normalise each row so that the stroke rises with the index around i0
-    order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
-    rows = np.arange(G)[:, None]
-    sc_n, ok_n, blame_n = sc[rows, order], ok[rows, order], blame[rows, order]
-    theta_n = _SCAN[order]
-    idx = np.arange(T)[None, :]
-    step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
-    # upwards from i0: first index that fails, and first that reaches the full stroke
-    bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
-                      idx, T).min(axis=1)
-    reach_hi = np.where((idx >= i0) & (sc_n >= full), idx, T).min(axis=1)
-    bad_lo = np.where((idx < i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
-                      idx, -1).max(axis=1)
-    reach_lo = np.where((idx <= i0) & (sc_n <= 0.0), idx, -1).max(axis=1)
+    dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+    i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
+    # The scan is evaluated outwards from the drawn angle, in windows of
+    # growing half-width; a geometry is settled as soon as its window holds
+    # what decides it (the first failure or the full stroke on each side),
+    # which is exactly what the whole scan would find there.
+    # along the normalised scan (stroke rising with the index); outside a
+    # geometry's window the values are never read
+    sc_n = np.zeros((G, T))
+    ok_n = np.zeros((G, T), dtype=bool)
+    blame_n = np.zeros((G, T), dtype=int)
+    theta_n = np.zeros((G, T))
+    found = np.zeros((G, 4), dtype=int)  # bad_hi, reach_hi, bad_lo, reach_lo
+    pending = np.arange(G)
+    # first window: 1.5 times the turn that the drawn rate d angle / d stroke
+    # would need for the whole stroke, then twice that, then the whole scan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        need = 1.5 * full / np.abs(dlen0) / (_SCAN[1] - _SCAN[0])
+    first = int(min(i0, max(_WINDOWS[0], np.nanmax(np.append(need, 0.0)) + 8))) if np.any(np.isfinite(need)) \
+        else i0
+    for hw in (first, 2 * first, i0):
+        if pending.size == 0:
+            break
+        last_round = hw >= i0
+        hw = min(hw, i0)
+        win = slice(i0 - hw, i0 + hw + 1)
+        Tw = 2 * hw + 1
+        sub = pending
+        with np.errstate(invalid="ignore", divide="ignore"):
+            blk = run(scan, cs[:, sub, None], rx[:, sub], ry[:, sub], e[sub], _SCAN[None, win])
+            dx = blk.px[eyes[0]] - blk.px[eyes[1]]
+            dy = blk.py[eyes[0]] - blk.py[eyes[1]]
+            length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (sub.size, Tw))
+        ok = np.ones((sub.size, Tw), dtype=bool)
+        blame = np.full((sub.size, Tw), -1)
+        for k, (h2, rmin) in enumerate(blk.checks):
+            bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (sub.size, Tw))
+            blame[bad & ok] = k
+            ok &= ~bad
+        sc = e[sub] - length
+        # normalise each row so that the stroke rises with the index around the centre
+        order = np.where(rising[sub, None], np.arange(Tw)[None, :], np.arange(Tw)[::-1][None, :])
+        rr = np.arange(sub.size)[:, None]
+        w_sc, w_ok, w_blame = sc[rr, order], ok[rr, order], blame[rr, order]
+        idx = np.arange(Tw)[None, :]
+        c = hw
+        step_up = np.diff(w_sc, axis=1) > 0.0  # sc[k+1] > sc[k]
+        # upwards from the centre: first index that fails, and first that reaches the full stroke
+        bad_hi = np.where((idx > c) & (~w_ok | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
+                          idx, Tw).min(axis=1)
+        reach_hi = np.where((idx >= c) & (w_sc >= full), idx, Tw).min(axis=1)
+        bad_lo = np.where((idx < c) & (~w_ok | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
+                          idx, -1).max(axis=1)
+        reach_lo = np.where((idx <= c) & (w_sc <= 0.0), idx, -1).max(axis=1)
+        hi_found = np.minimum(bad_hi, reach_hi) < Tw
+        lo_found = np.maximum(bad_lo, reach_lo) >= 0
+        settled = (~w_ok[:, c] | (hi_found & ~(reach_hi < bad_hi)) | (hi_found & lo_found)) | last_round
+        j = np.flatnonzero(settled)
+        g = sub[j]
+        off = i0 - hw  # window index -> scan index
+        sc_n[g, win], ok_n[g, win], blame_n[g, win] = w_sc[j], w_ok[j], w_blame[j]
+        theta_n[g, win] = _SCAN[win][order[j]]
+        found[g] = np.stack([np.where(bad_hi[j] < Tw, bad_hi[j] + off, T),
+                             np.where(reach_hi[j] < Tw, reach_hi[j] + off, T),
+                             np.where(bad_lo[j] >= 0, bad_lo[j] + off, -1),
+                             np.where(reach_lo[j] >= 0, reach_lo[j] + off, -1)], axis=1)
+        pending = sub[~settled]
+    bad_hi, reach_hi, bad_lo, reach_lo = found.T
     valid = ok_n[:, i0] & (reach_hi < bad_hi) & (reach_lo > bad_lo) & (reach_hi < T) & (reach_lo >= 0)
     failure = [None] * G
     for g in np.flatnonzero(~valid):
@@ -519,7 +562,17 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         extra = np.concatenate([np.broadcast_to(grid, (G, grid.size)), np.clip(drawn_s, 0.0, full)[:, None]], axis=1)
         checker = program(plan, n)
     else:
-        t, dsdq, ok, failure = _rotation_angles(plan, ref, e2e, s, full)
+        # the angle scan and the Newton iteration in blocks of geometries (in cache, on every core)
+        t, dsdq = np.zeros((G, N)), np.zeros((G, N))
+        ok = np.zeros(G, dtype=bool)
+        failure = [None] * G
+        rrows = max(1, chunk // (2 * _WINDOWS[0] + 1))
+
+        def angles(g0):
+            g = slice(g0, min(G, g0 + rrows))
+            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full)
+
+        _map_chunks(angles, range(0, G, rrows))
         valid &= ok
         q = t
     const = constants(prog, ref)
