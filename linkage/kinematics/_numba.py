@@ -206,6 +206,13 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
     N = q.shape[1]
     none4 = np.empty((2, 0, 1, 1))
     idx = np.asarray
+    fn = _specialised(prog)
+    if fn is not None:
+        fn(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T), np.ascontiguousarray(ref[..., 1].T),
+           np.ascontiguousarray(e2e), np.ascontiguousarray(q), none4 if P is None else P,
+           none4 if V is None else V, np.empty((0, 1, 1)) if W is None else W,
+           np.empty((2, 1, 1)) if C is None else C, ok)
+        return
     _kernel(prog.table, np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
             np.ascontiguousarray(ref[..., 1].T), idx(prog.fixed, dtype=np.int64), np.ascontiguousarray(e2e),
             np.ascontiguousarray(q), none4 if P is None else P, idx(prog.points if P is not None else (), dtype=np.int64),
@@ -213,3 +220,190 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
             np.empty((0, 1, 1)) if W is None else W, idx(prog.bodies if W is not None else (), dtype=np.int64),
             np.empty((2, G, N)) if C is None and prog.ic else (np.empty((2, 1, 1)) if C is None else C),
             prog.ic[0] if prog.ic else -1, prog.ic[1] if prog.ic else -1, ok, prog.n_bodies)
+
+
+# ---------------------------------------------------------------------------
+# Specialised kernels: the program written out as straight-line code.
+
+def _source(prog: Program) -> str:
+    """Numba source evaluating ``prog`` with its operations unrolled (the same operations as ``kernel.run``)."""
+    T = "    " * 3
+    body = []
+    moving = set()  # points with a velocity
+    emit = body.append
+    rj = None
+    for op, i, j, k, flags, c in prog.table.tolist():
+        if op == DYAD:
+            ra = "shock" if flags & A_SHOCK else f"const[{c}, g]"
+            rc = "shock" if flags & C_SHOCK else f"const[{c + 1}, g]"
+            emit(f"ra = {ra}")
+            emit(f"rc = {rc}")
+            if flags & FIXED:
+                emit(f"ux = const[{c + 3}, g]")
+                emit(f"uy = const[{c + 4}, g]")
+                emit(f"dd = const[{c + 5}, g]")
+                emit(f"inv = const[{c + 6}, g]")
+            else:
+                emit(f"ddx = px{k} - px{j}")
+                emit(f"ddy = py{k} - py{j}")
+                emit("dd = ddx * ddx + ddy * ddy")
+                emit("inv = 1.0 / np.sqrt(dd)")
+                emit("ux = ddx * inv")
+                emit("uy = ddy * inv")
+            emit("ra2 = ra * ra")
+            emit("along = ((ra2 - rc * rc) + dd) * inv * 0.5")
+            emit("h2 = ra2 - along * along")
+            emit("rmin = ra if ra < rc else rc")
+            emit("if not (h2 > tol2 * (rmin * rmin)):")
+            emit("    good = False")
+            if flags & POS:
+                emit(f"sh = np.sqrt(max(h2, 0.0)) * const[{c + 2}, g]")
+                emit("u1x = along * ux - sh * uy")
+                emit("u1y = along * uy + sh * ux")
+                emit(f"px{i} = px{j} + u1x")
+                emit(f"py{i} = py{j} + u1y")
+            if flags & VEL:
+                emit(f"u2x = px{i} - px{k}")
+                emit(f"u2y = py{i} - py{k}")
+                b1 = "-ra" if flags & A_SHOCK else None
+                b2 = "-rc" if flags & C_SHOCK else None
+                if flags & A_MOVES:
+                    emit(f"t1 = u1x * vx{j} + u1y * vy{j}")
+                    b1 = "t1" if b1 is None else f"({b1} + t1)"
+                if flags & C_MOVES:
+                    emit(f"t2 = u2x * vx{k} + u2y * vy{k}")
+                    b2 = "t2" if b2 is None else f"({b2} + t2)"
+                emit("det = 1.0 / (u1x * u2y - u1y * u2x)")
+                if b1 is None:
+                    emit(f"vx{i} = (-({b2} * u1y)) * det")
+                    emit(f"vy{i} = (u1x * {b2}) * det")
+                elif b2 is None:
+                    emit(f"vx{i} = ({b1} * u2y) * det")
+                    emit(f"vy{i} = (-(u2x * {b1})) * det")
+                else:
+                    emit(f"vx{i} = ({b1} * u2y - {b2} * u1y) * det")
+                    emit(f"vy{i} = (u1x * {b2} - u2x * {b1}) * det")
+                moving.add(i)
+        elif op == RIGID:
+            emit(f"dx = px{k} - px{j}")
+            emit(f"dy = py{k} - py{j}")
+            rj = j
+            if flags & OMEGA:
+                if j not in moving:
+                    emit(f"dvx = vx{k}")
+                    emit(f"dvy = vy{k}")
+                elif k not in moving:
+                    emit(f"dvx = -vx{j}")
+                    emit(f"dvy = -vy{j}")
+                else:
+                    emit(f"dvx = vx{k} - vx{j}")
+                    emit(f"dvy = vy{k} - vy{j}")
+                emit(f"w = (dx * dvy - dy * dvx) * const[{c}, g]")
+                emit(f"om{i} = w")
+        elif op == PLACE:
+            emit(f"ex = const[{c}, g] * dx + const[{c + 1}, g] * dy")
+            emit(f"ey = const[{c}, g] * dy - const[{c + 1}, g] * dx")
+            emit(f"px{i} = px{rj} + ex")
+            emit(f"py{i} = py{rj} + ey")
+            if flags & VEL:
+                emit(f"vx{i} = -(w * ey)" + (f" + vx{rj}" if rj in moving else ""))
+                emit(f"vy{i} = w * ex" + (f" + vy{rj}" if rj in moving else ""))
+                moving.add(i)
+        elif op == ROTATE:
+            emit("cq = np.cos(qv)")
+            emit("sq = np.sin(qv)")
+            emit(f"om{i} = 1.0")
+        elif op == PLACE_R:
+            emit(f"ex = cq * const[{c}, g] - sq * const[{c + 1}, g]")
+            emit(f"ey = sq * const[{c}, g] + cq * const[{c + 1}, g]")
+            emit(f"px{i} = px{j} + ex")
+            emit(f"py{i} = py{j} + ey")
+            if flags & VEL:
+                emit(f"vx{i} = -ey")
+                emit(f"vy{i} = ex")
+                moving.add(i)
+        else:  # IC of body j at point i
+            emit(f"speed2 = vx{i} * vx{i} + vy{i} * vy{i}")
+            emit(f"lim = om{j} * om{j} * inf2")
+            emit(f"winv = 1.0 / om{j}")
+            emit("if speed2 >= lim or np.isnan(lim):")
+            emit("    icx = np.nan")
+            emit("    icy = np.nan")
+            emit("else:")
+            emit(f"    icx = px{i} - vy{i} * winv")
+            emit(f"    icy = vx{i} * winv + py{i}")
+    for m, p in enumerate(prog.points):
+        emit(f"P[0, {m}, g, k] = px{p}")
+        emit(f"P[1, {m}, g, k] = py{p}")
+    for m, p in enumerate(prog.velocities):
+        emit(f"V[0, {m}, g, k] = {f'vx{p}' if p in moving else '0.0'}")
+        emit(f"V[1, {m}, g, k] = {f'vy{p}' if p in moving else '0.0'}")
+    for m, b in enumerate(prog.bodies):
+        emit(f"W[{m}, g, k] = {f'om{b}' if f'om{b} =' in ' '.join(body) else '0.0'}")
+    if prog.ic:
+        emit("C[0, g, k] = icx")
+        emit("C[1, g, k] = icy")
+    fixed = "\n".join(f"{T}px{p} = refx[{p}, g]\n{T}py{p} = refy[{p}, g]" for p in prog.fixed)
+    lines = "\n".join(T + b for b in body)
+    return f'''"""Generated by linkage.kinematics._numba from a dyad program; do not edit."""
+import numpy as np
+import numba
+
+
+@numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
+def kernel(const, refx, refy, e2e, q, P, V, W, C, ok):
+    G = refx.shape[1]
+    N = q.shape[1]
+    per_row = q.shape[0] > 1
+    tol2 = {TOGGLE_TOLERANCE ** 2!r}
+    inf2 = {AT_INFINITY ** 2!r}
+    for idx in numba.prange(G * N):
+        g = idx // N
+        k = idx - g * N
+        qv = q[g, k] if per_row else q[0, k]
+        shock = e2e[g] - qv
+        good = True
+        if True:
+{fixed}
+{lines}
+        if not good:
+            ok[g] = False
+'''
+
+
+_SPECIALISED: dict = {}
+
+
+def _specialised(prog: Program):
+    """The compiled kernel of ``prog`` (None when no cache folder is writable: the generic kernel is used)."""
+    import hashlib
+    import importlib.util
+    import os
+    from pathlib import Path
+
+    key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed)).encode()
+    if key in _SPECIALISED:
+        return _SPECIALISED[key]
+    source = _source(prog)
+    digest = hashlib.sha1((source + numba.__version__).encode()).hexdigest()[:16]
+    root = Path(os.environ.get("LINKAGE_CACHE") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                / "linkage") / "kernels"
+    path = root / f"dyads_{digest}.py"
+    try:
+        if not path.exists():
+            from ..fileio import atomic_write_text
+
+            root.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(path, source)
+        import sys
+
+        name = f"_linkage_dyads_{digest}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # numba's disk cache finds the module by name
+        spec.loader.exec_module(module)
+        fn = module.kernel
+    except Exception:  # pragma: no cover - an unwritable cache folder: fall back to the generic kernel
+        fn = None
+    _SPECIALISED[key] = fn
+    return fn
