@@ -2,7 +2,11 @@
 
 * a 200 x 200 torque map of the Horst example at sag (target: under 0.1 s warm);
 * a 100 x 100 sensitivity map of its Horst pivot (+-40 mm), every candidate
-  re-solved over 101 stroke steps (target: under 2 s).
+  re-solved over 101 stroke steps (target: under 2 s);
+* sensitivity maps of the rotation-driven layouts (floating shock, Stephenson
+  six-bar), per candidate, next to the dyad-driven Horst (on the numpy kernel,
+  and on the compiled one when numba is installed);
+* ``linkage pivots --grid ... 1000 1000 --out`` as a process: time and peak RSS.
 
 Prints the best of a few warm runs, and where the time goes in the
 sensitivity map (solve_batch versus the metrics).
@@ -10,6 +14,11 @@ sensitivity map (solve_batch versus the metrics).
 
 from __future__ import annotations
 
+import os
+import resource
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -53,6 +62,36 @@ def main() -> None:
     t, _ = best_of(lambda: [solve_batch(bike, coords[a:a + chunk], strokes, points=("rear_axle",))
                             for a in range(0, len(coords), chunk)], 3)
     print(f"  of which solve_batch (chunks of {chunk}):         {t * 1000:7.1f} ms")
+
+    kernels = ["numpy"]
+    try:
+        import numba  # noqa: F401
+
+        kernels.append("numba")
+    except ImportError:
+        pass
+    for kernel in kernels:
+        os.environ["LINKAGE_KERNEL"] = kernel
+        for name, point in (("horst", "horst_pivot"), ("floating_shock", "main_pivot"),
+                            ("stephenson_six_bar", "main_pivot")):
+            b = examples.load(name)
+            x, y = b.point(point)
+            g = make_grid(x - 20, x + 20, y - 20, y + 20, 40, 40)
+            t, m = best_of(lambda: sensitivity_map(b, point, g, "anti_squat", steps=101, progress=False), 3)
+            print(f"sensitivity map 40 x 40, {name:<19} {kernel:<5}: {t / g.points[..., 0].size * 1e3:7.3f} ms "
+                  f"per candidate ({m.failed} masked)")
+    os.environ.pop("LINKAGE_KERNEL", None)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "map.json")
+        cmd = [sys.executable, "-m", "linkage", "pivots", "linkage/examples/horst.toml", "--grid", "-600", "200",
+               "-200", "600", "1000", "1000", "--out", out]
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        dt = time.perf_counter() - t
+        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        print(f"linkage pivots --grid ... 1000 1000 --out (process): {dt:6.2f} s, peak RSS {peak:.0f} MB, "
+              f"{os.path.getsize(out) / 1e6:.0f} MB of JSON")
 
 
 if __name__ == "__main__":
