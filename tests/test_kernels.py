@@ -136,3 +136,16 @@ def test_numba_is_not_imported_unless_asked():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     assert kernel.backend() in ("numpy", "numba")
+
+
+def test_a_bike_drawn_a_hair_beyond_top_out_is_valid_in_both():
+    """The drawn stroke may lie outside 0..stroke by the bike file's own tolerance (1e-6 of eye-to-eye)."""
+    base = bikes.bike("horst")
+    e1, e2 = (base.index(e) for e in base.shock.eyes)
+    drawn = float(np.hypot(*(base.coords[e1] - base.coords[e2])))
+    bike = bikes.bike("horst", shock={"eye_to_eye": drawn - 1e-4})
+    s = np.linspace(0.0, bike.shock.stroke, 7)
+    sol = solve(bike, s)
+    batch = solve_batch(bike, bike.coords[None], s)
+    assert batch.valid[0]
+    np.testing.assert_array_equal(batch.points[0], sol.points)

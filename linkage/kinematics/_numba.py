@@ -187,7 +187,7 @@ def _kernel(table, const, refx, refy, fixed, e2e, q, P, pidx, V, vidx, W, widx, 
                 C[1, g, k] = icy
 
 
-def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
+def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).
 
     Parameters
@@ -201,6 +201,8 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
     C : ndarray, shape (2, G, N), or None
     ok : ndarray of bool, shape (G,)
         Cleared where a dyad fails its assembly check at some sample.
+    blame : ndarray of int, shape (G, N), optional
+        Set to the index of the first dyad that fails at each sample, else -1.
     """
     G = ref.shape[0]
     N = q.shape[1]
@@ -211,8 +213,10 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok) -> None:
         fn(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T), np.ascontiguousarray(ref[..., 1].T),
            np.ascontiguousarray(e2e), np.ascontiguousarray(q), none4 if P is None else P,
            none4 if V is None else V, np.empty((0, 1, 1)) if W is None else W,
-           np.empty((2, 1, 1)) if C is None else C, ok)
+           np.empty((2, 1, 1)) if C is None else C, ok, np.empty((0, 1), dtype=np.int64) if blame is None else blame)
         return
+    if blame is not None:  # pragma: no cover - only the specialised kernels report per sample
+        raise RuntimeError("per-sample blame needs a specialised kernel")
     _kernel(prog.table, np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
             np.ascontiguousarray(ref[..., 1].T), idx(prog.fixed, dtype=np.int64), np.ascontiguousarray(e2e),
             np.ascontiguousarray(q), none4 if P is None else P, idx(prog.points if P is not None else (), dtype=np.int64),
@@ -232,8 +236,10 @@ def _source(prog: Program) -> str:
     moving = set()  # points with a velocity
     emit = body.append
     rj = None
+    d = -1
     for op, i, j, k, flags, c in prog.table.tolist():
         if op == DYAD:
+            d += 1
             ra = "shock" if flags & A_SHOCK else f"const[{c}, g]"
             rc = "shock" if flags & C_SHOCK else f"const[{c + 1}, g]"
             emit(f"ra = {ra}")
@@ -256,6 +262,7 @@ def _source(prog: Program) -> str:
             emit("rmin = ra if ra < rc else rc")
             emit("if not (h2 > tol2 * (rmin * rmin)):")
             emit("    good = False")
+            emit(f"    if first < 0: first = {d}")
             if flags & POS:
                 emit(f"sh = np.sqrt(max(h2, 0.0)) * const[{c + 2}, g]")
                 emit("u1x = along * ux - sh * uy")
@@ -351,7 +358,7 @@ import numba
 
 
 @numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def kernel(const, refx, refy, e2e, q, P, V, W, C, ok):
+def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
     G = refx.shape[1]
     N = q.shape[1]
     per_row = q.shape[0] > 1
@@ -363,11 +370,14 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok):
         qv = q[g, k] if per_row else q[0, k]
         shock = e2e[g] - qv
         good = True
+        first = -1
         if True:
 {fixed}
 {lines}
         if not good:
             ok[g] = False
+        if blame.shape[0] > 0:
+            blame[g, k] = first
 '''
 
 

@@ -360,9 +360,9 @@ def _rotation_angles(plan, ref, e2e, s, full):
     cs, cn = constants(scan, ref), constants(newton, ref)
     rx, ry = ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None]
     e = e2e[:, None]
+    compiled = backend() == "numba"
     with np.errstate(invalid="ignore", divide="ignore"):
-        at0 = run(newton, cn[:, :, None], rx, ry, e, np.zeros((1, 1)))
-        dlen0 = np.broadcast_to(_eye_rate(at0, eyes), (G, 1))[:, 0]
+        dlen0 = _eyes(newton, cn, ref, e2e, np.zeros((1, 1)), compiled)[1][:, 0]
     rising = -dlen0 >= 0.0  # ds/dtheta at the drawn angle
     dyads = [st for st in plan.steps if isinstance(st, Dyad)]
     i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
@@ -393,16 +393,8 @@ def _rotation_angles(plan, ref, e2e, s, full):
         Tw = 2 * hw + 1
         sub = pending
         with np.errstate(invalid="ignore", divide="ignore"):
-            blk = run(scan, cs[:, sub, None], rx[:, sub], ry[:, sub], e[sub], _SCAN[None, win])
-            dx = blk.px[eyes[0]] - blk.px[eyes[1]]
-            dy = blk.py[eyes[0]] - blk.py[eyes[1]]
-            length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (sub.size, Tw))
-        ok = np.ones((sub.size, Tw), dtype=bool)
-        blame = np.full((sub.size, Tw), -1)
-        for k, (h2, rmin) in enumerate(blk.checks):
-            bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (sub.size, Tw))
-            blame[bad & ok] = k
-            ok &= ~bad
+            length, blame = _scan(scan, cs[:, sub], ref[sub], e2e[sub], _SCAN[None, win], compiled)
+        ok = blame < 0
         sc = e[sub] - length
         # normalise each row so that the stroke rises with the index around the centre
         order = np.where(rising[sub, None], np.arange(Tw)[None, :], np.arange(Tw)[::-1][None, :])
@@ -461,11 +453,7 @@ def _rotation_angles(plan, ref, e2e, s, full):
         t_lo[g], t_hi[g] = sorted((theta_n[g, a], theta_n[g, b]))
     with np.errstate(invalid="ignore", divide="ignore"):
         for _ in range(30):
-            blk = run(newton, cn[:, :, None], rx, ry, e, t)
-            dx = blk.px[eyes[0]] - blk.px[eyes[1]]
-            dy = blk.py[eyes[0]] - blk.py[eyes[1]]
-            length = np.sqrt(dx * dx + dy * dy)
-            dlen = _eye_rate(blk, eyes, dx, dy, length)
+            length, dlen = _eyes(newton, cn, ref, e2e, t, compiled)
             resid = (e - length) - s[None, :]
             # each geometry stops on its own residual, so that its result does
             # not depend on the rest of the batch
@@ -476,6 +464,51 @@ def _rotation_angles(plan, ref, e2e, s, full):
         else:  # pragma: no cover - Newton on a monotone bracketed segment converges
             raise GeometryError("stroke iteration did not converge")
     return t, np.broadcast_to(-dlen, (G, N)), valid, failure
+
+
+def _scan(prog, const, ref, e2e, q, compiled):
+    """Shock length (G, T) over the angle scan ``q`` (1, T), and the first failing dyad per sample (-1: none)."""
+    G, T = ref.shape[0], q.shape[1]
+    eyes = prog.points
+    if compiled:
+        from . import _numba
+
+        P = np.empty((2, 2, G, T))
+        blame = np.empty((G, T), dtype=np.int64)
+        _numba.solve(prog, const, ref, e2e, q, P, None, None, None, np.ones(G, dtype=bool), blame)
+        dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
+        return np.sqrt(dx * dx + dy * dy), blame
+    blk = run(prog, const[:, :, None], ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None], e2e[:, None], q)
+    dx = blk.px[eyes[0]] - blk.px[eyes[1]]
+    dy = blk.py[eyes[0]] - blk.py[eyes[1]]
+    length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (G, T))
+    ok = np.ones((G, T), dtype=bool)
+    blame = np.full((G, T), -1)
+    for k, (h2, rmin) in enumerate(blk.checks):
+        bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (G, T))
+        blame[bad & ok] = k
+        ok &= ~bad
+    return length, blame
+
+
+def _eyes(prog, const, ref, e2e, q, compiled):
+    """Shock length and its derivative d/dq at driver values ``q`` (1 or G, N), each (G, N)."""
+    G, N = ref.shape[0], q.shape[1]
+    eyes = prog.points
+    if compiled:
+        from . import _numba
+
+        P = np.empty((2, 2, G, N))
+        V = np.empty((2, 2, G, N))
+        _numba.solve(prog, const, ref, e2e, q, P, V, None, None, np.ones(G, dtype=bool))
+        dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
+        length = np.sqrt(dx * dx + dy * dy)
+        return length, (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length
+    blk = run(prog, const[:, :, None], ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None], e2e[:, None], q)
+    dx = blk.px[eyes[0]] - blk.px[eyes[1]]
+    dy = blk.py[eyes[0]] - blk.py[eyes[1]]
+    length = np.sqrt(dx * dx + dy * dy)
+    return np.broadcast_to(length, (G, N)), np.broadcast_to(_eye_rate(blk, eyes, dx, dy, length), (G, N))
 
 
 def _eye_rate(blk, eyes, dx=None, dy=None, length=None):
@@ -553,7 +586,8 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     failure = None
     if plan.shock_driven:
         drawn_s = e2e - np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
-        valid &= (drawn_s >= -1e-9) & (drawn_s <= full + 1e-9) & ~_drawn_at_toggle(plan, ref)
+        tol = 1e-6 * e2e  # as the bike file's validation allows
+        valid &= (drawn_s >= -tol) & (drawn_s <= full + tol) & ~_drawn_at_toggle(plan, ref)
         q = s[None, :]
         dsdq = None
         # the extra strokes of the validity rule: the uniform check grid (if
