@@ -121,7 +121,8 @@ class Bike:
     source : Path or None
         File the bike was read from.
 
-    Bikes compare by identity; derived solver data is memoised on them.
+    Bikes compare by identity; the solver keeps its derived data for each
+    live bike itself (nothing is stored on the bike).
     """
 
     name: str
