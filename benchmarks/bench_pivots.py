@@ -77,7 +77,8 @@ def main() -> None:
             b = examples.load(name)
             x, y = b.point(point)
             g = make_grid(x - 20, x + 20, y - 20, y + 20, 40, 40)
-            t, m = best_of(lambda: sensitivity_map(b, point, g, "anti_squat", steps=101, progress=False), 3)
+            t, m = best_of(lambda b=b, point=point, g=g: sensitivity_map(b, point, g, "anti_squat", steps=101,
+                                                                         progress=False), 3)
             print(f"sensitivity map 40 x 40, {name:<19} {kernel:<5}: {t / g.points[..., 0].size * 1e3:7.3f} ms "
                   f"per candidate ({m.failed} masked)")
     os.environ.pop("LINKAGE_KERNEL", None)

@@ -57,7 +57,8 @@ def main(argv=None) -> int:
                 simulate(model, ri, suspension=setup.suspension, static=setup.static_loads())
                 best = min(best, time.perf_counter() - t)
             worst = max(worst, best)
-            print(f"10 s nonlinear at 1 kHz, {kernel:<5} {best * 1e3:8.1f} ms  ({road.describe()}, best of {args.repeat})")
+            print(f"10 s nonlinear at 1 kHz, {kernel:<5} {best * 1e3:8.1f} ms  ({road.describe()}, "
+                  f"best of {args.repeat})")
         print(f"result ({kernel}): {worst * 1e3:.1f} ms {'<' if worst < target else '>='} {target * 1e3:.0f} ms target")
     os.environ.pop("LINKAGE_KERNEL", None)
     cold = []

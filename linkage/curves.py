@@ -271,12 +271,12 @@ def _chunked(bike, state: RearState, shape, gear, rows: int, **options) -> Curve
         return np.broadcast_to(a, shape + tail)[sl]
 
     teeth = [np.broadcast_to(np.asarray(t), shape) for t in gear]
-    out = None
+    out: list[dict] = []
     for r0 in range(0, shape[0], rows):
         sl = slice(r0, min(shape[0], r0 + rows))
         part_state = RearState(**{k: cut(v, sl, (2,) if k in _VECTORS else ()) for k, v in vars(state).items()})
         part = rear_curves(bike, part_state, gear=(teeth[0][sl], teeth[1][sl]), chunk=None, **options)
-        if out is None:
+        if not out:
             out = [{k: np.empty(shape + np.shape(v)[len(shape):]) for k, v in values.items()}
                    for values in (part.data, vars(part.chain), vars(part.ground))]
         for store, values in zip(out, (part.data, vars(part.chain), vars(part.ground))):

@@ -111,7 +111,8 @@ def test_kernel_choice_is_validated():
     env = dict(os.environ, LINKAGE_KERNEL="fortran")
     out = subprocess.run([sys.executable, "-m", "linkage", "analyze"], env=env, capture_output=True, text=True)
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == ["linkage: error: LINKAGE_KERNEL must be one of numpy, numba, not 'fortran'"]
+    assert out.stderr.strip().splitlines() == [
+        "linkage: error: LINKAGE_KERNEL must be one of numpy, numba, not 'fortran'"]
 
 
 @pytest.mark.parametrize("name", bikes.GOOD + ("cannot_assemble",))

@@ -34,10 +34,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
-from .topology import Dyad, Plan, Rigid, Rotate
+from .topology import Dyad, Plan, Rigid
 
 __all__ = ["Program", "program", "constants", "run", "backend", "TOGGLE_TOLERANCE", "AT_INFINITY"]
 
@@ -243,14 +244,22 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
     q : ndarray, shape (g, N) or (1, N)
         Driver values.
     """
-    px, py, vx, vy, omega = {}, {}, {}, {}, {}
+    px: dict[int, Any] = {}
+    py: dict[int, Any] = {}
+    vx: dict[int, Any] = {}
+    vy: dict[int, Any] = {}
+    omega: dict[int, Any] = {}
     for p in prog.fixed:
         px[p], py[p] = refx[p], refy[p]
         vx[p] = vy[p] = None
     checks = []
     ic = None
-    shock = None
-    dx = dy = w = None
+    shock: Any = None
+    dx: Any = None
+    dy: Any = None
+    w: Any = None
+    cq: Any = None
+    sq: Any = None
     for op, i, j, k, flags, c in prog.table.tolist():
         if op == DYAD:
             if flags & (A_SHOCK | C_SHOCK) and shock is None:
@@ -324,7 +333,7 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
         elif op == RIGID:
             dx = px[k] - px[j]
             dy = py[k] - py[j]
-            rj, rk = j, k
+            rj = j
             if flags & OMEGA:
                 if vx[j] is None:
                     dvx, dvy = vx[k], vy[k]

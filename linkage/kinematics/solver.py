@@ -90,7 +90,7 @@ class BatchSolution(Solution):
         (``instant_centre=True``); NaN where it is at infinity.
     """
 
-    valid: np.ndarray = None
+    valid: np.ndarray = None  # type: ignore[assignment]  # always given by solve_batch
     ic: np.ndarray | None = None
 
 
@@ -241,6 +241,16 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     AssemblyError
         If the mechanism cannot assemble or passes a toggle between the drawn
         configuration and any stroke in [0, full stroke].
+
+    Examples
+    --------
+    >>> import linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> sol = linkage.solve(bike, [0.0, bike.shock.stroke])
+    >>> sol.points.shape  # (strokes, points, xy)
+    (2, 8, 2)
+    >>> sol[bike.wheels.rear_axle].round(1).tolist()  # the axle at top-out and at full stroke (mm)
+    [[-435.0, 30.0], [-426.6, 176.1]]
     """
     where = f"{bike.source}: " if bike.source else ""
     prep = _prepared(bike)
@@ -264,7 +274,7 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
             *_, checks = _evaluate(plan, ref, e2e, q)
             _first_failure(plan, ref, e2e, checks, q, where=where)
             raise AssemblyError(f"{where}the mechanism does not assemble as drawn")  # pragma: no cover
-        _raise_rotation(plan, out.failure[0], full, where)
+        _raise_rotation(plan, (out.failure or [None])[0], full, where)
     return Solution(s, out.points[0], out.velocities[0], out.omega[0], bike.point_names, plan.body_names)
 
 
@@ -358,7 +368,6 @@ def _rotation_angles(plan, ref, e2e, s, full):
     scan = program(plan, n, eyes)
     newton = program(plan, n, eyes, eyes)
     cs, cn = constants(scan, ref), constants(newton, ref)
-    rx, ry = ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None]
     e = e2e[:, None]
     compiled = backend() == "numba"
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -679,7 +688,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         P[:, :, bad] = np.nan
         V[:, :, bad] = np.nan
         W[:, bad] = np.nan
-        if ic:
+        if C is not None:
             C[:, bad] = np.nan
     return _Many(P.transpose(2, 3, 1, 0), V.transpose(2, 3, 1, 0), W.transpose(1, 2, 0),
                  None if C is None else C.transpose(1, 2, 0), valid, failure)
@@ -729,6 +738,19 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         points, ``omega`` (G, N, b) for the b requested bodies.  Geometries
         that do not assemble, or reach a toggle, hold NaN and are False in
         ``valid``.
+
+    Examples
+    --------
+    >>> import numpy as np, linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> coords = np.repeat(bike.coords[None], 3, axis=0)
+    >>> coords[1, bike.index("horst_pivot")] += (5.0, 0.0)
+    >>> coords[2, bike.index("rocker_stay")] += (400.0, 0.0)  # cannot assemble
+    >>> batch = linkage.solve_batch(bike, coords, [0.0, 20.0])
+    >>> batch.valid.tolist()
+    [True, True, False]
+    >>> batch.points.shape  # (geometries, strokes, points, xy)
+    (3, 2, 8, 2)
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)

@@ -43,7 +43,9 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ..curves import RearState, rear_curves, rear_state
@@ -51,6 +53,9 @@ from ..errors import UsageError
 from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
+
+if TYPE_CHECKING:
+    from .regions import Grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -200,7 +205,14 @@ class PivotTorque:
 
 
 class _OnGrid:
-    """Grid axes of a map result: ``x`` (NX,) and ``y`` (NY,) in mm."""
+    """Grid axes of a map result (``x`` (NX,) and ``y`` (NY,) in mm) and its outputs."""
+
+    # fields of the map classes that use it
+    grid: Any
+    state: Any
+    point: str
+    metric: str
+    stroke: float
 
     @property
     def x(self) -> np.ndarray:
@@ -210,8 +222,57 @@ class _OnGrid:
     def y(self) -> np.ndarray:
         return self.grid.y
 
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every field."""
+        return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
 
-@dataclass(frozen=True)
+    def to_json_dict(self, *, choice=None) -> dict:
+        """The JSON document of ``linkage pivots`` (NaN as None).
+
+        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        """
+        from .output import json_dict
+
+        return json_dict(self, choice)
+
+    def to_json(self, *, choice=None) -> str:
+        """:meth:`to_json_dict` as one line of JSON."""
+        from .output import to_json
+
+        return to_json(self, choice)
+
+    def to_csv(self) -> str:
+        """One row per grid node: x, y and every field; undefined values empty."""
+        from .output import to_csv
+
+        return to_csv(self)
+
+    def to_table(self, *, choice=None) -> str:
+        """A readable summary: state, grid, zero line, field ranges and the best candidate of ``choice``."""
+        from .output import to_table
+
+        return to_table(self, choice)
+
+    def write(self, path, *, format: str = "json", choice=None):
+        """Write JSON, CSV or the table to ``path`` atomically."""
+        from ..fileio import atomic_write_text
+
+        if format not in ("json", "csv", "table"):
+            raise UsageError(f"unknown format {format!r} (choose from json, csv, table)")
+        text = self.to_csv() if format == "csv" else getattr(self, f"to_{format}")(choice=choice)
+        return atomic_write_text(path, text)
+
+    def __repr__(self) -> str:
+        x0, x1, y0, y1 = self.grid.bounds
+        ny, nx = self.grid.shape
+        what = "state" if hasattr(self, "zero_line") else f"{self.metric} of {self.point!r}"
+        st = self.state.stroke if hasattr(self, "zero_line") else self.stroke
+        return (f"{type(self).__name__}({what}, {nx} x {ny} nodes over x {x0:g}..{x1:g}, y {y0:g}..{y1:g} mm, "
+                f"stroke {st:.1f} mm)")
+
+
+@dataclass(frozen=True, repr=False)
 class TorqueMap(_OnGrid, PivotTorque):
     """A :class:`PivotTorque` over a grid: arrays have shape (NY, NX).
 
@@ -221,7 +282,8 @@ class TorqueMap(_OnGrid, PivotTorque):
         Nodes outside ``grid.region`` hold NaN.
     """
 
-    grid: object = None
+    grid: Any = None
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> np.ndarray:
@@ -229,7 +291,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         return self.grid.inside
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class SensitivityMap(_OnGrid):
     """A metric at sag as one point of the bike moves over a grid.
 
@@ -263,7 +325,7 @@ class SensitivityMap(_OnGrid):
 
     point: str
     metric: str
-    grid: object
+    grid: Grid
     values: np.ndarray
     metrics: dict
     valid: np.ndarray
@@ -274,6 +336,7 @@ class SensitivityMap(_OnGrid):
     steps: int
     gear: tuple[int, int]
     attitude: str
+    bike: object = field(default=None, repr=False, compare=False)
 
     @property
     def points(self) -> np.ndarray:
@@ -334,7 +397,7 @@ def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
     """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
     pts, forces = state.forces()
     mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
-    return -mz / 1000.0
+    return np.asarray(-mz / 1000.0)
 
 
 def _zero_line(state: DriveState) -> ZeroLine:
@@ -399,6 +462,17 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
         ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
         ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
         ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import pivot_torque
+    >>> bike = examples.load("single_pivot")
+    >>> r = pivot_torque(bike, [(0.0, 0.0), bike.point("main_pivot")], gear="32x24")
+    >>> [f"{m:.1f}" for m in r.torque]  # N*m about the BB and about the main pivot
+    ['126.0', '-21.3']
+    >>> [f"{a:.0f}" for a in r.anti_squat]  # % of a single pivot there
+    ['-49', '126']
     """
     P = np.asarray(P, dtype=float)
     if P.ndim < 1 or P.shape[-1] != 2:
@@ -446,17 +520,16 @@ def torque_map(bike, grid, **options) -> TorqueMap:
         state = drive_state(bike, **options)
     ny = P.shape[0]
     rows = max(1, CHUNK // max(1, P[0].size // 2 * 3))
-    fields = None
+    fields = {k: np.empty(P.shape[:-1]) for k in TORQUE_FIELDS}
     for r0 in range(0, ny, rows):
         sl = slice(r0, min(ny, r0 + rows))
         part = pivot_torque(bike, P[sl], state=state)
-        if fields is None:
-            fields = {k: np.empty(P.shape[:-1]) for k in TORQUE_FIELDS}
+        if r0 == 0:
             res = part
         inside = grid.inside[sl]
         for k, v in part.fields().items():
             np.copyto(fields[k][sl], np.where(inside, v, np.nan))
-    return TorqueMap(P, state=state, zero_line=res.zero_line, grid=grid, **fields)
+    return TorqueMap(P, state=state, zero_line=res.zero_line, grid=grid, bike=bike, **fields)
 
 
 # ------------------------------------------------------- sensitivity maps
@@ -468,11 +541,12 @@ def moved_bike(bike, point: str, xy):
     ``point`` is a shock eye, the top-out eye-to-eye length changes with the
     drawn shock length.
     """
-    moved = bike.with_points({point: xy})
-    e2e = _eye_to_eye(bike, point, moved.coords[None])[0]
-    if e2e != bike.shock.eye_to_eye:
-        moved = replace(moved, shock=replace(moved.shock, eye_to_eye=float(e2e)))
-    return moved
+    e2e = None
+    if bike.shock.eye_to_eye_given and point in bike.shock.eyes:
+        coords = np.array(bike.coords, dtype=float)
+        coords[bike.index(point)] = np.asarray(xy, dtype=float)
+        e2e = float(_eye_to_eye(bike, point, coords[None])[0])
+    return bike.with_points({point: xy}, eye_to_eye=e2e)  # validated; else the top-out length is the drawn one
 
 
 def _eye_to_eye(bike, point, coords):
@@ -545,6 +619,18 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     SensitivityMap
         Candidates where the mechanism does not assemble (or toggles) at any
         sample are masked (NaN) and counted in ``failed``, never an error.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import sensitivity_map
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> m = sensitivity_map(examples.load("horst"), "horst_pivot", grid, "anti_squat", steps=21)
+    >>> m.values.shape, int(m.valid.sum()), m.failed
+    ((5, 5), 25, 0)
+    >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
+    anti-squat at sag 94.9 to 126.4 %
     """
     from .regions import Grid, grid_over
 
@@ -598,4 +684,4 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     vmask = np.zeros(grid.shape, dtype=bool)
     vmask[grid.inside] = valid[1:]
     return SensitivityMap(point, metric, grid, maps[metric], maps, vmask, int(G - valid[1:].sum()),
-                          int(grid.inside.size - G), current, s, int(steps), gear, attitude)
+                          int(grid.inside.size - G), current, s, int(steps), gear, attitude, bike=bike)

@@ -86,7 +86,7 @@ def weighting_zpk(name: str):
     from scipy import signal
 
     p = _params(name)
-    w = lambda f: 2 * math.pi * f  # noqa: E731
+    w = lambda f: 2 * math.pi * f
     num = np.poly1d([1.0])
     den = np.poly1d([1.0])
     w1, w2 = w(p.f1), w(p.f2)
@@ -113,7 +113,7 @@ def weighting_zpk(name: str):
 def _analog_sections(name: str) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
     """The weighting's Annex A stages as analog biquads ``(b2, b1, b0), (a2, a1, a0)`` in ``p`` (rad/s)."""
     p = _params(name)
-    w = lambda f: 2 * math.pi * f  # noqa: E731
+    w = lambda f: 2 * math.pi * f
     w1, w2 = w(p.f1), w(p.f2)
     sections = [((1.0, 0.0, 0.0), (1.0, math.sqrt(2) * w1, w1**2)),    # high pass
                 ((0.0, 0.0, w2**2), (1.0, math.sqrt(2) * w2, w2**2))]  # low pass
@@ -243,6 +243,7 @@ class ComfortResult:
     weighted: np.ndarray
 
     def as_dict(self) -> dict:
+        """The scalar results by name (no time series)."""
         return {"weighting": self.weighting, "av": self.av, "vdv": self.vdv, "crest_factor": self.crest_factor,
                 "peak": self.peak, "rms": self.rms, "duration": self.duration, "comfort": self.comfort}
 
