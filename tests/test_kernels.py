@@ -140,11 +140,11 @@ def test_numba_is_not_imported_unless_asked():
 
 
 def test_a_bike_drawn_a_hair_beyond_top_out_is_valid_in_both():
-    """The drawn stroke may lie outside 0..stroke by the bike file's own tolerance (1e-6 of eye-to-eye)."""
+    """The drawn stroke may lie outside 0..stroke by the bike file's own tolerance."""
     base = bikes.bike("horst")
     e1, e2 = (base.index(e) for e in base.shock.eyes)
     drawn = float(np.hypot(*(base.coords[e1] - base.coords[e2])))
-    bike = bikes.bike("horst", shock={"eye_to_eye": drawn - 1e-4})
+    bike = bikes.bike("horst", shock={"eye_to_eye": drawn - 0.04})  # drawn 0.04 mm longer than top-out
     s = np.linspace(0.0, bike.shock.stroke, 7)
     sol = solve(bike, s)
     batch = solve_batch(bike, bike.coords[None], s)

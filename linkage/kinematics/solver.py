@@ -595,8 +595,10 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     failure = None
     if plan.shock_driven:
         drawn_s = e2e - np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
-        tol = 1e-6 * e2e  # as the bike file's validation allows
-        valid &= (drawn_s >= -tol) & (drawn_s <= full + tol) & ~_drawn_at_toggle(plan, ref)
+        from ..bike import TOPOUT_TOLERANCE  # the bike file's own tolerance on the drawn stroke
+
+        valid &= ((drawn_s >= -TOPOUT_TOLERANCE - 1e-9) & (drawn_s <= full + 1e-6 * e2e)
+                  & ~_drawn_at_toggle(plan, ref))
         q = s[None, :]
         dsdq = None
         # the extra strokes of the validity rule: the uniform check grid (if
