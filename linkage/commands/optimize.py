@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument, emit, load_bike_argument
+from .analyze import add_bike_argument, add_yes_argument, emit, finite_float, load_bike_argument
 
 
 def register(sub) -> None:
@@ -37,11 +37,11 @@ def register(sub) -> None:
                         "means from the moved point to A (repeatable)")
     p.add_argument("--keep-out", action="append", default=[], metavar="FILE",
                    help="polygon file of an area no moved point may occupy (repeatable)")
-    p.add_argument("--span", type=float, default=40.0, metavar="MM",
+    p.add_argument("--span", type=finite_float, default=40.0, metavar="MM",
                    help="a moved point without a region ranges over its drawn position +- MM (default 40)")
-    p.add_argument("--tyre-clearance", type=float, default=0.0, metavar="MM",
+    p.add_argument("--tyre-clearance", type=finite_float, default=0.0, metavar="MM",
                    help="margin of the default tyre keep-out (mm, default 0)")
-    p.add_argument("--min-spacing", type=float, default=25.0, metavar="MM",
+    p.add_argument("--min-spacing", type=finite_float, default=25.0, metavar="MM",
                    help="no moved point closer than MM to another unless drawn concentric (default 25)")
     p.add_argument("--no-default-keep-out", action="store_true", help="turn the tyre and spacing keep-outs off")
     p.add_argument("--top", type=int, default=1, metavar="K", help="write and list the K best designs (default 1)")
@@ -57,6 +57,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="BEST.toml",
                    help="write the best design(s) as bike files: BEST.toml, BEST-2.toml, ...")
     p.add_argument("--plot", metavar="PNG", help="with --pareto: draw the front to this image")
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
@@ -113,9 +114,18 @@ def run(args) -> int:
     from .. import synthesis
     from ..errors import UsageError
 
+    from .. import budget
+    from ..kinematics.topology import plan_for
+
     bike = load_bike_argument(args.bike)
     if args.out and not args.out.lower().endswith(".toml"):
         raise UsageError(f"--out {args.out}: a bike file ends in .toml")
+    for option, value in (("--samples", args.samples), ("--popsize", args.popsize), ("--maxiter", args.maxiter)):
+        if not 1 <= value <= 10**7:
+            raise UsageError(f"{option} must be 1 to 10000000, not {value}")
+    candidates = args.samples if args.pareto else args.popsize * 2 * max(len(args.move), 1) * (args.maxiter + 1)
+    budget.confirm(budget.optimize(candidates, budget.check_steps(args.steps),
+                                   shock_driven=plan_for(bike).shock_driven), yes=args.yes)
     options = dict(gear=args.gear, attitude=args.attitude, steps=args.steps, regions=_regions(args),
                    feasible=args.feasible, lengths=_lengths(args), span=args.span,
                    min_spacing=args.min_spacing, tyre_clearance=args.tyre_clearance,
@@ -135,11 +145,9 @@ def run(args) -> int:
                                          samples=args.samples, seed=args.seed, workers=args.workers, client=client,
                                          **options)
             if args.plot:
-                from ..plot import save_figure
+                from ..plot import off_screen, save_figure
 
-                import matplotlib
-
-                matplotlib.use("Agg")
+                off_screen()
                 save_figure(res.plot(), args.plot)
         else:
             if args.plot:

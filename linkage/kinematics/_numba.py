@@ -105,7 +105,10 @@ def _source(prog: Program) -> str:
                     emit(f"t2 = u2x * vx{k} + u2y * vy{k}")
                     b2 = "t2" if b2 is None else f"({b2} + t2)"
                 emit("det = 1.0 / (u1x * u2y - u1y * u2x)")
-                if b1 is None:
+                if b1 is None and b2 is None:  # the joint does not move
+                    emit(f"vx{i} = det * 0.0")
+                    emit(f"vy{i} = det * 0.0")
+                elif b1 is None:
                     emit(f"vx{i} = (-({b2} * u1y)) * det")
                     emit(f"vy{i} = (u1x * {b2}) * det")
                 elif b2 is None:

@@ -312,7 +312,10 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
                 det = u1x * u2y
                 det -= u1y * u2x
                 np.divide(1.0, det, out=det)
-                if b1 is None:  # b1 == 0
+                if b1 is None and b2 is None:  # both anchors fixed, no shock: the joint does not move
+                    vxi = det * 0.0
+                    vyi = det * 0.0
+                elif b1 is None:  # b1 == 0
                     vxi = b2 * u1y
                     np.negative(vxi, out=vxi)
                     vyi = u1x * b2

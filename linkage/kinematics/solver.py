@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
+from ..sanity import check_motion
 from .kernel import DYAD, TOGGLE_TOLERANCE, backend, constants, program, run
 from .topology import Dyad, Plan, plan_for
 
@@ -158,8 +159,9 @@ def _shock_length(px, py, vx, vy, eyes):
     e1, e2 = eyes
     dx = px[e1] - px[e2]
     dy = py[e1] - py[e2]
-    length = np.sqrt(dx * dx + dy * dy)
-    dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
+    with np.errstate(invalid="ignore", divide="ignore"):  # NaN where a dyad does not close: masked by callers
+        length = np.sqrt(dx * dx + dy * dy)
+        dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
     return length, dlen
 
 
@@ -263,19 +265,26 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
         raise GeometryError(f"{where}stroke samples must lie in 0..{full:g} mm")
     e2e = bike.shock.eye_to_eye
     n, m = ref.shape[0], len(plan.body_names)
-    everything = tuple(range(n))
-    out = _solve_many(plan, ref[None], np.array([e2e]), s, full, points=everything, bodies=tuple(range(m)),
+    # the strokes of the validity rule: requested, the uniform check grid, the drawn stroke
+    grid = check_strokes(full, s)
+    q = s if grid.size == 0 else np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
+    out = _solve_many(plan, ref[None], np.array([e2e]), q, full, points=tuple(range(n)), bodies=tuple(range(m)),
                       chunk=1 << 15)
     if not out.valid[0]:
         if plan.shock_driven:
             # locate and name the failure on the union of the checked strokes
-            grid = check_strokes(full, s)
-            q = np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
-            *_, checks = _evaluate(plan, ref, e2e, q)
-            _first_failure(plan, ref, e2e, checks, q, where=where)
+            qf = np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
+            *_, checks = _evaluate(plan, ref, e2e, qf)
+            _first_failure(plan, ref, e2e, checks, qf, where=where)
             raise AssemblyError(f"{where}the mechanism does not assemble as drawn")  # pragma: no cover
         _raise_rotation(plan, (out.failure or [None])[0], full, where)
-    return Solution(s, out.points[0], out.velocities[0], out.omega[0], bike.point_names, plan.body_names)
+    axle = bike.index(bike.wheels.rear_axle)
+    points, velocities, omega = out.points[0], out.velocities[0], out.omega[0]
+    check_motion(bike, q, points[:, axle, 1], velocities[:, axle, 1])
+    if q is not s:
+        pick = np.searchsorted(q, s)
+        points, velocities, omega = points[pick], velocities[pick], omega[pick]
+    return Solution(s, points, velocities, omega, bike.point_names, plan.body_names)
 
 
 @dataclass(frozen=True)
@@ -331,8 +340,6 @@ def _check_drawn(plan, ref, where):
 
 #: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
 _SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
-#: Smallest half-width (samples) of the scan windows evaluated outwards from the drawn angle.
-_WINDOWS = (64,)
 
 
 def _rotation_angles(plan, ref, e2e, s, full):
@@ -362,91 +369,58 @@ def _rotation_angles(plan, ref, e2e, s, full):
     """
     G = ref.shape[0]
     T = _SCAN.size
-    n = ref.shape[1]
     driver = plan.body_names[plan.steps[0].body]
-    eyes = plan.eyes
-    scan = program(plan, n, eyes)
-    newton = program(plan, n, eyes, eyes)
-    cs, cn = constants(scan, ref), constants(newton, ref)
-    e = e2e[:, None]
-    compiled = backend() == "numba"
-    with np.errstate(invalid="ignore", divide="ignore"):
-        dlen0 = _eyes(newton, cn, ref, e2e, np.zeros((1, 1)), compiled)[1][:, 0]
-    rising = -dlen0 >= 0.0  # ds/dtheta at the drawn angle
-    dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, np.broadcast_to(_SCAN, (G, T)))
+    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+    ok = np.ones((G, T), dtype=bool)
+    blame = np.full((G, T), -1)
+    for k, (rel, _, _) in enumerate(checks):
+        bad = ~(np.broadcast_to(rel, (G, T)) > TOGGLE_TOLERANCE ** 2)
+        blame[bad & ok] = k
+        ok &= ~bad
+    sc = np.broadcast_to(e2e[:, None] - length, (G, T))
     i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
-    # The scan is evaluated outwards from the drawn angle, in windows of
-    # growing half-width; a geometry is settled as soon as its window holds
-    # what decides it (the first failure or the full stroke on each side),
-    # which is exactly what the whole scan would find there.
-    # along the normalised scan (stroke rising with the index); outside a
-    # geometry's window the values are never read
-    sc_n = np.zeros((G, T))
-    ok_n = np.zeros((G, T), dtype=bool)
-    blame_n = np.zeros((G, T), dtype=int)
-    theta_n = np.zeros((G, T))
-    found = np.zeros((G, 4), dtype=int)  # bad_hi, reach_hi, bad_lo, reach_lo
-    pending = np.arange(G)
-    # first window: 1.5 times the turn that the drawn rate d angle / d stroke
-    # would need for the whole stroke, then twice that, then the whole scan
-    with np.errstate(invalid="ignore", divide="ignore"):
-        need = 1.5 * full / np.abs(dlen0) / (_SCAN[1] - _SCAN[0])
-    first = int(min(i0, max(_WINDOWS[0], np.nanmax(np.append(need, 0.0)) + 8))) if np.any(np.isfinite(need)) \
-        else i0
-    for hw in (first, 2 * first, i0):
-        if pending.size == 0:
-            break
-        last_round = hw >= i0
-        hw = min(hw, i0)
-        win = slice(i0 - hw, i0 + hw + 1)
-        Tw = 2 * hw + 1
-        sub = pending
-        with np.errstate(invalid="ignore", divide="ignore"):
-            length, blame = _scan(scan, cs[:, sub], ref[sub], e2e[sub], _SCAN[None, win], compiled)
-        ok = blame < 0
-        sc = e[sub] - length
-        # normalise each row so that the stroke rises with the index around the centre
-        order = np.where(rising[sub, None], np.arange(Tw)[None, :], np.arange(Tw)[::-1][None, :])
-        rr = np.arange(sub.size)[:, None]
-        w_sc, w_ok, w_blame = sc[rr, order], ok[rr, order], blame[rr, order]
-        idx = np.arange(Tw)[None, :]
-        c = hw
-        step_up = np.diff(w_sc, axis=1) > 0.0  # sc[k+1] > sc[k]
-        # upwards from the centre: first index that fails, and first that reaches the full stroke
-        bad_hi = np.where((idx > c) & (~w_ok | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
-                          idx, Tw).min(axis=1)
-        reach_hi = np.where((idx >= c) & (w_sc >= full), idx, Tw).min(axis=1)
-        bad_lo = np.where((idx < c) & (~w_ok | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
-                          idx, -1).max(axis=1)
-        reach_lo = np.where((idx <= c) & (w_sc <= 0.0), idx, -1).max(axis=1)
-        hi_found = np.minimum(bad_hi, reach_hi) < Tw
-        lo_found = np.maximum(bad_lo, reach_lo) >= 0
-        settled = (~w_ok[:, c] | (hi_found & ~(reach_hi < bad_hi)) | (hi_found & lo_found)) | last_round
-        j = np.flatnonzero(settled)
-        g = sub[j]
-        off = i0 - hw  # window index -> scan index
-        sc_n[g, win], ok_n[g, win], blame_n[g, win] = w_sc[j], w_ok[j], w_blame[j]
-        theta_n[g, win] = _SCAN[win][order[j]]
-        found[g] = np.stack([np.where(bad_hi[j] < Tw, bad_hi[j] + off, T),
-                             np.where(reach_hi[j] < Tw, reach_hi[j] + off, T),
-                             np.where(bad_lo[j] >= 0, bad_lo[j] + off, -1),
-                             np.where(reach_lo[j] >= 0, reach_lo[j] + off, -1)], axis=1)
-        pending = sub[~settled]
-    bad_hi, reach_hi, bad_lo, reach_lo = found.T
-    valid = ok_n[:, i0] & (reach_hi < bad_hi) & (reach_lo > bad_lo) & (reach_hi < T) & (reach_lo >= 0)
+    rising = -dlen[:, i0] >= 0.0  # ds/dtheta at the drawn angle
+    # normalise each row so that the stroke rises with the index around i0
+    order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
+    rows = np.arange(G)[:, None]
+    sc_n, ok_n, blame_n = sc[rows, order], ok[rows, order], blame[rows, order]
+    theta_n = _SCAN[order]
+    idx = np.arange(T)[None, :]
+    step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
+    # upwards from i0: first index that fails, and first that reaches the full stroke
+    bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
+                      idx, T).min(axis=1)
+    reach_hi = np.where((idx >= i0) & (sc_n >= full), idx, T).min(axis=1)
+    bad_lo = np.where((idx < i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
+                      idx, -1).max(axis=1)
+    reach_lo = np.where((idx <= i0) & (sc_n <= 0.0), idx, -1).max(axis=1)
+    hi_ok = (reach_hi < bad_hi) & (reach_hi < T)
+    lo_ok = (reach_lo > bad_lo) & (reach_lo >= 0)
+    # A side whose scan fails between two samples is refined to its true limit
+    # (where the closure stops or the stroke turns back) by bisection.
+    limits = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~hi_ok & (bad_hi < T), bad_hi, -1,
+                            ok_n, blame_n, checks)
+    limits_lo = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~lo_ok & (bad_lo >= 0), bad_lo, +1,
+                               ok_n, blame_n, checks)
+    ext_hi = {g: lim for g, lim in limits.items() if lim[1] >= full}
+    ext_lo = {g: lim for g, lim in limits_lo.items() if lim[1] <= 0.0}
+    hi_ok |= np.isin(np.arange(G), list(ext_hi))
+    lo_ok |= np.isin(np.arange(G), list(ext_lo))
+    valid = ok_n[:, i0] & hi_ok & lo_ok
     failure = [None] * G
     for g in np.flatnonzero(~valid):
         if not ok_n[g, i0]:
             failure[g] = ("assemble", float("nan"), (driver, "shock"))
             continue
-        if not (reach_hi[g] < bad_hi[g] and reach_hi[g] < T):
-            k = int(bad_hi[g])
-            last = int(min(k, T) - 1)
+        if not hi_ok[g]:
+            k, last, refined = int(bad_hi[g]), int(min(bad_hi[g], T) - 1), limits.get(g)
         else:
-            k = int(bad_lo[g])
-            last = k + 1
-        if 0 <= k < T and not ok_n[g, k]:
-            step = dyads[blame_n[g, k]]
+            k, last, refined = int(bad_lo[g]), int(bad_lo[g]) + 1, limits_lo.get(g)
+        if refined is not None:
+            failure[g] = (refined[2], float(refined[1]), refined[3] or (driver, "shock"))
+        elif 0 <= k < T and not ok_n[g, k]:
+            step = checks[blame_n[g, k]][1]
             failure[g] = ("assemble", float(sc_n[g, last]), step.bodies)
         elif 0 <= k < T:
             failure[g] = ("toggle", float(sc_n[g, last]), (driver, "shock"))
@@ -456,81 +430,99 @@ def _rotation_angles(plan, ref, e2e, s, full):
     t = np.zeros((G, N))
     t_lo = np.zeros((G, 1))
     t_hi = np.zeros((G, 1))
+    up = np.ones((G, 1))
     for g in np.flatnonzero(valid):
         a, b = int(reach_lo[g]), int(reach_hi[g])
-        t[g] = np.interp(s, sc_n[g, a:b + 1], theta_n[g, a:b + 1])
-        t_lo[g], t_hi[g] = sorted((theta_n[g, a], theta_n[g, b]))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for _ in range(30):
-            length, dlen = _eyes(newton, cn, ref, e2e, t, compiled)
-            resid = (e - length) - s[None, :]
-            # each geometry stops on its own residual, so that its result does
-            # not depend on the rest of the batch
-            active = valid & ~(np.max(np.abs(resid), axis=1) < 1e-11 * max(1.0, full))
-            if not np.any(active):
-                break
-            t = np.where(active[:, None], np.clip(t - resid / (-dlen), t_lo, t_hi), t)
-        else:  # pragma: no cover - Newton on a monotone bracketed segment converges
-            raise GeometryError("stroke iteration did not converge")
-    return t, np.broadcast_to(-dlen, (G, N)), valid, failure
+        seg_s, seg_t = sc_n[g], theta_n[g]
+        if g in ext_lo:
+            a = int(bad_lo[g]) + 1
+        if g in ext_hi:
+            b = int(bad_hi[g]) - 1
+        seg_s, seg_t = seg_s[a:b + 1], seg_t[a:b + 1]
+        if g in ext_lo:
+            seg_s, seg_t = np.r_[ext_lo[g][1], seg_s], np.r_[ext_lo[g][0], seg_t]
+        if g in ext_hi:
+            seg_s, seg_t = np.r_[seg_s, ext_hi[g][1]], np.r_[seg_t, ext_hi[g][0]]
+        t[g] = np.interp(s, seg_s, seg_t)
+        t_lo[g], t_hi[g] = sorted((seg_t[0], seg_t[-1]))
+        up[g] = 1.0 if (seg_s[-1] - seg_s[0]) * (seg_t[-1] - seg_t[0]) > 0 else -1.0
+    # Newton, safeguarded by a bracket per sample (bisection where a step leaves
+    # it: near a refined limit the stroke has a square-root edge in the angle)
+    b_lo = np.broadcast_to(t_lo, t.shape).copy()
+    b_hi = np.broadcast_to(t_hi, t.shape).copy()
+    for _ in range(200):
+        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
+        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+        resid = (e2e[:, None] - length) - s[None, :]
+        # converged, or the bracket is down to the angle's rounding (at a square-root edge)
+        done = (np.abs(resid) < 1e-11 * max(1.0, full)) | (b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t)))
+        if not np.any(valid) or np.all(done[valid]):
+            break
+        high = resid * up > 0.0  # the angle is past the wanted stroke
+        b_hi = np.where(high, t, b_hi)
+        b_lo = np.where(high, b_lo, t)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            step = t - resid / (-dlen)
+        inside = (step > b_lo) & (step < b_hi)
+        # each sample stops on its own residual, so that its result does not
+        # depend on the other samples or geometries solved with it
+        t = np.where(valid[:, None], np.where(done, t, np.where(inside, step, 0.5 * (b_lo + b_hi))), 0.0)
+    else:  # pragma: no cover - a bracketed iteration on a monotone segment converges
+        raise GeometryError("stroke iteration did not converge")
+    return t, np.broadcast_to(-dlen, t.shape), valid, failure
 
 
-def _scan(prog, const, ref, e2e, q, compiled):
-    """Shock length (G, T) over the angle scan ``q`` (1, T), and the first failing dyad per sample (-1: none)."""
-    G, T = ref.shape[0], q.shape[1]
-    eyes = prog.points
-    if compiled:
-        from . import _numba
+def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_n, checks, rounds=50):
+    """True stroke limits of rotation-driven geometries whose angle scan fails between two samples.
 
-        P = np.empty((2, 2, G, T))
-        blame = np.empty((G, T), dtype=np.int64)
-        _numba.solve(prog, const, ref, e2e, q, P, None, None, None, np.ones(G, dtype=bool), blame)
-        dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
-        return np.sqrt(dx * dx + dy * dy), blame
-    blk = run(prog, const[:, :, None], ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None], e2e[:, None], q)
-    dx = blk.px[eyes[0]] - blk.px[eyes[1]]
-    dy = blk.py[eyes[0]] - blk.py[eyes[1]]
-    length = np.broadcast_to(np.sqrt(dx * dx + dy * dy), (G, T))
-    ok = np.ones((G, T), dtype=bool)
-    blame = np.full((G, T), -1)
-    for k, (h2, rmin) in enumerate(blk.checks):
-        bad = ~np.broadcast_to(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), (G, T))
-        blame[bad & ok] = k
-        ok &= ~bad
-    return length, blame
+    For each geometry ``g`` in ``todo`` the last good scan sample is
+    ``bad[g] + toward_good`` and the first bad one ``bad[g]``; the driver angle
+    between them is bisected on the exact closure (every dyad closes with its
+    half-chord above the toggle tolerance, and the stroke still runs the
+    scan's way), ``rounds`` times: about 1e-18 rad from a 0.1 degree bracket.
 
+    Returns
+    -------
+    dict
+        ``g -> (angle, stroke, "assemble" | "toggle", bodies or None)`` at
+        the refined limit.
+    """
+    gs = np.flatnonzero(todo)
+    if gs.size == 0:
+        return {}
+    k = bad[gs]
+    good_t = theta_n[gs, k + toward_good]
+    bad_t = theta_n[gs, k]
+    way = np.sign(bad_t - good_t) * (1.0 if toward_good < 0 else -1.0)  # sign of ds/dtheta on the good side
+    sub_ref, sub_e2e = ref[gs], e2e[gs]
 
-def _eyes(prog, const, ref, e2e, q, compiled):
-    """Shock length and its derivative d/dq at driver values ``q`` (1 or G, N), each (G, N)."""
-    G, N = ref.shape[0], q.shape[1]
-    eyes = prog.points
-    if compiled:
-        from . import _numba
+    def state(th):
+        px, py, vx, vy, _, chk = _evaluate(plan, sub_ref, sub_e2e, th[:, None])
+        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
+        closes = np.ones(gs.size, dtype=bool)
+        blame = np.full(gs.size, -1)
+        for j, (rel, _, _) in enumerate(chk):
+            fail = ~(np.broadcast_to(rel, (gs.size, 1))[:, 0] > TOGGLE_TOLERANCE ** 2)
+            blame[fail & closes] = j
+            closes &= ~fail
+        runs = (-np.broadcast_to(dlen, (gs.size, 1))[:, 0]) * way > 0.0
+        stroke = sub_e2e - np.broadcast_to(length, (gs.size, 1))[:, 0]
+        return closes & runs, closes, blame, stroke
 
-        P = np.empty((2, 2, G, N))
-        V = np.empty((2, 2, G, N))
-        _numba.solve(prog, const, ref, e2e, q, P, V, None, None, np.ones(G, dtype=bool))
-        dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
-        length = np.sqrt(dx * dx + dy * dy)
-        return length, (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length
-    blk = run(prog, const[:, :, None], ref[..., 0].T[:, :, None], ref[..., 1].T[:, :, None], e2e[:, None], q)
-    dx = blk.px[eyes[0]] - blk.px[eyes[1]]
-    dy = blk.py[eyes[0]] - blk.py[eyes[1]]
-    length = np.sqrt(dx * dx + dy * dy)
-    return np.broadcast_to(length, (G, N)), np.broadcast_to(_eye_rate(blk, eyes, dx, dy, length), (G, N))
-
-
-def _eye_rate(blk, eyes, dx=None, dy=None, length=None):
-    """d(shock length)/dq from a block holding the eyes' positions and velocities."""
-    e1, e2 = eyes
-    if dx is None:
-        dx = blk.px[e1] - blk.px[e2]
-        dy = blk.py[e1] - blk.py[e2]
-        length = np.sqrt(dx * dx + dy * dy)
-    zero = 0.0
-    dvx = (zero if blk.vx[e1] is None else blk.vx[e1]) - (zero if blk.vx[e2] is None else blk.vx[e2])
-    dvy = (zero if blk.vy[e1] is None else blk.vy[e1]) - (zero if blk.vy[e2] is None else blk.vy[e2])
-    return (dx * dvx + dy * dvy) / length
+    for _ in range(rounds):
+        mid = 0.5 * (good_t + bad_t)
+        good, *_ = state(mid)
+        good_t = np.where(good, mid, good_t)
+        bad_t = np.where(good, bad_t, mid)
+    _, _, _, stroke = state(good_t)
+    _, closes, blame, _ = state(bad_t)
+    out = {}
+    for i, g in enumerate(gs):
+        if closes[i]:
+            out[int(g)] = (float(good_t[i]), float(stroke[i]), "toggle", None)
+        else:
+            out[int(g)] = (float(good_t[i]), float(stroke[i]), "assemble", checks[blame[i]][1].bodies)
+    return out
 
 
 def _raise_rotation(plan, failure, full, where):
@@ -539,9 +531,9 @@ def _raise_rotation(plan, failure, full, where):
     if what == "assemble" and not np.isfinite(sk):
         msg = f"{where}the mechanism does not assemble as drawn"
     elif what == "assemble":
-        msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.2f} mm"
+        msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.3f} mm"
     elif what == "toggle":
-        msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.2f} mm"
+        msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.3f} mm"
     else:
         msg = f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}"
     raise AssemblyError(msg, bodies=bodies, stroke=None if not np.isfinite(sk) else sk)
@@ -611,7 +603,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        rrows = max(1, chunk // (2 * _WINDOWS[0] + 1))
+        rrows = max(1, chunk // _SCAN.size)
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
