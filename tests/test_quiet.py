@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import warnings
 
 import pytest
@@ -55,7 +56,7 @@ def test_ordinary_runs_print_no_numpy_warning(argv):
 def test_negative_numbers_in_scientific_notation_are_values():
     status, out, err = run("pivots", E["horst"], "--grid", "-2e2", "3E2", "-1e+2", "4.0e2", "5", "5")
     assert status == 0, err
-    assert '"x": [-200.0, -75.0, 50.0, 175.0, 300.0]' in out
+    assert json.loads(out)["x"] == [-200.0, -75.0, 50.0, 175.0, 300.0]
     status, out, err = run("pivots", E["horst"], "--stroke", "-1e-3")  # a value, refused as a value
     assert status == 2 and "stroke" in err and "unrecognized" not in err and "expected one argument" not in err
 
