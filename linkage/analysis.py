@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -130,18 +129,25 @@ class Analysis:
         }
 
     # -- outputs (edges)
-    def to_json_dict(self) -> dict:
-        """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
+    def _document(self) -> dict:
         doc: dict[str, Any] = {"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
                                "sprocket_radius": self.radius}
         if self.gearbox_ratio is not None:
             doc["gearbox_ratio"] = self.gearbox_ratio
-        doc.update({"summary": self.summary, "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
+        doc.update({"summary": self.summary, "curves": self.curves.as_dict()})
+        return doc
+
+    def to_json_dict(self) -> dict:
+        """The JSON document of ``linkage analyze --format json`` (NaN as None, arrays as lists)."""
+        doc = self._document()
+        doc["curves"] = {k: v.tolist() for k, v in doc["curves"].items()}
         return json_safe(doc)
 
     def to_json(self) -> str:
-        """The analysis as JSON text (``null`` where a value is undefined)."""
-        return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
+        """The JSON text of :meth:`to_json_dict`, written by :func:`linkage.jsonio.dumps`."""
+        from .jsonio import dumps
+
+        return dumps(self._document())
 
     def to_csv(self) -> str:
         """One column per curve, one row per stroke sample; undefined values empty."""

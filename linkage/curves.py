@@ -47,6 +47,10 @@ UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "
          "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
          "anti_rise": "%", "frame_pitch": "deg"}
 
+#: Samples :func:`rear_curves` composes at once: its temporaries stay this small (and in cache),
+#: so time and memory grow linearly with the batch.
+CHUNK = 1 << 14
+
 #: How sprocket pitch radii are computed (see :func:`linkage.chain.sprocket_radius`).
 RADIUS_MODES = ("exact", "approx")
 
@@ -222,7 +226,7 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
-                invalid: str = "raise", gearbox_ratio=None) -> Curves:
+                invalid: str = "raise", gearbox_ratio=None, chunk: int | None = CHUNK) -> Curves:
     """Every curve of the rear end from its kinematic state (the one composition of the chain).
 
     Parameters
@@ -244,6 +248,11 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     gearbox_ratio : float or ndarray, optional
         Crank turns per output-sprocket turn (broadcasts like the gear);
         default: the bike's first gearbox ratio, 1 without a gearbox.
+    chunk : int or None
+        Samples composed at once (blocks of the first batch axis), default
+        :data:`CHUNK`; the values do not depend on it.  None: all at once.
+        Routed chains (idlers, an output sprocket) and arrays of gearbox
+        ratios are composed at once.
 
     Returns
     -------
@@ -252,6 +261,11 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     """
     if attitude not in ATTITUDES:
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(gear[0]), np.shape(gear[1]))
+    size = int(np.prod(shape)) if shape else 1
+    if chunk is not None and shape and size > chunk and not bike.drivetrain.routed and np.ndim(gearbox_ratio) == 0:
+        return _chunked(bike, state, shape, gear, max(1, int(chunk) // max(1, size // shape[0])),
+                        attitude=attitude, radius=radius, invalid=invalid, gearbox_ratio=gearbox_ratio)
     w = bike.wheels
     r_ring, r_cog = gear_radii(bike, gear, radius=radius)
     shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(r_ring), np.shape(r_cog))
@@ -303,6 +317,30 @@ def _check_invalid(invalid: str) -> str:
     if invalid not in ("raise", "nan"):
         raise UsageError(f"invalid must be 'raise' or 'nan', not {invalid!r}")
     return invalid
+
+
+#: The RearState fields that are points or vectors (a trailing axis of 2).
+_VECTORS = ("axle", "axle_velocity", "axle_topout", "front_axle")
+
+
+def _chunked(bike, state: RearState, shape, gear, rows: int, **options) -> Curves:
+    """:func:`rear_curves` over blocks of ``rows`` along the first batch axis, into full-size outputs."""
+    def cut(a, sl, tail):
+        return None if a is None else np.broadcast_to(a, shape + tail)[sl]
+
+    teeth = [np.broadcast_to(np.asarray(t), shape) for t in gear]
+    out: list[dict] = []
+    for r0 in range(0, shape[0], rows):
+        sl = slice(r0, min(shape[0], r0 + rows))
+        part_state = RearState(**{k: cut(v, sl, (2,) if k in _VECTORS else ()) for k, v in vars(state).items()})
+        part = rear_curves(bike, part_state, gear=(teeth[0][sl], teeth[1][sl]), chunk=None, **options)
+        if not out:
+            out = [{k: np.empty(shape + np.shape(v)[len(shape):]) for k, v in values.items()}
+                   for values in (part.data, vars(part.chain), vars(part.ground))]
+        for store, values in zip(out, (part.data, vars(part.chain), vars(part.ground))):
+            for k, v in values.items():
+                store[k][sl] = v
+    return Curves(out[0], type(part.chain)(**out[1]), type(part.ground)(**out[2]))
 
 
 def _chain_line(axle, r_ring, r_cog, invalid: str) -> ChainLine:

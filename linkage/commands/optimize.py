@@ -164,9 +164,9 @@ def run(args) -> int:
         if client is not None:
             client.close()
     if args.format == "json":
-        import json
+        from ..jsonio import dumps
 
-        emit(json.dumps(res.to_json_dict(), indent=1, allow_nan=False) + "\n", None)
+        emit(dumps(res.to_json_dict()), None)
     else:
         emit(res.to_table(), None)
     return 0

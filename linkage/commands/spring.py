@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..fileio import json_safe
+from ..jsonio import dumps
 from .analyze import finite_float
 
 
@@ -119,15 +119,10 @@ def format_spring(summary: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
     from .analyze import emit
 
     setup = build_setup(args)
     summary = setup.spring_summary()
-    if args.format == "json":
-        text = json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n"
-    else:
-        text = format_spring(summary)
+    text = dumps(summary) if args.format == "json" else format_spring(summary)
     emit(text, args.out)
     return 0

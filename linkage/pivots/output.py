@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 
 import numpy as np
@@ -38,8 +37,11 @@ def zero_segment(m) -> np.ndarray:
     return seg
 
 
-def json_dict(m, choice=None) -> dict:
-    """The JSON document of ``linkage pivots`` for map ``m`` (NaN as None)."""
+def _document(m, choice, plain: bool) -> dict:
+    """The document of map ``m``; ``plain``: arrays as lists (else numpy arrays, for :func:`linkage.jsonio.dumps`)."""
+    def arr(a):
+        return a.tolist() if plain else a
+
     from .maps import METRICS, TORQUE_FIELDS
 
     name = getattr(m.bike, "name", None)
@@ -50,7 +52,7 @@ def json_dict(m, choice=None) -> dict:
                "units": {"x": "mm", "y": "mm", **TORQUE_FIELDS, "zero_line": "mm", "forces": "N"},
                "x": m.x.tolist(), "y": m.y.tolist()}
         for k in TORQUE_FIELDS:
-            doc[k] = getattr(m, k).tolist()
+            doc[k] = arr(getattr(m, k))
         doc["zero_line"] = zero_segment(m).tolist()
         doc["zero_line_point"] = m.zero_line.point.tolist()
         doc["zero_line_direction"] = m.zero_line.direction.tolist()
@@ -64,26 +66,33 @@ def json_dict(m, choice=None) -> dict:
             doc["forces"]["idlers"] = [{"point": i.point, "force": f.tolist(), "on_swingarm": bool(on)}
                                        for i, f, on in zip(d.idlers, st.idler_forces, st.swingarm_idlers)]
         if m.grid.region is not None:
-            doc["inside"] = m.grid.inside.tolist()
+            doc["inside"] = arr(m.grid.inside)
     else:
         doc = {"bike": name, "kind": "sensitivity", "point": m.point, "metric": m.metric,
                "stroke": m.stroke, "steps": m.steps, "gear": list(m.gear), "attitude": m.attitude,
                "units": {"x": "mm", "y": "mm", **METRICS}, "x": m.x.tolist(), "y": m.y.tolist()}
         for k in METRICS:
-            doc[k] = m.metrics[k].tolist()
-        doc["valid"] = m.valid.tolist()
+            doc[k] = arr(m.metrics[k])
+        doc["valid"] = arr(m.valid)
         doc["failed"] = m.failed
         doc["outside"] = m.outside
         px, py = (m.bike.point(m.point) if m.bike is not None else (math.nan, math.nan))
         doc["current"] = {"x": float(px), "y": float(py), **m.current}
     if choice is not None:
         doc["best"] = None if choice.candidate is None else choice.candidate.to_dict()
-    return json_safe(doc)
+    return doc
+
+
+def json_dict(m, choice=None) -> dict:
+    """The JSON document of ``linkage pivots`` for map ``m`` (NaN as None)."""
+    return json_safe(_document(m, choice, True))
 
 
 def to_json(m, choice=None) -> str:
-    """:func:`json_dict` as one line of JSON."""
-    return json.dumps(json_dict(m, choice), allow_nan=False) + "\n"
+    """:func:`json_dict` as one line of JSON (written by :func:`linkage.jsonio.dumps`)."""
+    from ..jsonio import dumps
+
+    return dumps(_document(m, choice, False), indent=False)
 
 
 def to_csv(m) -> str:
