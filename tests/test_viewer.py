@@ -324,7 +324,7 @@ def test_failed_save_never_loses_the_original(app, horst_file, monkeypatch, tmp_
     assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
     monkeypatch.undo()
     assert app.save(tmp_path / "missing" / "x.toml") is None
-    assert "does not exist" in app.status.content
+    assert "no such folder" in app.status.content
 
 
 def test_bundled_example_is_never_overwritten():

@@ -12,7 +12,12 @@ def register(sub) -> None:
     add_bike_argument(p)
     p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080; 0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="interface to bind (default 127.0.0.1, this machine only)")
+                   help="interface to bind (default 127.0.0.1, this machine only; any other is reachable "
+                        "from the network and prints a warning)")
+    p.add_argument("--read-only", action="store_true", help="no Save or Save as: nothing is written")
+    p.add_argument("--save-dir", metavar="DIR",
+                   help="the folder Save as writes under (default: the bike file's folder; for a bundled "
+                        "example, the current folder)")
     p.add_argument("--steps", type=int, default=201, help="stroke samples per analysis (default 201)")
     p.set_defaults(func=run)
 
@@ -28,7 +33,8 @@ def run(args) -> int:
     from ..viewer.app import run as serve
 
     try:
-        serve(bike, host=args.host, port=args.port, steps=args.steps)
+        serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only,
+              save_dir=args.save_dir)
     except OSError as exc:
         raise UsageError(f"cannot serve on {args.host}:{args.port} ({exc.strerror or exc})") from None
     return 0

@@ -10,8 +10,8 @@ from .state import EditorState, Pose
 __all__ = ["EditorState", "Pose", "run"]
 
 
-def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True):
-    """Serve the viewer for ``bike``; see :func:`linkage.viewer.app.run`."""
+def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, **options):
+    """Serve the viewer for ``bike``; see :func:`linkage.viewer.app.run` (``read_only``, ``save_dir``, ``steps``)."""
     from .app import run as _run
 
-    return _run(bike, host=host, port=port, block=block)
+    return _run(bike, host=host, port=port, block=block, **options)

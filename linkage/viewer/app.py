@@ -8,13 +8,15 @@ handles (:meth:`ViewerApp.push`); the library does all the computing.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import LinkageError
+from ..errors import LinkageError, UsageError
 from .scene import SCALE, BikeScene, camera_for
 from .state import EditorState
 
@@ -107,14 +109,25 @@ class ViewerApp:
     """
 
     def __init__(self, bike, *, host: str = "127.0.0.1", port: int = 8080, steps: int = 201,
-                 verbose: bool = False):
+                 verbose: bool = False, read_only: bool = False, save_dir=None):
         import viser
 
-        self.state = EditorState(bike, steps=steps)
-        if port == 0:
-            port = _free_port(host)
-        self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
-        self.host, self.port = host, self.server.get_port()
+        from .guard import AccessGate, InputGate, PortError, check_port, gated_serve
+
+        self.state = EditorState(bike, steps=steps, read_only=read_only, save_dir=save_dir)
+        check_port(host, port)
+        self.gate = AccessGate(host, port)
+        with gated_serve(self.gate), contextlib.redirect_stdout(io.StringIO()):
+            # viser's banner shows the address without the token: only ours is printed
+            self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
+        if not self.gate.installed or self.gate.fell_through is not None:
+            self.server.stop()
+            if not self.gate.installed:
+                raise UsageError("cannot guard this viser version's server (no handshake hook): not serving")
+            raise PortError(f"port {port} on {host} is busy (use --port 0 for any free port)")
+        self.gate.port = self.server.get_port()
+        self.host, self.port = host, self.gate.port
+        self.input_gate = InputGate(self.server, on_refused=self._tell_refused)
         self.lock = self.state.lock
         self._pending: dict[str, tuple] = {}
         self._pending_lock = threading.Lock()
@@ -139,7 +152,15 @@ class ViewerApp:
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        """The address to open: it carries the access token every connection must present."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}{self.gate.path}"
+
+    def _tell_refused(self, client_id, reason: str) -> None:
+        """Tell only the client whose input the :class:`~linkage.viewer.guard.InputGate` refused."""
+        client = self.server.get_clients().get(client_id)
+        if client is not None:
+            client.add_notification("Refused", reason, color="red", auto_close_seconds=8.0)
 
     # ------------------------------------------------------------------ GUI
     def _build_gui(self) -> None:
@@ -171,9 +192,16 @@ class ViewerApp:
         with gui.add_folder("Edit"):
             self.undo_button = gui.add_button("Undo")
             self.reset_button = gui.add_button("Reset")
-            self.save_button = gui.add_button("Save", disabled=st.save_path is None)
-            self.save_as_path = gui.add_text("Save as path", _save_as_default(bike))
-            self.save_as_button = gui.add_button("Save as")
+            self.save_button = self.save_as_path = self.save_as_button = self.reload_button = None
+            if st.read_only:
+                gui.add_markdown("Read-only viewer: nothing is saved.")
+            else:
+                self.save_button = gui.add_button("Save", disabled=st.save_path is None)
+                self.reload_button = gui.add_button("Reload from disk", disabled=st.save_path is None)
+                self.save_as_path = gui.add_text("Save as", _save_as_default(bike),
+                                                 hint=f"a .toml file name, saved under {st.save_dir}")
+                self.save_as_where = gui.add_markdown("")
+                self.save_as_button = gui.add_button("Save as")
         self.plots = []
         self.curves_panel = gui.add_panel()
         with self.curves_panel.add_tab("Curves vs wheel travel (mm)"):
@@ -189,7 +217,7 @@ class ViewerApp:
         self.curves_panel.dock_left()
         self.curves_panel.set_width(PANEL_WIDTH)
 
-        self.stroke_slider.on_update(lambda _e: self.set_stroke(self.stroke_slider.value))
+        self.stroke_slider.on_update(lambda _e: self._guard(lambda: self.set_stroke(self.stroke_slider.value)))
         self.sag_slider.on_update(lambda _e: self._guard(lambda: self.state.set_sag(self.sag_slider.value / 100)))
         self.gear_dropdown.on_update(lambda _e: self._guard(lambda: self.state.set_gear(self.gear_dropdown.value)))
         self.attitude_dropdown.on_update(
@@ -201,8 +229,12 @@ class ViewerApp:
         self.play_button.on_click(lambda _e: self.toggle_play())
         self.undo_button.on_click(lambda _e: self.undo())
         self.reset_button.on_click(lambda _e: self.reset())
-        self.save_button.on_click(lambda _e: self.save())
-        self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))
+        if self.save_button is not None:
+            self.save_button.on_click(lambda _e: self.save())
+            self.reload_button.on_click(lambda _e: self.reload())
+            self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))
+            self.save_as_path.on_update(lambda _e: self.show_save_as_target())
+            self.show_save_as_target()
 
     def _wire_control(self, name: str, handle) -> None:
         @handle.on_update
@@ -318,21 +350,42 @@ class ViewerApp:
             self.state.reset()
             self.push()
 
-    def save(self, path: str | Path | None = None) -> Path | None:
-        """Save (or Save as ``path``); errors go to the status line, the file stays intact."""
+    def show_save_as_target(self) -> Path | None:
+        """Show where Save as would write the typed name (resolved by the server), or why it would not."""
+        try:
+            target = self.state.save_as_target(self.save_as_path.value)
+        except LinkageError as exc:
+            self.save_as_where.content = f"→ {exc}"
+            return None
+        self.save_as_where.content = f"→ `{target}`"
+        return target
+
+    def save(self, path: str | None = None) -> Path | None:
+        """Save (or Save as ``path``, a name under the save folder); errors go to the status line, files stay intact."""
         with self.lock:
             try:
-                if path is not None and not str(path).strip():
-                    raise LinkageError("Save as: type a file path first")
-                written = self.state.save(Path(str(path).strip()) if path is not None else None)
+                written = self.state.save(None if path is None else str(path))
             except LinkageError as exc:
                 self.state.error = f"not saved: {exc}"
                 self.push(plots=False)
                 return None
             self.state.error = None
-            self.save_button.disabled = False
+            if self.save_button is not None:
+                self.save_button.disabled = self.reload_button.disabled = False
             self.push(plots=False, message=f"Saved `{written}`.")
             return written
+
+    def reload(self) -> bool:
+        """Read the Save file again from disk (the edits are dropped)."""
+        with self.lock:
+            try:
+                self.state.reload()
+            except LinkageError as exc:
+                self.state.error = f"not reloaded: {exc}"
+                self.push()
+                return False
+            self.push(message=f"Reloaded `{self.state.save_path}`.")
+            return True
 
     # ------------------------------------------------------------------ push
     def push(self, *, dragging: str | None = None, plots: bool = True, message: str | None = None) -> None:
@@ -340,7 +393,13 @@ class ViewerApp:
         with self.lock:
             st = self.state
             self.scene.update(st, dragging=dragging or self._dragging)
-            self.push_torque_map()
+            try:
+                self.push_torque_map()
+            except (LinkageError, ValueError, KeyError, FloatingPointError) as exc:
+                # the heatmap's own failure: shown there, every other update still happens
+                self.scene.show_torque_map(None)
+                self.torque_map = None
+                self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis)):
                     handle.data = data
@@ -380,26 +439,23 @@ class ViewerApp:
 
 
 def _save_as_default(bike) -> str:
-    from .tomlsave import is_bundled
-
     src = bike.source
-    if src is None:
-        return "bike_edited.toml"
-    folder = Path.cwd() if is_bundled(src) else src.parent
-    return str(folder / f"{src.stem}_edited.toml")
+    return "bike_edited.toml" if src is None else f"{src.stem}_edited.toml"
 
 
-def _free_port(host: str) -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind((host, 0))
-        return s.getsockname()[1]
-
-
-def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201) -> ViewerApp:
+def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201,
+        read_only: bool = False, save_dir=None) -> ViewerApp:
     """Serve the viewer for ``bike`` and print its address; with ``block``, until Ctrl-C."""
-    app = ViewerApp(bike, host=host, port=port, steps=steps)
+    import sys
+
+    from .guard import is_loopback
+
+    app = ViewerApp(bike, host=host, port=port, steps=steps, read_only=read_only, save_dir=save_dir)
+    if not is_loopback(host):
+        what = "see the bike" if read_only else f"edit it and save .toml files under {app.state.save_dir}"
+        print(f"linkage view: warning: --host {host} is reachable from other machines: anyone who has the "
+              f"URL (it holds the access token) can {what}; the traffic is not encrypted "
+              f"(use --read-only, or keep the default 127.0.0.1)", file=sys.stderr, flush=True)
     print(f"linkage view: {bike.name} at {app.url} (Ctrl-C to stop)", flush=True)
     if block:
         try:

@@ -94,7 +94,8 @@ class EditorState:
         Why the last edit was refused (the library's one-line message).
     """
 
-    def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level"):
+    def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level",
+                 save_dir: str | Path | None = None, read_only: bool = False):
         self.lock = threading.RLock()
         self.steps = int(steps)
         self.original = bike
@@ -115,11 +116,31 @@ class EditorState:
         #: length is then the drawn one, and follows a moved shock eye.
         self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
         self._drag_ref: tuple | None = None
-        from .tomlsave import is_bundled
+        from .tomlsave import is_bundled, text_hash
 
         src = bike.source
         #: Where Save writes (None for a bundled example: only Save as).
         self.save_path: Path | None = Path(src) if src is not None and not is_bundled(src) else None
+        #: Nothing is written (``--read-only``).
+        self.read_only = bool(read_only)
+        #: The folder Save as writes under: ``save_dir``, else the loaded file's
+        #: folder, else (a bundled example) the current folder.
+        if save_dir is not None:
+            self.save_dir = Path(save_dir).resolve()
+        elif src is not None and not is_bundled(src):
+            self.save_dir = Path(src).resolve().parent
+        else:
+            self.save_dir = Path.cwd().resolve()
+        if not self.save_dir.is_dir():
+            raise UsageError(f"--save-dir {save_dir}: no such folder")
+        #: The text Save edits (as loaded or last saved) and its hash on disk.
+        self.template_text: str | None = None
+        self.disk_hash: str | None = None
+        if src is not None:
+            from .tomlsave import read_raw_text
+
+            self.template_text = read_raw_text(src)
+            self.disk_hash = text_hash(self.template_text)
 
     # ------------------------------------------------------------ settings
     def _with_sag(self, bike: Bike) -> Bike:
@@ -152,14 +173,17 @@ class EditorState:
         """Sag as a fraction of the stroke (a view setting; not written on save)."""
         with self.lock:
             sag = float(sag)
-            if not 0.0 < sag < 1.0:
+            if not (math.isfinite(sag) and 0.0 < sag < 1.0):
                 raise UsageError(f"sag must be a fraction between 0 and 1, not {sag:g}")
             self.sag = sag
             self._refresh()
 
     def set_stroke(self, stroke: float) -> Pose:
-        """Show the bike at shock stroke ``stroke`` (mm, clipped to the stroke)."""
+        """Show the bike at shock stroke ``stroke`` (mm, clipped to the stroke); a non-finite one is refused."""
         with self.lock:
+            stroke = float(stroke)
+            if not math.isfinite(stroke):
+                raise UsageError(f"shock stroke must be a finite number, not {stroke!r}")
             self.stroke = float(np.clip(stroke, 0.0, self.bike.shock.stroke))
             self.pose = self._pose(self.bike, self.analysis)
             return self.pose
@@ -312,26 +336,85 @@ class EditorState:
                                 gear=self.gear, crank_torque=crank_torque, attitude=self.attitude)
 
     # --------------------------------------------------------------- saving
-    def save(self, path: str | Path | None = None) -> Path:
-        """Write the edited bike to ``path`` (default: the file last saved or loaded).
+    def save_as_target(self, name: str | Path) -> Path:
+        """The absolute path Save as would write for ``name`` (see :func:`~linkage.viewer.tomlsave.resolve_save_as`)."""
+        from .tomlsave import resolve_save_as
 
-        Only the moved coordinates change; comments and layout are kept (see
-        :func:`linkage.viewer.tomlsave.save_bike`).  The write is atomic: on
-        any error the old file is intact and the error is raised.
+        return resolve_save_as(str(name), self.save_dir)
+
+    def disk_state(self) -> str:
+        """``"same"``, ``"changed"`` or ``"missing"``: the Save file now, against the text loaded or last saved."""
+        from .tomlsave import text_hash
+
+        if self.save_path is None:
+            return "missing"
+        try:
+            now = Path(self.save_path).read_bytes()
+        except FileNotFoundError:
+            return "missing"
+        except OSError:
+            return "changed"
+        try:
+            return "same" if text_hash(now.decode("utf-8")) == self.disk_hash else "changed"
+        except UnicodeDecodeError:
+            return "changed"
+
+    def save(self, path: str | Path | None = None) -> Path:
+        """Save (``path`` None) or Save as ``path``; returns the absolute path written.
+
+        Save writes the file loaded or last saved, and refuses (a
+        :class:`~linkage.viewer.tomlsave.FileChangedError`) when that file
+        changed on disk since: use Save as, or :meth:`reload`.  A file that
+        disappeared is written anew.  Save as writes only a ``.toml`` file
+        under :attr:`save_dir` (see :meth:`save_as_target`).  Only the moved
+        coordinates change in the text; comments, layout and line endings are
+        kept; the text is read back through the loader before it replaces
+        anything, atomically.
         """
-        from .tomlsave import save_bike
+        from .tomlsave import FileChangedError, text_hash, write_bike
 
         with self.lock:
-            if self.original.source is None:
+            if self.read_only:
+                raise UsageError("read-only viewer (--read-only): nothing is saved")
+            if self.template_text is None:
                 raise UsageError("this bike was not read from a file: nothing to keep the layout of")
-            target = path if path is not None else self.save_path
-            if target is None:
-                raise UsageError("no file to save to: use Save as")
-            template = self.save_path if self.save_path is not None and Path(self.save_path).is_file() \
-                else self.original.source
-            written = save_bike(self.bike, template, target)
-            self.save_path = written
-            return written
+            if path is None:
+                if self.save_path is None:
+                    raise UsageError("no file to save to: use Save as")
+                if self.disk_state() == "changed":
+                    raise FileChangedError(f"{self.save_path} changed on disk since it was loaded: "
+                                           "use Save as for a new file, or Reload it")
+                target = Path(self.save_path)
+                if target.is_symlink():
+                    target = target.resolve()  # write through the link, keep it
+            else:
+                target = self.save_as_target(path)
+            new = write_bike(self.bike, self.template_text, target, source=str(target))
+            self.template_text, self.disk_hash = new, text_hash(new)
+            if path is not None:
+                self.save_path = target  # Save now writes the copy
+            return target
+
+    def reload(self) -> None:
+        """Read the Save file again (edits are dropped; the loaded design becomes it)."""
+        from ..bike import load_bike
+        from .tomlsave import read_raw_text, text_hash
+
+        with self.lock:
+            if self.save_path is None:
+                raise UsageError("nothing to reload: this bike was not read from a file you can save")
+            bike = load_bike(self.save_path)
+            text = read_raw_text(self.save_path)
+            analysis = self._analyze(bike)
+            self.original = self.bike = bike
+            self.original_analysis = self.analysis = analysis
+            self.template_text, self.disk_hash = text, text_hash(text)
+            self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
+            self.undo_stack.clear()
+            self.stroke = float(np.clip(self.stroke, 0.0, bike.shock.stroke))
+            self.pose = self._pose(bike, analysis)
+            self.error = None
+            self.revision += 1
 
     # ----------------------------------------------------------------- pose
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
