@@ -132,7 +132,8 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             thumb.focus()
             page.keyboard.press("End")
             full = app.state.bike.shock.stroke
-            wait_for(lambda: app.state.stroke == pytest.approx(full), what="the stroke slider")
+            # wait on the scene's own update (the push that drew the full stroke), not on the state
+            wait_for(lambda: app.shown[0] == pytest.approx(full), what="the scene at full stroke")
             axle_after = np.array(app.scene.pivots["rear_axle"].position)
             travel = (axle_after[1] - axle_before[1]) / SCALE
             assert travel == pytest.approx(app.state.analysis.curves.wheel_travel[-1], abs=0.05)
@@ -215,3 +216,68 @@ def test_two_tabs_show_the_same_bike(bike_file):
             browser.close()
     finally:
         app.stop()
+
+
+PROBE_JS = """
+(url) => new Promise((resolve) => {
+    let ws;
+    try { ws = new WebSocket(url, [PROTOCOL]); } catch (e) { resolve("throws"); return; }
+    const done = (what) => { try { ws.close(); } catch (e) {} resolve(what); };
+    ws.onopen = () => done("open");
+    ws.onerror = () => done("error");
+    setTimeout(() => done("timeout"), 10000);
+})
+"""
+
+
+def test_another_origin_cannot_connect_and_no_token_is_refused(bike_file):
+    """In real chromium: a page served from another local origin, even knowing the token, gets no
+    websocket; a page of the viewer's own origin gets none without the token, one with it."""
+    import http.server
+    import threading
+
+    import viser
+
+    probe = PROBE_JS.replace("PROTOCOL", repr(f"viser-v{viser.__version__}"))
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            body = b"<!doctype html><title>another site</title><p>hello"
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    other = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+    threading.Thread(target=other.serve_forever, daemon=True).start()
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = browser.new_page(viewport=VIEWPORT)
+            ws_url = f"ws://127.0.0.1:{app.port}/{app.gate.token}"
+            # --- another origin (another port on this machine), with the token: refused at the handshake
+            page.goto(f"http://127.0.0.1:{other.server_address[1]}/")
+            refused = app.gate.refused
+            assert page.evaluate(probe, ws_url) == "error"
+            assert page.evaluate(probe, f"ws://localhost:{app.port}/{app.gate.token}") == "error"
+            assert app.gate.refused >= refused + 2
+            assert app.server.get_clients() == {}
+            # --- the viewer's own origin without the token: the page says so, and no websocket
+            response = page.goto(f"http://127.0.0.1:{app.port}/")
+            assert response.status == 403 and "access token" in page.content()
+            assert page.evaluate(probe, f"ws://127.0.0.1:{app.port}/") == "error"
+            assert page.evaluate(probe, f"ws://127.0.0.1:{app.port}/{app.gate.token[:-2]}") == "error"
+            # --- with the token, from its own origin: it connects (the check is not refusing everything)
+            assert page.evaluate(probe, ws_url) == "open"
+            page.goto(app.url)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+            wait_for(lambda: len(app.server.get_clients()) == 1, what="the client with the token")
+            browser.close()
+    finally:
+        app.stop()
+        other.shutdown()

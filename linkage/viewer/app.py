@@ -136,6 +136,7 @@ class ViewerApp:
         self._play_stop: threading.Event | None = None
         self.torque_map = None
         self.last_push_ms = 0.0
+        self.shown = (float("nan"), -1)
         cam = camera_for(bike)
         self.camera = cam
         ic = self.server.initial_camera
@@ -412,6 +413,8 @@ class ViewerApp:
                 moved = st.moved_points
                 self.status.content = (f"Moved: {', '.join(moved)}." if moved
                                        else "Drag a pivot, shock eye or axle gizmo.")
+            #: What the scene handles now show: (stroke, revision) of the last push.
+            self.shown = (st.pose.stroke, st.revision)
 
     def push_torque_map(self):
         """Recompute and draw the pivot-torque heatmap when it is switched on; returns it (or None)."""
