@@ -25,25 +25,33 @@ __all__ = ["ViewerApp", "PLOTS", "run", "main"]
 #: The plots: title, then (curve name, label, colour) per series, all against wheel travel.
 PLOTS = (
     ("Leverage ratio", (("leverage_ratio", "leverage ratio", "#d62728"),)),
-    ("Anti-squat / anti-rise (%)", (("anti_squat", "anti-squat", "#1f77b4"),
+    ("Anti-squat (blue) / anti-rise (orange) (%)", (("anti_squat", "anti-squat", "#1f77b4"),
                                     ("anti_rise", "anti-rise", "#ff7f0e"))),
     ("Chain growth (mm)", (("chain_growth", "chain growth", "#2ca02c"),)),
     ("Pedal kickback (deg)", (("pedal_kickback", "kickback", "#9467bd"),)),
 )
 
 _FAINT = "rgba(0, 0, 0, 0.28)"
-#: Width (CSS px) of the control panel (docked right) and the curves panel (docked left).
-PANEL_WIDTH = 400
+#: Width (CSS px) of the control panel (docked right) and of the curves panel
+#: (docked left): at 1280 px the bike keeps about half the window; both collapse.
+PANEL_WIDTH = 310
+CURVES_WIDTH = 290
 #: Height (CSS px) of each plot.
-PLOT_HEIGHT = 190
+PLOT_HEIGHT = 165
+#: Snap choices for moved and typed coordinates (mm; None: only the 0.01 mm rounding).
+SNAPS = {"off": None, "1 mm": 1.0, "0.5 mm": 0.5}
 
 
-def plot_data(analysis, original) -> list[tuple[np.ndarray, ...]]:
+def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
     """uPlot data for :data:`PLOTS`: x = the edited design's wheel travel (mm).
 
     Each plot holds, per curve, the edited design's values (exactly the
     library's samples) and the loaded design's curve at the same travel
     (NaN outside its range).  Samples are sorted by travel, as uPlot needs.
+    ``marks`` (``{"shown": values, "sag": values}``, curve values at one
+    stroke each) adds, per mark and curve, a series that is NaN except at
+    the sample nearest that stroke's wheel travel, where it holds the exact
+    value at that stroke: the cursor dots.
     """
     c = analysis.curves.as_dict()
     o = original.curves.as_dict()
@@ -63,8 +71,31 @@ def plot_data(analysis, original) -> list[tuple[np.ndarray, ...]]:
                 arrays.append(np.interp(x, ox[ok], oy[ok], left=np.nan, right=np.nan))
             else:
                 arrays.append(np.full_like(x, np.nan))
+        for values in (marks or {}).values():
+            k = int(np.nanargmin(np.abs(x - float(values["wheel_travel"])))) if np.isfinite(
+                values["wheel_travel"]) else None
+            for name, _, _ in series:
+                dot = np.full_like(x, np.nan)
+                if k is not None:
+                    dot[k] = float(values[name]) if values[name] is not None else np.nan
+                arrays.append(dot)
         out.append(tuple(np.asarray(a, dtype=float) for a in arrays))
     return out
+
+
+def plot_scales(data) -> dict:
+    """uPlot scales for one plot's ``data``: x fits the travel, y a fixed range around every finite value.
+
+    The range is set here because uPlot's own autoscale does not skip the
+    NaN gaps of the loaded-design and cursor-dot series.
+    """
+    ys = np.concatenate([np.asarray(a, dtype=float) for a in data[1:]]) if len(data) > 1 else np.zeros(1)
+    ys = ys[np.isfinite(ys)]
+    lo, hi = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
+    pad = max(0.06 * (hi - lo), 1e-3 * max(abs(lo), abs(hi)), 1e-6)
+    nice = 10.0 ** np.floor(np.log10(pad))
+    lo, hi = np.floor((lo - pad) / nice) * nice, np.ceil((hi + pad) / nice) * nice
+    return {"x": {"time": False, "auto": True}, "y": {"auto": False, "range": [float(lo), float(hi)]}}
 
 
 def readout_markdown(state: EditorState) -> str:
@@ -137,6 +168,7 @@ class ViewerApp:
         self.torque_map = None
         self.last_push_ms = 0.0
         self.shown = (float("nan"), -1)
+        self._syncing = False
         cam = camera_for(bike)
         self.camera = cam
         ic = self.server.initial_camera
@@ -170,6 +202,8 @@ class ViewerApp:
         src = f" · `{bike.source.name}`" if bike.source else ""
         gui.add_markdown(f"**{bike.name}**{src}")
         self.status = gui.add_markdown("Drag a pivot, shock eye or axle gizmo.")
+        self.warnings_md = gui.add_markdown("")
+        self.back_button = gui.add_button("Back to the last design without warnings", visible=False, color="orange")
         with gui.add_folder("Travel"):
             self.stroke_slider = gui.add_slider("Shock stroke (mm)", 0.0, float(bike.shock.stroke), 0.1,
                                                 round(st.stroke, 1))
@@ -177,6 +211,14 @@ class ViewerApp:
             self.sag_slider = gui.add_slider("Sag (%)", 5.0, 60.0, 1.0, round(100 * st.sag))
         with gui.add_folder("Values"):
             self.readout = gui.add_markdown("")
+        with gui.add_folder("Points (mm, as drawn)", expand_by_default=False):
+            self.snap_dropdown = gui.add_dropdown("Snap", list(SNAPS), initial_value="off",
+                                                  hint="round moved and typed coordinates to this grid")
+            self.point_inputs = {}
+            for i, name in enumerate(bike.point_names):
+                self.point_inputs[name] = gui.add_vector2(
+                    name, tuple(round(float(v), 2) for v in bike.coords[i]), step=0.01,
+                    hint="type x, y (mm): moves the point as a drag does")
         with gui.add_folder("Drivetrain and ground"):
             gears = [f"{r}x{c}" for r in bike.drivetrain.chainrings for c in sorted(bike.drivetrain.cogs)]
             self.gear_dropdown = gui.add_dropdown("Gear", gears, initial_value=f"{st.gear[0]}x{st.gear[1]}")
@@ -190,6 +232,10 @@ class ViewerApp:
             self.torque_point = gui.add_dropdown("Around point", list(bike.point_names),
                                                  initial_value=bike.point_names[0])
             self.torque_readout = gui.add_markdown("")
+            from .scene import colour_bar
+
+            self.torque_bar = gui.add_image(colour_bar(), label="M (N·m)", visible=False)
+            self.torque_scale = gui.add_markdown("", visible=False)
         with gui.add_folder("Edit"):
             self.undo_button = gui.add_button("Undo")
             self.reset_button = gui.add_button("Reset")
@@ -206,17 +252,21 @@ class ViewerApp:
         self.plots = []
         self.curves_panel = gui.add_panel()
         with self.curves_panel.add_tab("Curves vs wheel travel (mm)"):
-            for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis)):
+            for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis, self._marks())):
                 cfg = [{"label": "wheel travel (mm)"}]
                 cfg += [{"label": label, "stroke": colour, "width": 2} for _, label, colour in series]
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
+                cfg += [{"label": f"{label} ({mark})", "stroke": colour, "width": 0,
+                         "points": {"show": True, "size": 10 if mark == "shown" else 8, "width": 2,
+                                    "fill": colour if mark == "shown" else "#ffffff", "stroke": colour}}
+                        for mark in ("shown", "sag") for _, label, colour in series]
                 self.plots.append(gui.add_uplot(
-                    data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": len(series) > 1},
-                    scales={"x": {"time": False, "auto": True}, "y": {"auto": True}},
-                    axes=({"label": "wheel travel (mm)", "size": 36, "labelSize": 18}, {"size": 48})))
+                    data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": False},
+                    scales=plot_scales(data),
+                    axes=({"label": "wheel travel (mm)", "size": 36, "labelSize": 18}, {"size": 62})))
         self.curves_panel.dock_left()
-        self.curves_panel.set_width(PANEL_WIDTH)
+        self.curves_panel.set_width(CURVES_WIDTH)
 
         self.stroke_slider.on_update(lambda _e: self._guard(lambda: self.set_stroke(self.stroke_slider.value)))
         self.sag_slider.on_update(lambda _e: self._guard(lambda: self.state.set_sag(self.sag_slider.value / 100)))
@@ -228,6 +278,10 @@ class ViewerApp:
         self.torque_box.on_update(lambda _e: self._guard(lambda: None))
         self.torque_point.on_update(lambda _e: self._guard(lambda: None))
         self.play_button.on_click(lambda _e: self.toggle_play())
+        self.back_button.on_click(lambda _e: self.back_to_sane())
+        self.snap_dropdown.on_update(lambda _e: self.state.set_snap(SNAPS[self.snap_dropdown.value]))
+        for name, handle in self.point_inputs.items():
+            handle.on_update(lambda _e, name=name, handle=handle: self._typed(name, handle))
         self.undo_button.on_click(lambda _e: self.undo())
         self.reset_button.on_click(lambda _e: self.reset())
         if self.save_button is not None:
@@ -291,8 +345,38 @@ class ViewerApp:
             with self.lock:
                 self.state.end_edit()
                 self._dragging = None
+                self._offer_back(error)
                 self.push()  # snap the gizmo onto the solved point
         return error
+
+    def _typed(self, name: str, handle) -> str | None:
+        """A point's x, y typed in the points panel: moved exactly as a drag moves it (one undo step)."""
+        if self._syncing:
+            return None
+        with self.lock:
+            sane = self.state.warnings() == []
+            if sane:
+                self.state.last_sane = self.state.bike
+            error = self.move_points({name: tuple(map(float, handle.value))}, shown=False)
+            self._offer_back(error)
+            self.push()
+            return error
+
+    def _offer_back(self, error: str | None) -> None:
+        """Show the one-click way back when an edit ended refused or in a design with warnings."""
+        st = self.state
+        self.back_button.visible = bool(error or st.warnings()) and st.bike is not st.last_sane
+
+    def back_to_sane(self) -> None:
+        """Back to the last design that passed the checks (by default the start of the last drag); undoable."""
+        with self.lock:
+            self.state.restore(self.state.last_sane)
+            self.back_button.visible = False
+            self.push(message="Back to the last design without warnings.")
+
+    def _marks(self) -> dict:
+        """Curve values at the shown stroke and at sag, for the plots' cursor dots."""
+        return {"shown": self.state.pose.values, "sag": self.state.analysis.at_sag}
 
     def move_points(self, moved: dict, *, dragging: str | None = None, shown: bool = True) -> str | None:
         """Move points (mm, as shown at the current stroke) and push the result."""
@@ -313,7 +397,7 @@ class ViewerApp:
             self.state.set_stroke(stroke)
             if abs(self.stroke_slider.value - self.state.stroke) > 1e-9:
                 self.stroke_slider.value = round(self.state.stroke, 1)
-            self.push(plots=False)
+            self.push()  # the plots' cursor dots follow
 
     def toggle_play(self, *, seconds: float = 2.0) -> None:
         """Animate the stroke slider down and back up through the travel (or stop)."""
@@ -400,11 +484,27 @@ class ViewerApp:
                 # the heatmap's own failure: shown there, every other update still happens
                 self.scene.show_torque_map(None)
                 self.torque_map = None
+                self.torque_bar.visible = self.torque_scale.visible = False
                 self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
-                for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis)):
+                for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks())):
+                    scales = plot_scales(data)
+                    if scales != handle.scales:
+                        handle.scales = scales
                     handle.data = data
             self.readout.content = readout_markdown(st)
+            self._syncing = True
+            try:
+                for i, name in enumerate(st.bike.point_names):
+                    value = tuple(round(float(v), 2) for v in st.bike.coords[i])
+                    if self.point_inputs[name].value != value:
+                        self.point_inputs[name].value = value
+            finally:
+                self._syncing = False
+            warnings = st.warnings()
+            self.warnings_md.content = "  \n".join(["**Warning:** " + w for w in warnings])
+            if not warnings and not st.error and self._dragging is None:
+                self.back_button.visible = False
             if st.error:
                 self.status.content = f"**Refused:** {st.error}  \n(last valid geometry kept)"
             elif message:
@@ -422,6 +522,7 @@ class ViewerApp:
             if not self.torque_box.value:
                 self.scene.show_torque_map(None)
                 self.torque_readout.content = ""
+                self.torque_bar.visible = self.torque_scale.visible = False
                 self.torque_map = None
                 return None
             name = self.torque_point.value
@@ -431,6 +532,11 @@ class ViewerApp:
             self.torque_readout.content = (f"M at `{name}`: **{here:.1f} N·m** "
                                            f"(range {np.nanmin(result.torque):.0f} to "
                                            f"{np.nanmax(result.torque):.0f} N·m over ±150 mm)")
+            span = float(np.nanmax(np.abs(result.torque))) if np.any(np.isfinite(result.torque)) else 0.0
+            self.torque_scale.content = (f"<div style='display:flex;justify-content:space-between'><span>"
+                                         f"−{span:.0f} N·m</span><span>0</span><span>+{span:.0f} N·m</span></div>"
+                                         "blue extends, red compresses; black line: M = 0")
+            self.torque_bar.visible = self.torque_scale.visible = True
             self.torque_map = result
             return result
 

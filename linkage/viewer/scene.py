@@ -12,10 +12,14 @@ import numpy as np
 
 from .state import EditorState, Pose
 
-__all__ = ["SCALE", "BikeScene", "camera_for", "circle_segments", "outline_segments"]
+__all__ = ["SCALE", "HANDLE_SCALE", "BikeScene", "camera_for", "circle_segments", "outline_segments",
+           "colour_bar"]
 
 #: Scene units per mm (the scene is in metres).
 SCALE = 1e-3
+#: Size of a point's drag gizmo (scene units): its arrows are about 0.09 m long,
+#: over 30 px at the default zoom at 1280 x 720.
+HANDLE_SCALE = 0.09
 
 BODY_COLOURS = [(60, 60, 60), (214, 39, 40), (31, 119, 180), (44, 160, 44), (148, 103, 189),
                 (255, 127, 14), (140, 86, 75), (227, 119, 194), (23, 190, 207)]
@@ -77,6 +81,11 @@ def diverging_colours(v) -> np.ndarray:
     return rgb.astype(np.uint8)
 
 
+def colour_bar(width: int = 256, height: int = 14) -> np.ndarray:
+    """The heatmap's colour scale as an RGB image (height, width, 3): -1 (blue) on the left to +1 (red)."""
+    return np.repeat(diverging_colours(np.linspace(-1.0, 1.0, width))[None], height, axis=0)
+
+
 def _line_through(a, b, extend: float = 0.0) -> np.ndarray:
     a, b = np.asarray(a, float), np.asarray(b, float)
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
@@ -128,7 +137,7 @@ class BikeScene:
                 BODY_COLOURS[k % len(BODY_COLOURS)], thickness=6.0 if k else 8.0, thickness_units="screen")
         self.shock = scene.add_line_segments("/bike/shock", np.zeros((1, 2, 3), np.float32), SHOCK_COLOUR,
                                              thickness=12.0, thickness_units="screen")
-        self.pivots = {name: scene.add_icosphere(f"/bike/points/{name}", radius=9.0 * SCALE,
+        self.pivots = {name: scene.add_icosphere(f"/bike/points/{name}", radius=12.0 * SCALE,
                                                  color=(20, 20, 20), subdivisions=2, cast_shadow=False,
                                                  receive_shadow=False)
                        for name in bike.point_names}
@@ -151,6 +160,8 @@ class BikeScene:
                                       cast_shadow=False, receive_shadow=False)
         self.cg = scene.add_icosphere("/bike/cg", radius=12.0 * SCALE, color=(0, 0, 0), subdivisions=2,
                                       cast_shadow=False, receive_shadow=False)
+        self.cg_label = scene.add_label("/bike/cg/label", "centre of mass", position=(0.02, 0.0, 0.0),
+                                        anchor="center-left", font_screen_scale=0.9)
         self.squat_lines = scene.add_line_segments("/bike/construction/anti_squat", z, SQUAT_COLOUR,
                                                    thickness=1.5, thickness_units="screen", visible=False)
         self.torque_cloud = scene.add_point_cloud("/bike/pivot_torque", np.zeros((1, 3), np.float32),
@@ -161,8 +172,8 @@ class BikeScene:
         self.controls = {}
         for name in bike.point_names:
             self.controls[name] = scene.add_transform_controls(
-                f"/controls/{name}", scale=0.05, active_axes=(True, True, False), disable_rotations=True,
-                depth_test=False, line_width=2.0)
+                f"/controls/{name}", scale=HANDLE_SCALE, active_axes=(True, True, False),
+                disable_rotations=True, depth_test=False, line_width=3.0)
         self.update(state)
 
     # ----------------------------------------------------------------- push

@@ -116,6 +116,11 @@ class EditorState:
         #: length is then the drawn one, and follows a moved shock eye.
         self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
         self._drag_ref: tuple | None = None
+        #: Moved and typed coordinates snap to this grid (mm; None: 0.01 mm only).
+        self.snap: float | None = None
+        #: The last design without :meth:`warnings` (the loaded one, then the start of each drag).
+        self.last_sane: Bike = bike
+        self._warnings: tuple[int, list[str]] | None = None
         from .tomlsave import is_bundled, text_hash
 
         src = bike.source
@@ -198,6 +203,8 @@ class EditorState:
         with self.lock:
             self._group_open, self._group_pushed = True, False
             self._drag_ref = (self.bike, self.pose)
+            if not self.warnings():
+                self.last_sane = self.bike
 
     def end_edit(self) -> None:
         """Close the group opened by :meth:`begin_edit`."""
@@ -267,6 +274,8 @@ class EditorState:
                         raise UsageError(f"point {name!r}: coordinates must be finite")
                     if shown:
                         xy = self.drawn_from_shown(name, xy)
+                    if self.snap:
+                        xy = np.round(np.asarray(xy) / self.snap) * self.snap
                     target[name] = [round(float(v), SNAP) for v in xy]
                 data = self.bike.with_points(target).to_dict()
                 if self.eye_to_eye_from_drawing:
@@ -292,6 +301,30 @@ class EditorState:
         self.analysis = self._analyze(bike)
         self.pose = self._pose(bike, self.analysis)
         self.revision += 1
+
+    def set_snap(self, snap: float | None) -> None:
+        """Snap moved and typed coordinates to ``snap`` mm (None: off)."""
+        with self.lock:
+            if snap is not None and not (math.isfinite(float(snap)) and float(snap) > 0):
+                raise UsageError(f"snap must be a positive number of mm, not {snap!r}")
+            self.snap = None if snap is None else float(snap)
+
+    def warnings(self) -> list[str]:
+        """Why the edited design looks implausible (see :func:`linkage.viewer.checks.design_warnings`)."""
+        from .checks import design_warnings
+
+        with self.lock:
+            if self._warnings is None or self._warnings[0] != self.revision:
+                self._warnings = (self.revision, design_warnings(self.analysis, self.original_analysis,
+                                                                 ring_radius=self.pose.r_ring))
+            return list(self._warnings[1])
+
+    def restore(self, bike: Bike) -> None:
+        """Make ``bike`` (an earlier design of this session) the edited one; undoable."""
+        with self.lock:
+            if bike is not self.bike:
+                self.undo_stack.append(self.bike)
+                self._set_bike(bike)
 
     def undo(self) -> bool:
         """Go back one edit; False when there is nothing to undo."""
