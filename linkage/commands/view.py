@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .analyze import add_bike_argument, load_bike_argument
 
 
@@ -18,6 +20,7 @@ def register(sub) -> None:
     p.add_argument("--save-dir", metavar="DIR",
                    help="the folder Save as writes under (default: the bike file's folder; for a bundled "
                         "example, the current folder)")
+    p.add_argument("--photo", metavar="IMAGE", help="a side photo (PNG/JPEG) to trace, laid behind the bike")
     p.add_argument("--steps", type=int, default=201, help="stroke samples per analysis (default 201)")
     p.set_defaults(func=run)
 
@@ -34,7 +37,7 @@ def run(args) -> int:
 
     try:
         serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only,
-              save_dir=args.save_dir)
+              save_dir=args.save_dir, photo=None if args.photo is None else str(Path(args.photo).resolve()))
     except OSError as exc:
         raise UsageError(f"cannot serve on {args.host}:{args.port} ({exc.strerror or exc})") from None
     return 0

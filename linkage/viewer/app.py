@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import LinkageError, UsageError
 from .scene import SCALE, BikeScene, camera_for
-from .state import EditorState
+from .state import EditorState, _drawn_stroke as _drawn
 
 __all__ = ["ViewerApp", "PLOTS", "run", "main"]
 
@@ -140,7 +140,7 @@ class ViewerApp:
     """
 
     def __init__(self, bike, *, host: str = "127.0.0.1", port: int = 8080, steps: int = 201,
-                 verbose: bool = False, read_only: bool = False, save_dir=None):
+                 verbose: bool = False, read_only: bool = False, save_dir=None, photo=None):
         import viser
 
         from .guard import AccessGate, InputGate, PortError, check_port, gated_serve
@@ -178,7 +178,10 @@ class ViewerApp:
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(PANEL_WIDTH)
         self.scene = BikeScene(self.server.scene, self.state)
+        self.photo_image = None
+        self._click_mode: tuple | None = None
         self._build_gui()
+        self._load_initial_photo(photo)
         for name, handle in self.scene.controls.items():
             self._wire_control(name, handle)
         self.push()
@@ -236,6 +239,21 @@ class ViewerApp:
 
             self.torque_bar = gui.add_image(colour_bar(), label="M (N·m)", visible=False)
             self.torque_scale = gui.add_markdown("", visible=False)
+        with gui.add_folder("Photo tracing", expand_by_default=False):
+            table = bike.sections.get("photo") if hasattr(bike.sections, "get") else None
+            self.photo_path = gui.add_text("Photo file", str(table.get("file", "")) if hasattr(table, "get") else "",
+                                           hint="a PNG or JPEG on this machine (read here, never uploaded)")
+            self.photo_load = gui.add_button("Load photo")
+            w = bike.wheels
+            wheelbase = float(np.hypot(*(bike.point(w.front_axle) - bike.point(w.rear_axle))))
+            self.photo_distance = gui.add_number("Distance (mm)", round(wheelbase, 1), min=1.0, max=10000.0,
+                                                 step=0.1, hint="between the two clicks: the wheelbase (axle "
+                                                                "centres) or a wheel's rim diameter (rim edges)")
+            self.photo_scale_button = gui.add_button("Scale: click 2 points")
+            self.photo_bb_button = gui.add_button("Origin: click the BB")
+            self.photo_trace_button = gui.add_button("Trace: click each point")
+            self.photo_skip_button = gui.add_button("Skip this point")
+            self.photo_status = gui.add_markdown("")
         with gui.add_folder("Edit"):
             self.undo_button = gui.add_button("Undo")
             self.reset_button = gui.add_button("Reset")
@@ -279,6 +297,11 @@ class ViewerApp:
         self.torque_point.on_update(lambda _e: self._guard(lambda: None))
         self.play_button.on_click(lambda _e: self.toggle_play())
         self.back_button.on_click(lambda _e: self.back_to_sane())
+        self.photo_load.on_click(lambda _e: self.load_photo(self.photo_path.value))
+        self.photo_scale_button.on_click(lambda _e: self.start_clicks("scale"))
+        self.photo_bb_button.on_click(lambda _e: self.start_clicks("bb"))
+        self.photo_trace_button.on_click(lambda _e: self.start_clicks("trace"))
+        self.photo_skip_button.on_click(lambda _e: self.photo_click(None))
         self.snap_dropdown.on_update(lambda _e: self.state.set_snap(SNAPS[self.snap_dropdown.value]))
         for name, handle in self.point_inputs.items():
             handle.on_update(lambda _e, name=name, handle=handle: self._typed(name, handle))
@@ -373,6 +396,138 @@ class ViewerApp:
             self.state.restore(self.state.last_sane)
             self.back_button.visible = False
             self.push(message="Back to the last design without warnings.")
+
+    # --------------------------------------------------------- photo tracing
+    def _load_initial_photo(self, photo) -> None:
+        from .photo import photo_from_table
+
+        try:
+            if photo is not None:
+                self.load_photo(photo)
+            else:
+                placed = photo_from_table(self.state.bike)
+                if placed is not None:
+                    self._show_photo(placed, f"Photo `{placed.file.name}` from the bike file's [photo] table.")
+        except LinkageError as exc:
+            self.photo_status.content = f"**No photo:** {exc}"
+
+    def load_photo(self, path) -> bool:
+        """Read a local PNG/JPEG and lay it behind the bike (about the bike's size until it is scaled)."""
+        from .photo import read_photo
+
+        with self.lock:
+            text = str(path).strip()
+            try:
+                if not text or "\x00" in text:
+                    raise UsageError("type the photo's file name first")
+                p = Path(text)
+                if not p.is_absolute():
+                    p = self.state.save_dir / p
+                bike = self.state.bike
+                w = bike.wheels
+                rear, front = bike.point(w.rear_axle), bike.point(w.front_axle)
+                box = ((rear[0] - w.rear_radius, min(rear[1], front[1]) - w.rear_radius),
+                       (front[0] + w.front_radius, max(bike.mass_centre[1], rear[1] + w.rear_radius)))
+                photo = read_photo(p, fit_to=box)
+            except LinkageError as exc:
+                self.photo_status.content = f"**No photo:** {exc}"
+                return False
+            self._show_photo(photo, f"Loaded `{photo.file}` ({photo.size[0]} x {photo.size[1]} px). "
+                                    "Next: Scale, then Origin, then Trace.")
+            return True
+
+    def _show_photo(self, photo, message: str) -> None:
+        from .scene import SCALE
+
+        self.state.photo = photo
+        w, h = photo.size
+        c = photo.centre()
+        if self.photo_image is not None:
+            self.photo_image.remove()
+        self.photo_image = self.server.scene.add_image(
+            "/photo", photo.pixels, render_width=w * photo.scale * SCALE, render_height=h * photo.scale * SCALE,
+            position=(float(c[0]) * SCALE, float(c[1]) * SCALE, -0.004), cast_shadow=False, receive_shadow=False)
+        self.photo_status.content = message + f"  \nScale {photo.scale:.4f} mm/px."
+
+    def start_clicks(self, mode: str) -> None:
+        """Start taking scene clicks: ``"scale"`` (two points), ``"bb"`` (one) or ``"trace"`` (each named point)."""
+        with self.lock:
+            if self.state.photo is None:
+                self.photo_status.content = "**Load a photo first.**"
+                return
+            if mode == "trace":
+                self.set_stroke(float(np.clip(_drawn(self.state.bike), 0.0, self.state.bike.shock.stroke)))
+            self._click_mode = (mode, [])
+            for handle in self.scene.controls.values():
+                handle.visible = False  # so that a click on a point is a click, not a drag
+            self.server.scene.remove_click_callback()
+
+            @self.server.scene.on_click()
+            def _(event) -> None:
+                o, d = np.asarray(event.ray_origin, float), np.asarray(event.ray_direction, float)
+                if abs(d[2]) < 1e-12:
+                    return
+                p = o - o[2] / d[2] * d
+                self.photo_click(p[:2] / SCALE)
+
+            self._prompt()
+
+    def _prompt(self) -> None:
+        mode, got = self._click_mode
+        if mode == "scale":
+            what = ["the first point (rear axle centre, or a rim edge)",
+                    "the second point (front axle centre, or the opposite rim edge)"][len(got)]
+        elif mode == "bb":
+            what = "the bottom bracket centre"
+        else:
+            names = self.state.bike.point_names
+            what = f"`{names[len(got)]}` ({len(got) + 1} of {len(names)})"
+        self.photo_status.content = f"**Click {what}.**"
+
+    def photo_click(self, xy_mm) -> None:
+        """One click on the photo at ``xy_mm`` (scene position, mm); None skips the point being traced."""
+        from .photo import scale_from_points
+
+        with self.lock:
+            if self._click_mode is None:
+                return
+            mode, got = self._click_mode
+            photo = self.state.photo
+            if xy_mm is not None:
+                xy_mm = np.asarray(xy_mm, dtype=float)
+                if not np.all(np.isfinite(xy_mm)):
+                    return
+            elif mode != "trace":
+                return
+            got.append(xy_mm)
+            try:
+                if mode == "scale" and len(got) == 2:
+                    p1, p2 = photo.to_px(got[0]), photo.to_px(got[1])
+                    scale = scale_from_points(p1, p2, self.photo_distance.value)
+                    self._end_clicks()
+                    self._show_photo(photo.rescaled(scale, keep_px=p1), "Scaled. Next: Origin (click the BB).")
+                elif mode == "bb":
+                    self._end_clicks()
+                    self._show_photo(photo.moved(photo.to_px(got[0]), (0.0, 0.0)), "BB at the origin. Next: Trace.")
+                elif mode == "trace" and len(got) == len(self.state.bike.point_names):
+                    moved = {n: tuple(xy) for n, xy in zip(self.state.bike.point_names, got) if xy is not None}
+                    self._end_clicks()
+                    error = self.move_points(moved, shown=False) if moved else None
+                    self._offer_back(error)
+                    self.photo_status.content = (f"**Traced points refused:** {error}" if error else
+                                                 f"Traced {len(moved)} points: adjust them, then Save as.")
+                    self.push()
+                else:
+                    self._prompt()
+            except LinkageError as exc:
+                self._end_clicks()
+                self.photo_status.content = f"**Refused:** {exc}"
+
+    def _end_clicks(self) -> None:
+        self._click_mode = None
+        self.server.scene.remove_click_callback()
+        for handle in self.scene.controls.values():
+            handle.visible = True
 
     def _marks(self) -> dict:
         """Curve values at the shown stroke and at sag, for the plots' cursor dots."""
@@ -553,13 +708,13 @@ def _save_as_default(bike) -> str:
 
 
 def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201,
-        read_only: bool = False, save_dir=None) -> ViewerApp:
+        read_only: bool = False, save_dir=None, photo=None) -> ViewerApp:
     """Serve the viewer for ``bike`` and print its address; with ``block``, until Ctrl-C."""
     import sys
 
     from .guard import is_loopback
 
-    app = ViewerApp(bike, host=host, port=port, steps=steps, read_only=read_only, save_dir=save_dir)
+    app = ViewerApp(bike, host=host, port=port, steps=steps, read_only=read_only, save_dir=save_dir, photo=photo)
     if not is_loopback(host):
         what = "see the bike" if read_only else f"edit it and save .toml files under {app.state.save_dir}"
         print(f"linkage view: warning: --host {host} is reachable from other machines: anyone who has the "

@@ -138,6 +138,8 @@ class EditorState:
             self.save_dir = Path.cwd().resolve()
         if not self.save_dir.is_dir():
             raise UsageError(f"--save-dir {save_dir}: no such folder")
+        #: The traced photo (:class:`~linkage.viewer.photo.Photo`), written to ``[photo]`` on save.
+        self.photo = None
         #: The text Save edits (as loaded or last saved) and its hash on disk.
         self.template_text: str | None = None
         self.disk_hash: str | None = None
@@ -422,7 +424,12 @@ class EditorState:
                     target = target.resolve()  # write through the link, keep it
             else:
                 target = self.save_as_target(path)
-            new = write_bike(self.bike, self.template_text, target, source=str(target))
+            tables = None
+            if self.photo is not None:
+                from .photo import TABLE, photo_table
+
+                tables = {TABLE: photo_table(self.photo, folder=target.parent)}
+            new = write_bike(self.bike, self.template_text, target, source=str(target), tables=tables)
             self.template_text, self.disk_hash = new, text_hash(new)
             if path is not None:
                 self.save_path = target  # Save now writes the copy

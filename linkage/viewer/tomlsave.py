@@ -111,7 +111,7 @@ def is_bundled(path) -> bool:
         return False
 
 
-def edited_text(text: str, bike: Bike, *, source: str = "bike file") -> str:
+def edited_text(text: str, bike: Bike, *, source: str = "bike file", tables: dict | None = None) -> str:
     """``text`` (a bike file) with the coordinates of ``bike`` written into it.
 
     Parameters
@@ -122,6 +122,8 @@ def edited_text(text: str, bike: Bike, *, source: str = "bike file") -> str:
         The edited bike (same point names).
     source : str
         Named in error messages.
+    tables : dict, optional
+        Top-level tables to write (replacing any of the same name), e.g. ``[photo]``.
 
     Returns
     -------
@@ -155,6 +157,12 @@ def edited_text(text: str, bike: Bike, *, source: str = "bike file") -> str:
         drawn = float(np.hypot(*(e1 - e2)))
         if not math.isclose(drawn, bike.shock.eye_to_eye, rel_tol=0.0, abs_tol=1e-9):
             shock["eye_to_eye"] = float(bike.shock.eye_to_eye)
+    for name, table in (tables or {}).items():
+        if name in doc:
+            doc[name] = table
+        else:
+            doc.add(tomlkit.nl())
+            doc.add(name, table)
     new = tomlkit.dumps(doc)
     if "\r\n" in text and "\n" not in text.replace("\r\n", ""):
         new = new.replace("\r\n", "\n").replace("\n", "\r\n")  # a CRLF file stays CRLF
@@ -181,7 +189,8 @@ def save_bike(bike: Bike, template: str | Path, path: str | Path | None = None) 
     return write_bike(bike, text, path if path is not None else template, source=str(template))
 
 
-def write_bike(bike: Bike, template_text: str, path: str | Path, *, source: str = "bike file") -> str:
+def write_bike(bike: Bike, template_text: str, path: str | Path, *, source: str = "bike file",
+               tables: dict | None = None) -> str:
     """Write ``bike`` to ``path``, editing ``template_text`` (comments, layout, line endings kept).
 
     The new text is read back through :func:`linkage.load_bike`, the loader
@@ -201,7 +210,7 @@ def write_bike(bike: Bike, template_text: str, path: str | Path, *, source: str 
     path = Path(path)
     if is_bundled(path):
         raise UsageError(f"{path.name} is a bundled example: use Save as to write a copy")
-    new = edited_text(template_text, bike, source=source)
+    new = edited_text(template_text, bike, source=source, tables=tables)
     _check_with_loader(new, path, bike)
     try:
         atomic_write_text(path, new)

@@ -1,0 +1,196 @@
+"""Tracing a side photo of a bike: where the photo lies in bike coordinates, and its ``[photo]`` table.
+
+Pure numbers and file reading, no viser.  A photo's pixel ``(u, v)`` (``u``
+to the right, ``v`` down, from the image's top-left corner) is at bike
+coordinates ``x = offset_x + scale * u``, ``y = offset_y - scale * v`` (mm):
+``scale`` is mm per pixel and ``offset`` is where the image's top-left corner
+lies.  The photo is assumed level (no rotation).
+
+Every key of the bike file's ``[photo]`` table is read and written here::
+
+    [photo]
+    file = "my_bike.jpg"       # relative to the bike file's folder
+    scale = 0.8123             # mm per pixel
+    offset = [-812.0, 905.5]   # mm: the image's top-left corner
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import BikeFileError, UsageError
+
+__all__ = ["Photo", "read_photo", "photo_from_table", "photo_table", "scale_from_points", "TABLE",
+           "MAX_PIXELS"]
+
+#: The bike-file table that holds a traced photo.
+TABLE = "photo"
+#: Largest photo read (pixels): about 50 megapixels.
+MAX_PIXELS = 50_000_000
+
+
+@dataclass(frozen=True)
+class Photo:
+    """A photo placed in the bike's plane.
+
+    Attributes
+    ----------
+    file : Path
+        The image file (PNG or JPEG), absolute.
+    pixels : ndarray, shape (h, w, 3), uint8
+        Its RGB pixels.
+    scale : float
+        mm per pixel.
+    offset : ndarray, shape (2,)
+        Bike coordinates (mm) of the image's top-left corner.
+    """
+
+    file: Path
+    pixels: np.ndarray
+    scale: float
+    offset: np.ndarray
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in pixels."""
+        return int(self.pixels.shape[1]), int(self.pixels.shape[0])
+
+    def to_mm(self, uv) -> np.ndarray:
+        """Bike coordinates (mm) of pixel positions ``uv`` (..., 2)."""
+        uv = np.asarray(uv, dtype=float)
+        return np.stack([self.offset[0] + self.scale * uv[..., 0], self.offset[1] - self.scale * uv[..., 1]], -1)
+
+    def to_px(self, xy) -> np.ndarray:
+        """Pixel positions of bike coordinates ``xy`` (..., 2) mm."""
+        xy = np.asarray(xy, dtype=float)
+        return np.stack([(xy[..., 0] - self.offset[0]) / self.scale, (self.offset[1] - xy[..., 1]) / self.scale], -1)
+
+    def centre(self) -> np.ndarray:
+        """Bike coordinates (mm) of the image's centre."""
+        w, h = self.size
+        return self.to_mm([w / 2.0, h / 2.0])
+
+    def rescaled(self, scale: float, *, keep_px) -> "Photo":
+        """This photo at ``scale`` mm/px, with pixel ``keep_px`` staying where it is."""
+        scale = _positive(scale, "photo scale")
+        fixed = self.to_mm(keep_px)
+        uv = np.asarray(keep_px, dtype=float)
+        return replace(self, scale=scale, offset=np.array([fixed[0] - scale * uv[0], fixed[1] + scale * uv[1]]))
+
+    def moved(self, px, to_mm) -> "Photo":
+        """This photo shifted so that pixel ``px`` lies at ``to_mm`` (for example the BB at the origin)."""
+        delta = np.asarray(to_mm, dtype=float) - self.to_mm(px)
+        return replace(self, offset=self.offset + delta)
+
+
+def _positive(value, what: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise UsageError(f"{what} must be a number, not {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise UsageError(f"{what} must be a positive number, not {value!r}")
+    return v
+
+
+def scale_from_points(p1_px, p2_px, distance_mm: float) -> float:
+    """mm per pixel from two pixel positions ``distance_mm`` apart (two axle centres, or across a rim)."""
+    distance_mm = _positive(distance_mm, "the typed distance")
+    d = float(np.hypot(*(np.asarray(p2_px, float) - np.asarray(p1_px, float))))
+    if not d > 0:
+        raise UsageError("the two points are the same pixel: click two different points")
+    return distance_mm / d
+
+
+def read_photo(path, *, scale: float | None = None, offset=None, fit_to=None) -> Photo:
+    """Read a PNG or JPEG photo from this machine.
+
+    Parameters
+    ----------
+    path : path
+    scale : float, optional
+        mm per pixel; default: the photo's width spans ``fit_to``'s width.
+    offset : (float, float), optional
+        mm of the top-left corner; default: centred on ``fit_to``'s centre.
+    fit_to : ((xmin, ymin), (xmax, ymax)), optional
+        A box (mm) for the default placement (default: 2000 x 1200 mm around (200, 400)).
+
+    Raises
+    ------
+    UsageError
+        Naming the file: missing, unreadable, not a PNG/JPEG or too large.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path).expanduser()
+    try:
+        with Image.open(path) as im:
+            if im.format not in ("PNG", "JPEG"):
+                raise UsageError(f"{path}: a photo must be PNG or JPEG, not {im.format}")
+            if im.width * im.height > MAX_PIXELS:
+                raise UsageError(f"{path}: {im.width} x {im.height} pixels is more than {MAX_PIXELS:,}")
+            pixels = np.asarray(im.convert("RGB"))
+    except FileNotFoundError:
+        raise UsageError(f"{path}: no such photo") from None
+    except UnidentifiedImageError:
+        raise UsageError(f"{path}: not a PNG or JPEG image") from None
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"{path}: cannot read the photo ({exc})") from None
+    h, w = pixels.shape[:2]
+    (x0, y0), (x1, y1) = fit_to if fit_to is not None else ((-800.0, -200.0), (1200.0, 1000.0))
+    if scale is None:
+        scale = max(x1 - x0, 1.0) * 1.15 / w
+    scale = _positive(scale, f"{path}: photo scale")
+    if offset is None:
+        cx, cy = (x0 + x1) / 2.0, (y0 + y1) / 2.0
+        offset = (cx - scale * w / 2.0, cy + scale * h / 2.0)
+    offset = np.asarray(offset, dtype=float).reshape(2)
+    if not np.all(np.isfinite(offset)):
+        raise UsageError(f"{path}: photo offset must be finite")
+    return Photo(path.resolve(), pixels, scale, offset)
+
+
+def photo_from_table(bike) -> Photo | None:
+    """The photo a bike file's ``[photo]`` table names (None without one).
+
+    ``file`` is relative to the bike file's folder.  A table that is not
+    ``file`` (text), ``scale`` (positive number) and ``offset`` (two numbers)
+    is a :class:`~linkage.errors.BikeFileError` naming the file.
+    """
+    table = bike.sections.get(TABLE) if hasattr(bike.sections, "get") else None
+    if table is None:
+        return None
+    where = f"{bike.source or 'bike'}: [photo]"
+    if not hasattr(table, "get") or not isinstance(table.get("file"), str):
+        raise BikeFileError(f"{where} needs file = \"PHOTO.jpg\"")
+    unknown = set(table) - {"file", "scale", "offset"}
+    if unknown:
+        raise BikeFileError(f"{where}: unknown key {sorted(unknown)[0]!r} (file, scale, offset)")
+    scale, offset = table.get("scale"), table.get("offset")
+    try:
+        if scale is not None:
+            scale = _positive(scale, "scale")
+        if offset is not None:
+            offset = np.asarray(offset, dtype=float).reshape(2)
+            if not np.all(np.isfinite(offset)):
+                raise ValueError
+    except (UsageError, TypeError, ValueError):
+        raise BikeFileError(f"{where}: scale must be a positive number and offset two finite numbers") from None
+    folder = Path(bike.source).parent if bike.source is not None else Path.cwd()
+    file = Path(table["file"])
+    return read_photo(file if file.is_absolute() else folder / file, scale=scale, offset=offset)
+
+
+def photo_table(photo: Photo, *, folder) -> dict:
+    """The ``[photo]`` table for ``photo`` in a bike file saved in ``folder`` (file relative when inside it)."""
+    folder = Path(folder).resolve()
+    try:
+        file = str(photo.file.relative_to(folder))
+    except ValueError:
+        file = str(photo.file)
+    return {"file": file, "scale": float(photo.scale),
+            "offset": [round(float(photo.offset[0]), 4), round(float(photo.offset[1]), 4)]}
