@@ -281,3 +281,157 @@ def test_another_origin_cannot_connect_and_no_token_is_refused(bike_file):
     finally:
         app.stop()
         other.shutdown()
+
+
+def open_viewer(browser, app, viewport):
+    page = browser.new_page(viewport=viewport)
+    page.goto(app.url)
+    page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+    wait_for(lambda: len(app.server.get_clients()) >= 1, what="the client")
+    for close in page.locator("button.mantine-Notification-closeButton").all():
+        close.click()
+    return page
+
+
+def type_point(page, name, x=None, y=None):
+    """Type a point's coordinates into the points panel, as a user does (then Enter)."""
+    xfield = page.get_by_label(name, exact=True)
+    yfield = xfield.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input").nth(1)
+    for field, value in ((xfield, x), (yfield, y)):
+        if value is not None:
+            field.fill(str(value))
+            field.press("Enter")
+
+
+def test_typed_coordinates_refusals_and_warnings_in_chromium(bike_file):
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, {"width": 1280, "height": 720})
+            page.get_by_text("Points (mm, as drawn)").click()
+            # --- typing a coordinate moves the point and updates the curves
+            type_point(page, "horst_pivot", x=-395.5)
+            wait_for(lambda: app.state.bike.point("horst_pivot")[0] == -395.5, what="the typed x")
+            data = tomllib.loads(bike_file.read_text())
+            data["points"]["horst_pivot"] = [-395.5, -8.0]
+            ref = analyze(Bike.from_dict(data))
+            wait_for(lambda: np.allclose(app.plots[0].data[1], ref.curves.leverage_ratio, atol=1e-9),
+                     what="the plots")
+            travel = f"travel {ref.summary['wheel_travel']:.1f} mm"
+            page.get_by_text(travel).wait_for(timeout=10_000)  # the page's own read-out
+            values = page.get_by_text("at sag (").locator("xpath=ancestor::table[1]")
+            # --- a refused move leaves every read-out unchanged
+            before_page, before_plots = values.inner_text(), [np.array(d) for d in app.plots[0].data]
+            before_bike = app.state.bike
+            type_point(page, "rocker_stay", x=400)
+            page.get_by_text("Refused:", exact=False).wait_for(timeout=10_000)
+            page.wait_for_timeout(500)
+            assert app.state.bike is before_bike
+            assert values.inner_text() == before_page
+            for a, b in zip(app.plots[0].data, before_plots):
+                np.testing.assert_array_equal(np.array(a), b)
+            assert page.get_by_label("rocker_stay", exact=True).input_value() == str(before_bike.point("rocker_stay")[0])
+            # --- an implausible design that assembles: the warning appears in the panel
+            type_point(page, "rear_axle", x=-250)
+            page.get_by_text("Warning:", exact=False).first.wait_for(timeout=10_000)
+            assert "wheel travel" in page.get_by_text("Warning:", exact=False).first.locator("xpath=..").inner_text()
+            page.get_by_role("button", name="Back to the last design without warnings").click()
+            wait_for(lambda: app.state.bike.point("rear_axle")[0] == before_bike.point("rear_axle")[0],
+                     what="the way back")
+            browser.close()
+    finally:
+        app.stop()
+
+
+def test_readme_screenshot_at_1280x720_shows_both_wheels():
+    """What ``python -m linkage.viewer.screenshot docs/viewer.png`` does, checked: both wheels are in the picture."""
+    from PIL import Image
+
+    from linkage.viewer.screenshot import take
+
+    app = ViewerApp(examples.load("horst"), port=0, read_only=True)
+    seen = {}
+
+    def measure(page):
+        client = next(iter(app.server.get_clients().values()))
+        seen["project"] = Projector(client.camera, page.locator("canvas").first.bounding_box())
+        seen["box"] = page.locator("canvas").first.bounding_box()
+
+    try:
+        shot = take(app, ROOT / "tests" / "artifacts" / "viewer-1280x720.png", page_hook=measure)
+    finally:
+        app.stop()
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert img.shape[:2] == (720, 1280)
+    project, box = seen["project"], seen["box"]
+    bike = app.state.bike
+    w = bike.wheels
+    for axle, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
+        centre = app.state.pose.points[bike.index(axle)]
+        for angle in np.radians([0, 60, 120, 180, 240, 300]):
+            u, v = project(centre + r * np.array([np.cos(angle), np.sin(angle)]))
+            assert box["x"] + 2 <= u <= box["x"] + box["width"] - 2 and 0 <= v < 720, (axle, angle, u, v)
+            patch = img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4]
+            assert (255 * 3 - patch.sum(axis=-1)).max() > 150, f"no tyre drawn at {axle} {np.degrees(angle):.0f}"
+    if os.environ.get("LINKAGE_UPDATE_SCREENSHOT") == "1":
+        shutil.copy(shot, ROOT / "docs" / "viewer.png")
+
+
+def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
+    from test_viewer_photo import render_side_view, true_px
+
+    truth = examples.load("horst")
+    photo = render_side_view(truth, tmp_path / "horst_side.png")
+    text = examples.path("horst").read_text()
+    for name, (x, y) in tomllib.loads(text)["points"].items():
+        text = text.replace(f"{name} = [{x}, {y}]", f"{name} = [{x + 12.0}, {y - 9.0}]", 1)
+    start = tmp_path / "start.toml"
+    start.write_text(text)
+    app = ViewerApp(load_bike(start), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, VIEWPORT)
+            client = next(iter(app.server.get_clients().values()))
+            wait_for(lambda: client.camera.image_height > 0, what="the camera")
+            project = Projector(client.camera, page.locator("canvas").first.bounding_box())
+            page.get_by_text("Photo tracing").click()
+            field = page.get_by_text("Photo file", exact=True).locator(
+                "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
+            field.fill(str(photo))
+            field.press("Enter")
+            page.get_by_role("button", name="Load photo").click()
+            wait_for(lambda: app.state.photo is not None, what="the photo")
+            page.wait_for_timeout(1500)
+
+            def click_true(xy):  # click where the photo now shows the true point xy
+                n = len(app._click_mode[1]) if app._click_mode else None
+                u, v = project(app.state.photo.to_mm(true_px(xy)))
+                page.mouse.click(u, v)
+                wait_for(lambda: app._click_mode is None or len(app._click_mode[1]) != n, what="the click")
+
+            w = truth.wheels
+            app.photo_distance.value = round(float(np.hypot(*(truth.point(w.front_axle) - truth.point(w.rear_axle)))), 1)
+            page.get_by_role("button", name="Scale: click 2 points").click()
+            wait_for(lambda: app._click_mode is not None, what="scale mode")
+            page.wait_for_timeout(1200)
+            click_true(truth.point(w.rear_axle))
+            click_true(truth.point(w.front_axle))
+            assert app.state.photo.scale == pytest.approx(0.9, rel=2e-3)
+            page.get_by_role("button", name="Origin: click the BB").click()
+            wait_for(lambda: app._click_mode is not None, what="origin mode")
+            page.wait_for_timeout(1200)
+            click_true((0.0, 0.0))
+            page.get_by_role("button", name="Trace: click each point").click()
+            wait_for(lambda: app._click_mode is not None, what="trace mode")
+            page.wait_for_timeout(1200)
+            for name in truth.point_names:
+                click_true(truth.point(name))
+            wait_for(lambda: app._click_mode is None, what="the end of tracing")
+            assert app.state.error is None, app.state.error
+            err = np.hypot(*(app.state.bike.coords - truth.coords).T)
+            assert err.max() < 2.0, dict(zip(truth.point_names, np.round(err, 2)))
+            browser.close()
+    finally:
+        app.stop()

@@ -180,6 +180,7 @@ class ViewerApp:
         self.scene = BikeScene(self.server.scene, self.state)
         self.photo_image = None
         self._click_mode: tuple | None = None
+        self._click_hooked = False
         self._build_gui()
         self._load_initial_photo(photo)
         for name, handle in self.scene.controls.items():
@@ -460,15 +461,16 @@ class ViewerApp:
             self._click_mode = (mode, [])
             for handle in self.scene.controls.values():
                 handle.visible = False  # so that a click on a point is a click, not a drag
-            self.server.scene.remove_click_callback()
+            if not self._click_hooked:  # registered once: removing and re-adding loses clicks
+                self._click_hooked = True
 
-            @self.server.scene.on_click()
-            def _(event) -> None:
-                o, d = np.asarray(event.ray_origin, float), np.asarray(event.ray_direction, float)
-                if abs(d[2]) < 1e-12:
-                    return
-                p = o - o[2] / d[2] * d
-                self.photo_click(p[:2] / SCALE)
+                @self.server.scene.on_click()
+                def _(event) -> None:
+                    o, d = np.asarray(event.ray_origin, float), np.asarray(event.ray_direction, float)
+                    if abs(d[2]) < 1e-12 or self._click_mode is None:
+                        return
+                    p = o - o[2] / d[2] * d
+                    self.photo_click(p[:2] / SCALE)
 
             self._prompt()
 
@@ -525,7 +527,6 @@ class ViewerApp:
 
     def _end_clicks(self) -> None:
         self._click_mode = None
-        self.server.scene.remove_click_callback()
         for handle in self.scene.controls.values():
             handle.visible = True
 

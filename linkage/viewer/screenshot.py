@@ -35,7 +35,7 @@ def take(app, out: str | Path, *, width: int = 1280, height: int = 720, construc
          page_hook=None) -> Path:
     """Screenshot the running viewer ``app`` in chromium at ``width`` x ``height`` into ``out``.
 
-    ``page_hook(page)``, when given, runs on the loaded page before the picture.
+    ``page_hook(page)``, when given, runs on the settled page just before the picture.
     """
     from playwright.sync_api import sync_playwright
 
@@ -44,20 +44,21 @@ def take(app, out: str | Path, *, width: int = 1280, height: int = 720, construc
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS, headless=True)
         try:
+            # the view is set before the page connects, so that its first replay of the scene shows it
+            if construction:
+                app.construction_box.value = True
+                app.scene.set_construction_visible(True)
+            app.set_stroke(app.state.bike.shock.sag_stroke)
             page = browser.new_page(viewport={"width": width, "height": height})
             page.goto(app.url)
             page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
             _wait(lambda: len(app.server.get_clients()) >= 1, 30, "the page to connect")
             for close in page.locator("button.mantine-Notification-closeButton").all():
                 close.click()  # the "software WebGL" notice
-            if construction:
-                app.construction_box.value = True
-                app.scene.set_construction_visible(True)
-            app.set_stroke(app.state.bike.shock.sag_stroke)
-            if page_hook is not None:
-                page_hook(page)
             page.mouse.move(1, height - 2)
             page.wait_for_timeout(2500)
+            if page_hook is not None:
+                page_hook(page)
             page.screenshot(path=str(out))
         finally:
             browser.close()
