@@ -3,7 +3,8 @@
 The README is the user's manual: its commands are run here from a scratch
 folder that sees the repository's example bikes at ``linkage/examples``.
 Servers (``linkage view``), installs, notebooks, benchmarks and commands that
-rewrite generated code are left out (the viewer has its own tests).
+rewrite generated code or the viewer's picture are left out (the viewer has
+its own tests, which take the picture).
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SKIP = ("linkage view", "--regenerate", "pip ", "jupyter ", "pytest", "benchmarks/", "LINKAGE_UPDATE")
+SKIP = ("linkage view", "--regenerate", "pip ", "jupyter ", "pytest", "benchmarks/", "LINKAGE_UPDATE",
+        "linkage.viewer.screenshot")
 
 
 def readme_commands() -> list[str]:

@@ -2,10 +2,10 @@
 
 Needs ``/usr/bin/chromium`` (``apt-get install chromium``; never
 ``playwright install``).  Drags a pivot gizmo with the mouse, moves the
-stroke slider, and keeps a screenshot as a test artifact
-(tests/artifacts/viewer.png).  ``LINKAGE_UPDATE_SCREENSHOT=1 pytest
-tests/test_viewer_browser.py`` also copies it to docs/viewer.png, the
-README's picture.
+stroke slider, types coordinates, traces a photo with the mouse, checks that
+another origin or a missing token cannot connect, and takes the README's
+picture the way ``python -m linkage.viewer.screenshot`` does (screenshots are
+kept as test artifacts in tests/artifacts/).
 """
 
 from __future__ import annotations
@@ -149,9 +149,6 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             shot = ROOT / "tests" / "artifacts" / "viewer.png"
             shot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(shot))
-            if os.environ.get("LINKAGE_UPDATE_SCREENSHOT") == "1":
-                (ROOT / "docs").mkdir(exist_ok=True)
-                shutil.copy(shot, ROOT / "docs" / "viewer.png")
             img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
             pts = {n: app.state.pose.points[i] for i, n in enumerate(app.state.bike.point_names)}
             background = img[int(box["y"]) + 5, int(box["x"] + box["width"]) - 5]
@@ -374,8 +371,6 @@ def test_readme_screenshot_at_1280x720_shows_both_wheels():
             assert box["x"] + 2 <= u <= box["x"] + box["width"] - 2 and 0 <= v < 720, (axle, angle, u, v)
             patch = img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4]
             assert (255 * 3 - patch.sum(axis=-1)).max() > 150, f"no tyre drawn at {axle} {np.degrees(angle):.0f}"
-    if os.environ.get("LINKAGE_UPDATE_SCREENSHOT") == "1":
-        shutil.copy(shot, ROOT / "docs" / "viewer.png")
 
 
 def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):

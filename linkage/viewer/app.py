@@ -83,15 +83,29 @@ def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
     return out
 
 
-def plot_scales(data) -> dict:
+def _put(handle, attr: str, value) -> None:
+    """Set a GUI property only when it changes (each change is a message to every tab)."""
+    if getattr(handle, attr) != value:
+        setattr(handle, attr, value)
+
+
+def plot_scales(data, keep=None) -> dict:
     """uPlot scales for one plot's ``data``: x fits the travel, y a fixed range around every finite value.
 
     The range is set here because uPlot's own autoscale does not skip the
-    NaN gaps of the loaded-design and cursor-dot series.
+    NaN gaps of the loaded-design and cursor-dot series.  ``keep`` (the
+    scales in use) is returned unchanged while its range holds the data and
+    the data fill at least half of it, so a drag does not rescale every frame.
     """
     ys = np.concatenate([np.asarray(a, dtype=float) for a in data[1:]]) if len(data) > 1 else np.zeros(1)
     ys = ys[np.isfinite(ys)]
     lo, hi = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
+    try:
+        k_lo, k_hi = keep["y"]["range"]
+        if k_lo <= lo and hi <= k_hi and (hi - lo) >= 0.5 * (k_hi - k_lo):
+            return keep
+    except (TypeError, KeyError, ValueError):
+        pass
     pad = max(0.06 * (hi - lo), 1e-3 * max(abs(lo), abs(hi)), 1e-6)
     nice = 10.0 ** np.floor(np.log10(pad))
     lo, hi = np.floor((lo - pad) / nice) * nice, np.ceil((hi + pad) / nice) * nice
@@ -644,11 +658,11 @@ class ViewerApp:
                 self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks())):
-                    scales = plot_scales(data)
+                    scales = plot_scales(data, keep=handle.scales)
                     if scales != handle.scales:
                         handle.scales = scales
                     handle.data = data
-            self.readout.content = readout_markdown(st)
+            _put(self.readout, "content", readout_markdown(st))
             self._syncing = True
             try:
                 for i, name in enumerate(st.bike.point_names):
@@ -658,17 +672,17 @@ class ViewerApp:
             finally:
                 self._syncing = False
             warnings = st.warnings()
-            self.warnings_md.content = "  \n".join(["**Warning:** " + w for w in warnings])
+            _put(self.warnings_md, "content", "  \n".join(["**Warning:** " + w for w in warnings]))
             if not warnings and not st.error and self._dragging is None:
-                self.back_button.visible = False
+                _put(self.back_button, "visible", False)
             if st.error:
-                self.status.content = f"**Refused:** {st.error}  \n(last valid geometry kept)"
+                _put(self.status, "content", f"**Refused:** {st.error}  \n(last valid geometry kept)")
             elif message:
-                self.status.content = message
+                _put(self.status, "content", message)
             else:
                 moved = st.moved_points
-                self.status.content = (f"Moved: {', '.join(moved)}." if moved
-                                       else "Drag a pivot, shock eye or axle gizmo.")
+                _put(self.status, "content", f"Moved: {', '.join(moved)}." if moved
+                     else "Drag a pivot, shock eye or axle gizmo.")
             #: What the scene handles now show: (stroke, revision) of the last push.
             self.shown = (st.pose.stroke, st.revision)
 

@@ -114,11 +114,18 @@ def design_warnings(analysis, original, *, ring_radius: float) -> list[str]:
     path = path[np.all(np.isfinite(path), axis=1)]
     if len(path) >= 2:
         envelope = _envelope(analysis)
-        loaded = _envelope(original)
+        loaded = _ENVELOPES.get(id(original))
+        if loaded is None or loaded[0] is not original:
+            _ENVELOPES.clear()
+            loaded = _ENVELOPES[id(original)] = (original, _envelope(original))
+        loaded = loaded[1]
         for name, shape in keep_outs(analysis.bike, ring_radius=ring_radius):
             if envelope.intersects(shape) and (loaded is None or not loaded.intersects(shape)):
                 out.append(f"the rear tyre's swept envelope crosses {name}")
     return out
+
+
+_ENVELOPES: dict = {}  # the loaded design's envelope, computed once per analysis
 
 
 def _envelope(analysis):
@@ -130,4 +137,4 @@ def _envelope(analysis):
     path = path[np.all(np.isfinite(path), axis=1)]
     if len(path) < 2:
         return None
-    return LineString(path).buffer(analysis.bike.wheels.rear_radius, quad_segs=16)
+    return LineString(path[::2] if len(path) > 50 else path).buffer(analysis.bike.wheels.rear_radius, quad_segs=12)
