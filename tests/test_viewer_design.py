@@ -144,14 +144,18 @@ def test_travel_change_over_30_percent_is_warned(app, horst_file):
     assert app.back_button.visible
 
 
-def test_tyre_crossing_the_seat_tube_is_warned(tmp_path):
-    text = examples.path("horst").read_text() + "\n[geometry]\nsaddle = [-150.0, 700.0]\n"
-    path = tmp_path / "with_saddle.toml"
-    path.write_text(text)
-    bike = load_bike(path)
-    a0 = analyze(bike)
+def test_tyre_crossing_the_seat_tube_is_warned():
+    import dataclasses
+
+    # the bike-file schema has no [geometry] table yet: the saddle is put where that section will hold it
+    def with_saddle(analysis):
+        bike = dataclasses.replace(analysis.bike, sections={"geometry": {"saddle": [-150.0, 700.0]}})
+        return dataclasses.replace(analysis, bike=bike)
+
+    bike = examples.load("horst")
+    a0 = with_saddle(analyze(bike))
     assert design_warnings(a0, a0, ring_radius=60.0) == []
-    moved = analyze(bike.with_points({"rear_axle": (-380.0, 30.0)}))
+    moved = with_saddle(analyze(bike.with_points({"rear_axle": (-380.0, 30.0)})))
     # independent: the closest approach of the axle path to the segment BB-saddle, against the tyre radius
     s = np.array([-150.0, 700.0])
     p = np.stack([moved.curves.axle_x, moved.curves.axle_y], axis=-1)
@@ -160,7 +164,9 @@ def test_tyre_crossing_the_seat_tube_is_warned(tmp_path):
     assert gap < bike.wheels.rear_radius
     assert "the rear tyre's swept envelope crosses the seat tube" in design_warnings(moved, a0, ring_radius=60.0)
     # a [regions] keep-out is checked the same way, and one the loaded design already crosses is not news
-    data = tomllib.loads(text)
+    assert "seat tube" not in " ".join(design_warnings(analyze(bike.with_points({"rear_axle": (-380.0, 30.0)})),
+                                                        analyze(bike), ring_radius=60.0))  # no saddle: no check
+    data = tomllib.loads(examples.path("horst").read_text())
     data["regions"] = {"horst_pivot": {"keep_out": [[[-60.0, 100.0], [-40.0, 100.0], [-40.0, 130.0]]]}}
     b2 = Bike.from_dict(data)
     w = design_warnings(analyze(b2.with_points({"rear_axle": (-380.0, 30.0)})), analyze(b2), ring_radius=60.0)

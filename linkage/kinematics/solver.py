@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
-from .topology import Dyad, Plan, Rigid, Rotate, plan_for
+from .topology import Dyad, Plan, Rotate, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "TOGGLE_TOLERANCE"]
 
@@ -56,6 +57,10 @@ class Solution:
     point_names: tuple[str, ...]
     body_names: tuple[str, ...]
 
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(points shape {self.points.shape}, "
+                f"stroke {float(np.min(self.stroke)):g}..{float(np.max(self.stroke)):g} mm)")
+
     def __getitem__(self, name: str) -> np.ndarray:
         """Positions of point ``name``, shape (N, 2)."""
         return self.points[..., self.point_names.index(name), :]
@@ -82,7 +87,7 @@ class BatchSolution(Solution):
         others hold NaN and are counted by the caller, never silently used.
     """
 
-    valid: np.ndarray = None
+    valid: np.ndarray = None  # type: ignore[assignment]  # always given by solve_batch
 
 
 def stroke_grid(bike, steps: int) -> np.ndarray:
@@ -121,10 +126,10 @@ def _evaluate_raw(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
     checks : list of (ndarray (..., N) relative half-chord squared, Dyad)
     """
     n = ref.shape[-2]
-    px = [None] * n
-    py = [None] * n
-    vx = [None] * n  # None: a fixed (frame) point, zero velocity
-    vy = [None] * n
+    px: list[Any] = [None] * n
+    py: list[Any] = [None] * n
+    vx: list[Any] = [None] * n  # None: a fixed (frame) point, zero velocity
+    vy: list[Any] = [None] * n
     zeros = np.zeros(np.broadcast_shapes(q.shape, ref.shape[:-2] + (1,)))
     omega = [zeros] * len(plan.body_names)
     rx = [ref[..., i, 0][..., None] for i in range(n)]  # (..., 1) each
@@ -302,6 +307,16 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     AssemblyError
         If the mechanism cannot assemble or passes a toggle between the drawn
         configuration and any stroke in [0, full stroke].
+
+    Examples
+    --------
+    >>> import linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> sol = linkage.solve(bike, [0.0, bike.shock.stroke])
+    >>> sol.points.shape  # (strokes, points, xy)
+    (2, 8, 2)
+    >>> sol[bike.wheels.rear_axle].round(1).tolist()  # the axle at top-out and at full stroke (mm)
+    [[-435.0, 30.0], [-426.6, 176.1]]
     """
     where = f"{bike.source}: " if bike.source else ""
     plan, ref, drawn_s = _prepared(bike)
@@ -521,6 +536,19 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         ``points``/``velocities`` have shape (G, N, k, 2) for the k requested
         points.  Geometries that do not assemble, or reach a toggle, at any of
         the requested strokes hold NaN and are False in ``valid``.
+
+    Examples
+    --------
+    >>> import numpy as np, linkage
+    >>> bike = linkage.examples.load("horst")
+    >>> coords = np.repeat(bike.coords[None], 3, axis=0)
+    >>> coords[1, bike.index("horst_pivot")] += (5.0, 0.0)
+    >>> coords[2, bike.index("rocker_stay")] += (400.0, 0.0)  # cannot assemble
+    >>> batch = linkage.solve_batch(bike, coords, [0.0, 20.0])
+    >>> batch.valid.tolist()
+    [True, True, False]
+    >>> batch.points.shape  # (geometries, strokes, points, xy)
+    (3, 2, 8, 2)
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)

@@ -13,6 +13,7 @@ import io
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -286,7 +287,7 @@ class ViewerApp:
         self.curves_panel = gui.add_panel()
         with self.curves_panel.add_tab("Curves vs wheel travel (mm)"):
             for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis, self._marks())):
-                cfg = [{"label": "wheel travel (mm)"}]
+                cfg: list[Any] = [{"label": "wheel travel (mm)"}]
                 cfg += [{"label": label, "stroke": colour, "width": 2} for _, label, colour in series]
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
@@ -320,12 +321,12 @@ class ViewerApp:
         self.snap_dropdown.on_update(lambda _e: self.state.set_snap(SNAPS[self.snap_dropdown.value]))
         for name, handle in self.point_inputs.items():
             handle.on_update(lambda _e, name=name, handle=handle: self._typed(name, handle))
-        self.undo_button.on_click(lambda _e: self.undo())
+        self.undo_button.on_click(lambda _e: self.undo())  # type: ignore[type-var]  # result unused
         self.reset_button.on_click(lambda _e: self.reset())
         if self.save_button is not None:
-            self.save_button.on_click(lambda _e: self.save())
+            self.save_button.on_click(lambda _e: self.save())  # type: ignore[type-var]  # result unused
             self.reload_button.on_click(lambda _e: self.reload())
-            self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))
+            self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))  # type: ignore[type-var]
             self.save_as_path.on_update(lambda _e: self.show_save_as_target())
             self.show_save_as_target()
 
@@ -566,7 +567,7 @@ class ViewerApp:
         with self.lock:
             self.state.set_stroke(stroke)
             if abs(self.stroke_slider.value - self.state.stroke) > 1e-9:
-                self.stroke_slider.value = round(self.state.stroke, 1)
+                self.stroke_slider.value = round(self.state.stroke, 1)  # type: ignore[misc]  # settable at run time
             self.push()  # the plots' cursor dots follow
 
     def toggle_play(self, *, seconds: float = 2.0) -> None:
@@ -593,6 +594,7 @@ class ViewerApp:
         threading.Thread(target=loop, daemon=True, name="linkage-view-play").start()
 
     def undo(self) -> bool:
+        """Undo the last edit; False if there is none."""
         with self.lock:
             done = self.state.undo()
             if not done:
@@ -601,6 +603,7 @@ class ViewerApp:
             return done
 
     def reset(self) -> None:
+        """Go back to the bike as loaded."""
         with self.lock:
             self.state.reset()
             self.push()

@@ -2,7 +2,7 @@
 
 Pure Python and numpy, no viser: every kinematic number comes from the
 library (:func:`linkage.analyze`, :func:`linkage.kinematics.solver.solve`,
-:mod:`linkage.chain`, :mod:`linkage.anti_squat`); this module only decides
+:func:`linkage.curves.rear_curves`, :mod:`linkage.anti_squat`); this module only decides
 which bike is current and keeps the last valid one when an edit fails.
 """
 
@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import Analysis, Curves, analyze, curves_from_solution
-from ..anti_squat import anti_squat_construction, ground
+from ..analysis import Analysis, analyze, curves_from_solution
+from ..anti_squat import anti_squat_construction
 from ..bike import Bike
-from ..chain import ChainLine, chain_line, sprocket_radius
+from ..chain import ChainLine
 from ..errors import LinkageError, UsageError
 from ..kinematics.solver import solve
 
@@ -114,7 +114,7 @@ class EditorState:
         self.revision = 0  # bumped on every accepted change
         #: True when the file gives no ``[shock] eye_to_eye``: the top-out
         #: length is then the drawn one, and follows a moved shock eye.
-        self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
+        self.eye_to_eye_from_drawing = not bike.shock.eye_to_eye_given
         self._drag_ref: tuple | None = None
         #: Moved and typed coordinates snap to this grid (mm; None: 0.01 mm only).
         self.snap: float | None = None
@@ -281,7 +281,7 @@ class EditorState:
                     target[name] = [round(float(v), SNAP) for v in xy]
                 data = self.bike.with_points(target).to_dict()
                 if self.eye_to_eye_from_drawing:
-                    del data["shock"]["eye_to_eye"]  # as the file says: the drawn length
+                    data["shock"].pop("eye_to_eye", None)  # as the file says: the drawn length
                 # re-validate (shock eyes inside the stroke, bodies not collapsed ...)
                 candidate = Bike.from_dict(data, source=self.bike.source)
                 analysis = self._analyze(candidate)
@@ -449,7 +449,7 @@ class EditorState:
             self.original = self.bike = bike
             self.original_analysis = self.analysis = analysis
             self.template_text, self.disk_hash = text, text_hash(text)
-            self.eye_to_eye_from_drawing = _eye_to_eye_from_drawing(bike)
+            self.eye_to_eye_from_drawing = not bike.shock.eye_to_eye_given
             self.undo_stack.clear()
             self.stroke = float(np.clip(self.stroke, 0.0, bike.shock.stroke))
             self.pose = self._pose(bike, analysis)
@@ -460,15 +460,12 @@ class EditorState:
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
         bike = analysis.bike
         sol = solve(bike, [self.stroke])
-        values = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
-                                      topout=analysis.solution).at(0)
-        ring, cog = self.gear
-        r_ring = float(sprocket_radius(ring, bike.drivetrain.pitch))
-        r_cog = float(sprocket_radius(cog, bike.drivetrain.pitch))
+        at = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
+                                  topout=analysis.solution).take(0)
+        values = {k: float(v) for k, v in at.items()}
+        line, gr = at.chain, at.ground
+        r_ring, r_cog = float(line.r_ring), float(line.r_cog)
         axle = sol[bike.wheels.rear_axle][0]
-        line = chain_line(axle, r_ring, r_cog)
-        gr = ground(axle, bike.point(bike.wheels.front_axle), bike.wheels.rear_radius,
-                    bike.wheels.front_radius, bike.mass_centre, attitude=self.attitude)
         ic = np.array([values["ic_x"], values["ic_y"]])
         _, point = anti_squat_construction(axle, ic, line.cog_point, line.direction, gr,
                                            axle_velocity=sol.velocity(bike.wheels.rear_axle)[0])
@@ -479,20 +476,6 @@ class EditorState:
                     np.asarray(gr.normal), ic, np.asarray(point), end)
 
 
-def _eye_to_eye_from_drawing(bike: Bike) -> bool:
-    """Whether ``bike``'s file leaves ``[shock] eye_to_eye`` to the drawing."""
-    import tomllib
-
-    if bike.source is None:
-        return False
-    try:
-        data = tomllib.loads(Path(bike.source).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    shock = data.get("shock")
-    return isinstance(shock, dict) and "eye_to_eye" not in shock
-
-
 def _drawn_stroke(bike: Bike) -> float:
     e1, e2 = (bike.point(e) for e in bike.shock.eyes)
     return bike.shock.eye_to_eye - float(np.hypot(*(e1 - e2)))
@@ -501,8 +484,3 @@ def _drawn_stroke(bike: Bike) -> float:
 def _one_line(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
-
-
-def curve_table(curves: Curves) -> dict[str, np.ndarray]:
-    """Curves by name (a convenience for the plots)."""
-    return curves.as_dict()
