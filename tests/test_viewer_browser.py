@@ -11,7 +11,6 @@ kept as test artifacts in tests/artifacts/).
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import tomllib
 import time
@@ -328,7 +327,8 @@ def test_typed_coordinates_refusals_and_warnings_in_chromium(bike_file):
             assert values.inner_text() == before_page
             for a, b in zip(app.plots[0].data, before_plots):
                 np.testing.assert_array_equal(np.array(a), b)
-            assert page.get_by_label("rocker_stay", exact=True).input_value() == str(before_bike.point("rocker_stay")[0])
+            shown_x = page.get_by_label("rocker_stay", exact=True).input_value()
+            assert shown_x == str(before_bike.point("rocker_stay")[0])
             # --- an implausible design that assembles: the warning appears in the panel
             type_point(page, "rear_axle", x=-250)
             page.get_by_text("Warning:", exact=False).first.wait_for(timeout=10_000)
@@ -407,7 +407,8 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
                 wait_for(lambda: app._click_mode is None or len(app._click_mode[1]) != n, what="the click")
 
             w = truth.wheels
-            app.photo_distance.value = round(float(np.hypot(*(truth.point(w.front_axle) - truth.point(w.rear_axle)))), 1)
+            wheelbase = float(np.hypot(*(truth.point(w.front_axle) - truth.point(w.rear_axle))))
+            app.photo_distance.value = round(wheelbase, 1)
             page.get_by_role("button", name="Scale: click 2 points").click()
             wait_for(lambda: app._click_mode is not None, what="scale mode")
             page.wait_for_timeout(1200)

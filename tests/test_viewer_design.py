@@ -14,9 +14,9 @@ from linkage.kinematics.solver import solve
 
 pytest.importorskip("viser")
 
-from linkage.viewer.app import ViewerApp  # noqa: E402
-from linkage.viewer.checks import design_warnings, slope_sign_changes  # noqa: E402
-from linkage.viewer.scene import SCALE  # noqa: E402
+from linkage.viewer.app import ViewerApp
+from linkage.viewer.checks import design_warnings, slope_sign_changes
+from linkage.viewer.scene import SCALE
 
 
 @pytest.fixture

@@ -22,10 +22,10 @@ from linkage.errors import LinkageError
 
 pytest.importorskip("viser")
 
-from linkage.viewer import guard  # noqa: E402
-from linkage.viewer.app import ViewerApp  # noqa: E402
-from linkage.viewer.guard import AccessGate, PortError, check_port  # noqa: E402
-from linkage.viewer.scene import SCALE  # noqa: E402
+from linkage.viewer import guard
+from linkage.viewer.app import ViewerApp
+from linkage.viewer.guard import AccessGate, PortError, check_port
+from linkage.viewer.scene import SCALE
 
 
 @pytest.fixture

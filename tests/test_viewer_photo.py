@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import tomllib
 
 import numpy as np
@@ -12,8 +11,8 @@ from linkage import examples, load_bike
 
 pytest.importorskip("viser")
 
-from linkage.viewer.app import ViewerApp  # noqa: E402
-from linkage.viewer.photo import Photo, photo_from_table, read_photo, scale_from_points  # noqa: E402
+from linkage.viewer.app import ViewerApp
+from linkage.viewer.photo import Photo, photo_from_table, read_photo, scale_from_points
 
 #: The test photo: 0.9 mm per pixel, its top-left corner at (-900, 1250) mm, 2400 x 1600 px.
 TRUE_SCALE, TRUE_OFFSET, SIZE = 0.9, (-900.0, 1250.0), (2400, 1600)

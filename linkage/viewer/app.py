@@ -13,7 +13,7 @@ import io
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -82,6 +82,15 @@ def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
                 arrays.append(dot)
         out.append(tuple(np.asarray(a, dtype=float) for a in arrays))
     return out
+
+
+def _cb(action) -> Callable[[Any], None]:
+    """A GUI callback that runs ``action()`` and drops its result."""
+
+    def callback(_event) -> None:
+        action()
+
+    return callback
 
 
 def _put(handle, attr: str, value) -> None:
@@ -193,7 +202,7 @@ class ViewerApp:
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(PANEL_WIDTH)
         self.scene = BikeScene(self.server.scene, self.state)
-        self.photo_image = None
+        self.photo_image: Any = None
         self._click_mode: tuple | None = None
         self._click_hooked = False
         self._build_gui()
@@ -236,7 +245,7 @@ class ViewerApp:
             self.point_inputs = {}
             for i, name in enumerate(bike.point_names):
                 self.point_inputs[name] = gui.add_vector2(
-                    name, tuple(round(float(v), 2) for v in bike.coords[i]), step=0.01,
+                    name, (round(float(bike.coords[i, 0]), 2), round(float(bike.coords[i, 1]), 2)), step=0.01,
                     hint="type x, y (mm): moves the point as a drag does")
         with gui.add_folder("Drivetrain and ground"):
             gears = [f"{r}x{c}" for r in bike.drivetrain.chainrings for c in sorted(bike.drivetrain.cogs)]
@@ -256,7 +265,7 @@ class ViewerApp:
             self.torque_bar = gui.add_image(colour_bar(), label="M (N·m)", visible=False)
             self.torque_scale = gui.add_markdown("", visible=False)
         with gui.add_folder("Photo tracing", expand_by_default=False):
-            table = bike.sections.get("photo") if hasattr(bike.sections, "get") else None
+            table: Any = bike.sections.get("photo") if hasattr(bike.sections, "get") else None
             self.photo_path = gui.add_text("Photo file", str(table.get("file", "")) if hasattr(table, "get") else "",
                                            hint="a PNG or JPEG on this machine (read here, never uploaded)")
             self.photo_load = gui.add_button("Load photo")
@@ -273,7 +282,10 @@ class ViewerApp:
         with gui.add_folder("Edit"):
             self.undo_button = gui.add_button("Undo")
             self.reset_button = gui.add_button("Reset")
-            self.save_button = self.save_as_path = self.save_as_button = self.reload_button = None
+            self.save_button: Any = None
+            self.save_as_path: Any = None
+            self.save_as_button: Any = None
+            self.reload_button: Any = None
             if st.read_only:
                 gui.add_markdown("Read-only viewer: nothing is saved.")
             else:
@@ -313,21 +325,21 @@ class ViewerApp:
         self.torque_point.on_update(lambda _e: self._guard(lambda: None))
         self.play_button.on_click(lambda _e: self.toggle_play())
         self.back_button.on_click(lambda _e: self.back_to_sane())
-        self.photo_load.on_click(lambda _e: self.load_photo(self.photo_path.value))
+        self.photo_load.on_click(_cb(lambda: self.load_photo(self.photo_path.value)))
         self.photo_scale_button.on_click(lambda _e: self.start_clicks("scale"))
         self.photo_bb_button.on_click(lambda _e: self.start_clicks("bb"))
         self.photo_trace_button.on_click(lambda _e: self.start_clicks("trace"))
         self.photo_skip_button.on_click(lambda _e: self.photo_click(None))
         self.snap_dropdown.on_update(lambda _e: self.state.set_snap(SNAPS[self.snap_dropdown.value]))
         for name, handle in self.point_inputs.items():
-            handle.on_update(lambda _e, name=name, handle=handle: self._typed(name, handle))
+            handle.on_update(_cb(lambda name=name, handle=handle: self._typed(name, handle)))
         self.undo_button.on_click(lambda _e: self.undo())  # type: ignore[type-var]  # result unused
         self.reset_button.on_click(lambda _e: self.reset())
         if self.save_button is not None:
-            self.save_button.on_click(lambda _e: self.save())  # type: ignore[type-var]  # result unused
-            self.reload_button.on_click(lambda _e: self.reload())
-            self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))  # type: ignore[type-var]
-            self.save_as_path.on_update(lambda _e: self.show_save_as_target())
+            self.save_button.on_click(lambda _e: self.save())
+            self.reload_button.on_click(_cb(self.reload))
+            self.save_as_button.on_click(lambda _e: self.save(self.save_as_path.value))
+            self.save_as_path.on_update(_cb(self.show_save_as_target))
             self.show_save_as_target()
 
     def _wire_control(self, name: str, handle) -> None:
@@ -490,6 +502,7 @@ class ViewerApp:
             self._prompt()
 
     def _prompt(self) -> None:
+        assert self._click_mode is not None
         mode, got = self._click_mode
         if mode == "scale":
             what = ["the first point (rear axle centre, or a rim edge)",
@@ -669,9 +682,9 @@ class ViewerApp:
             self._syncing = True
             try:
                 for i, name in enumerate(st.bike.point_names):
-                    value = tuple(round(float(v), 2) for v in st.bike.coords[i])
+                    value = (round(float(st.bike.coords[i, 0]), 2), round(float(st.bike.coords[i, 1]), 2))
                     if self.point_inputs[name].value != value:
-                        self.point_inputs[name].value = value
+                        self.point_inputs[name].value = value  # type: ignore[misc]  # settable at run time
             finally:
                 self._syncing = False
             warnings = st.warnings()

@@ -1,4 +1,4 @@
-"""Plausibility warnings for a design being edited: it assembles, but is it a bike?
+"""Plausibility warnings for a design being edited: it assembles, but is it a bike.
 
 Pure computation on analyses the viewer already has (no solving here).  A
 warning does not refuse the design; the viewer shows it and offers one click
@@ -6,6 +6,8 @@ back to the last design without warnings.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +52,7 @@ def keep_outs(bike, *, ring_radius: float) -> list[tuple[str, object]]:
     from shapely.geometry import LineString, Point, Polygon
 
     out = [("the chainring", Point(0.0, 0.0).buffer(float(ring_radius), quad_segs=16))]
-    geometry = bike.sections.get("geometry") if hasattr(bike.sections, "get") else None
+    geometry: Any = bike.sections.get("geometry") if hasattr(bike.sections, "get") else None
     saddle = geometry.get("saddle") if hasattr(geometry, "get") else None
     if saddle is not None:
         try:
@@ -59,7 +61,7 @@ def keep_outs(bike, *, ring_radius: float) -> list[tuple[str, object]]:
                 out.append(("the seat tube", LineString([(0.0, 0.0), tuple(xy)])))
         except (TypeError, ValueError):
             pass
-    regions = bike.sections.get("regions") if hasattr(bike.sections, "get") else None
+    regions: Any = bike.sections.get("regions") if hasattr(bike.sections, "get") else None
     if hasattr(regions, "items"):
         for name, table in regions.items():
             polys = table.get("keep_out", ()) if hasattr(table, "get") else ()

@@ -161,6 +161,7 @@ class AccessGate:
 
     @staticmethod
     def refuse_all(connection, request):
+        """A ``process_request`` that refuses every request."""
         return connection.respond(HTTPStatus.FORBIDDEN, "linkage view: not serving on this port\n")
 
 
@@ -193,11 +194,11 @@ def gated_serve(gate: AccessGate):
                     gate.installed = True
                 super().__init__(handler, host, port, process_request=process_request, **kwargs)
 
-        wss.serve = GatedServe
+        wss.serve = GatedServe  # type: ignore[misc]  # the narrowest hook: only while viser starts
         try:
             yield gate
         finally:
-            wss.serve = original
+            wss.serve = original  # type: ignore[misc]
 
 
 class InputGate:

@@ -75,14 +75,14 @@ class Photo:
         return self.to_mm([w / 2.0, h / 2.0])
 
     def rescaled(self, scale: float, *, keep_px) -> "Photo":
-        """This photo at ``scale`` mm/px, with pixel ``keep_px`` staying where it is."""
+        """The photo at ``scale`` mm/px, with pixel ``keep_px`` staying where it is."""
         scale = _positive(scale, "photo scale")
         fixed = self.to_mm(keep_px)
         uv = np.asarray(keep_px, dtype=float)
         return replace(self, scale=scale, offset=np.array([fixed[0] - scale * uv[0], fixed[1] + scale * uv[1]]))
 
     def moved(self, px, to_mm) -> "Photo":
-        """This photo shifted so that pixel ``px`` lies at ``to_mm`` (for example the BB at the origin)."""
+        """The photo shifted so that pixel ``px`` lies at ``to_mm`` (for example the BB at the origin)."""
         delta = np.asarray(to_mm, dtype=float) - self.to_mm(px)
         return replace(self, offset=self.offset + delta)
 

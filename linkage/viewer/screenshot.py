@@ -66,6 +66,7 @@ def take(app, out: str | Path, *, width: int = 1280, height: int = 720, construc
 
 
 def main(argv=None) -> int:
+    """``python -m linkage.viewer.screenshot OUT.png``: write the README's picture."""
     parser = argparse.ArgumentParser(description="Regenerate the README's viewer picture from a bundled example.")
     parser.add_argument("out", help="PNG to write (the README's is docs/viewer.png)")
     parser.add_argument("--example", default="horst", help="bundled example (default horst)")

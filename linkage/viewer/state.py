@@ -12,6 +12,7 @@ import math
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -139,7 +140,7 @@ class EditorState:
         if not self.save_dir.is_dir():
             raise UsageError(f"--save-dir {save_dir}: no such folder")
         #: The traced photo (:class:`~linkage.viewer.photo.Photo`), written to ``[photo]`` on save.
-        self.photo = None
+        self.photo: Any = None
         #: The text Save edits (as loaded or last saved) and its hash on disk.
         self.template_text: str | None = None
         self.disk_hash: str | None = None

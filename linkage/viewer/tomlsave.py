@@ -188,7 +188,9 @@ def save_bike(bike: Bike, template: str | Path, path: str | Path | None = None) 
     """
     template = Path(template)
     text = read_raw_text(template)
-    return write_bike(bike, text, path if path is not None else template, source=str(template))
+    target = Path(path) if path is not None else template
+    write_bike(bike, text, target, source=str(template))
+    return target
 
 
 def write_bike(bike: Bike, template_text: str, path: str | Path, *, source: str = "bike file",
