@@ -403,8 +403,15 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
             def click_true(xy):  # click where the photo now shows the true point xy
                 n = len(app._click_mode[1]) if app._click_mode else None
                 u, v = project(app.state.photo.to_mm(true_px(xy)))
-                page.mouse.click(u, v)
-                wait_for(lambda: app._click_mode is None or len(app._click_mode[1]) != n, what="the click")
+                for _ in range(3):  # a click the page sends before it has entered click mode is not taken
+                    page.mouse.click(u, v)
+                    try:
+                        wait_for(lambda: app._click_mode is None or len(app._click_mode[1]) != n, timeout=5.0,
+                                 what="the click")
+                        return
+                    except AssertionError:
+                        continue
+                raise AssertionError(f"the click at {xy} was never taken")
 
             w = truth.wheels
             wheelbase = float(np.hypot(*(truth.point(w.front_axle) - truth.point(w.rear_axle))))
