@@ -431,7 +431,8 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
             page.wait_for_timeout(1200)
             for name in truth.point_names:
                 click_true(truth.point(name))
-            wait_for(lambda: app._click_mode is None, what="the end of tracing")
+            wait_for(lambda: app._click_mode is None and "Traced" in app.photo_status.content,
+                     what="the end of tracing")
             assert app.state.error is None, app.state.error
             err = np.hypot(*(app.state.bike.coords - truth.coords).T)
             assert err.max() < 2.0, dict(zip(truth.point_names, np.round(err, 2)))

@@ -541,8 +541,8 @@ class ViewerApp:
                     self._show_photo(photo.moved(photo.to_px(got[0]), (0.0, 0.0)), "BB at the origin. Next: Trace.")
                 elif mode == "trace" and len(got) == len(self.state.bike.point_names):
                     moved = {n: tuple(xy) for n, xy in zip(self.state.bike.point_names, got) if xy is not None}
-                    self._end_clicks()
                     error = self.move_points(moved, shown=False) if moved else None
+                    self._end_clicks()  # only now: tracing is over once the points are where they were clicked
                     self._offer_back(error)
                     self.photo_status.content = (f"**Traced points refused:** {error}" if error else
                                                  f"Traced {len(moved)} points: adjust them, then Save as.")
