@@ -32,6 +32,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "comparing.md"
 
 
+def names() -> list[str]:
+    """The bundled bikes whose chain runs straight from the chainring to the cog (the page compares those)."""
+    return [n for n in examples.names() if not examples.load(n).drivetrain.routed]
+
+
 def exact_radius(teeth: int, pitch: float) -> float:
     return pitch / (2.0 * math.sin(math.pi / teeth))
 
@@ -108,7 +113,7 @@ def row(name: str) -> dict:
 
 def table_rows() -> list[str]:
     out = []
-    for name in examples.names():
+    for name in names():
         r = row(name)
         out.append(f"| `{name}` | {r['gear']} | {r['as_exact']:.2f} → {r['as_approx']:.2f} "
                    f"(+{r['as_approx'] - r['as_exact']:.2f}) | {r['prog']:.1f} / {r['prog_end']:.1f} "
@@ -120,14 +125,14 @@ def table_rows() -> list[str]:
 # ---------------------------------------------------------------------- tests
 def test_the_construction_reproduces_the_library_anti_squat():
     """The independent construction with the exact radius is the library's virtual-work value."""
-    for name in examples.names():
+    for name in names():
         r = row(name)
         assert abs(r["as_exact"] - r["as_lib"]) < 1e-9, name
 
 
 def test_the_library_reproduces_the_other_conventions():
     """``--sprocket-radius approx`` and the frame-pitch curve agree with the independent computations here."""
-    for name in examples.names():
+    for name in names():
         bike = examples.load(name)
         r = row(name)
         assert abs(linkage.analyze(bike, radius="approx").at_sag["anti_squat"] - r["as_approx"]) < 1e-9, name
@@ -144,7 +149,7 @@ def test_the_page_quotes_the_computed_numbers():
 
 
 def test_the_sizes_the_page_states():
-    rows = [row(n) for n in examples.names()]
+    rows = [row(n) for n in names()]
     text = " ".join(PAGE.read_text(encoding="utf-8").split())
     radii = [exact_radius(n, 12.7) - approx_radius(n, 12.7) for n in (10, 24, 51)]
     assert "{:.2f} mm on a 10-tooth cog, {:.2f} mm on a 24-tooth cog, {:.2f} mm on a 51-tooth cog".format(*radii) \
@@ -170,7 +175,7 @@ def test_the_sizes_the_page_states():
 
 if __name__ == "__main__":
     print("\n".join(table_rows()))
-    rows = [row(n) for n in examples.names()]
+    rows = [row(n) for n in names()]
     print("approx - exact at sag, default gear:", min(r["as_approx"] - r["as_exact"] for r in rows),
           max(r["as_approx"] - r["as_exact"] for r in rows))
     print("over every gear:", min(r["as_gears"][0] for r in rows), max(r["as_gears"][1] for r in rows))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
 
@@ -19,6 +20,40 @@ def load_bike_argument(value):
     return examples.load() if value is None else load_bike(value)
 
 
+def finite_float(text: str) -> float:
+    """argparse type: a finite number (``nan``, ``inf`` and overflowing values such as 1e400 are refused)."""
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, not {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, not {text!r}")
+    return value
+
+
+@contextlib.contextmanager
+def about(bike):
+    """Name ``bike``'s file in any :class:`~linkage.errors.LinkageError` raised inside that does not yet."""
+    from ..errors import LinkageError
+
+    try:
+        yield
+    except LinkageError as exc:
+        source = getattr(bike, "source", None)
+        if source is not None and str(source) not in str(exc):
+            exc.args = (f"{source}: {exc}",) + exc.args[1:]
+        raise
+
+
+def add_yes_argument(parser):
+    """``--yes``: run work estimated to take more than a minute."""
+    parser.add_argument("--yes", action="store_true",
+                        help="run even when the work is estimated to take more than a minute")
+
+
 def emit(text: str, out: str | None) -> None:
     """Print ``text``, or write it atomically to ``out``."""
     if out:
@@ -34,6 +69,9 @@ def register(sub) -> None:
                        description="Solve a bike over its shock stroke and report every kinematic curve.")
     add_bike_argument(p)
     p.add_argument("--gear", help="CHAINRINGxCOG, e.g. 32x24 (default: first chainring, middle cog)")
+    p.add_argument("--gearbox-ratio", type=float, metavar="I", dest="gearbox_ratio",
+                   help="gearbox ratio (crank turns per output-sprocket turn) of a bike with a gearbox; "
+                        "default the first of [drivetrain] gearbox_ratios")
     p.add_argument("--steps", type=int, default=201, help="stroke samples from top-out to full stroke (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level",
                    help="where the ground is (default level)")
@@ -42,14 +80,19 @@ def register(sub) -> None:
                         "the convention of some other tools")
     p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
     p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_yes_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from .. import budget
     from ..analysis import analyze
 
+    budget.confirm(budget.analysis(budget.check_steps(args.steps)), yes=args.yes)
     bike = load_bike_argument(args.bike)
-    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius)
-    text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
+    with about(bike):
+        result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius,
+                         gearbox_ratio=args.gearbox_ratio)
+        text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
     emit(text, args.out)
     return 0

@@ -57,6 +57,12 @@ def json_dict(m, choice=None) -> dict:
         doc["axle"] = st.axle.tolist()
         doc["forces"] = {"chain_tension": st.chain_tension, "traction": st.traction,
                          "load_transfer": st.load_transfer, "resultant": st.resultant.tolist()}
+        d = getattr(m.bike, "drivetrain", None)
+        if d is not None and d.gearbox_ratios:
+            doc["gearbox_ratio"] = st.gearbox_ratio
+        if d is not None and d.idlers:  # chain force on each idler at its centre; swingarm ones act on candidates
+            doc["forces"]["idlers"] = [{"point": i.point, "force": f.tolist(), "on_swingarm": bool(on)}
+                                       for i, f, on in zip(d.idlers, st.idler_forces, st.swingarm_idlers)]
         if m.grid.region is not None:
             doc["inside"] = m.grid.inside.tolist()
     else:

@@ -1,7 +1,8 @@
 r"""The five-coordinate planar bike-rider vibration model.
 
-After section 3 of "Design of a bicycle rear suspension system" (the
-engineering report this project follows for the vibration model).
+It is the model of section 3 of Bereket Tesfaye and Gudeta Berhanu, "Design
+of a bicycle rear suspension system", engineering design report (undated)
+(below: "the report").
 
 Generalised coordinates, all measured from static equilibrium at sag, SI
 units (m, rad), positive up / nose-up::

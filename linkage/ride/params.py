@@ -1,4 +1,4 @@
-"""Ride-model parameters: the report's default set, validation and the ``[ride]`` table.
+"""Ride-model parameters: the published default set, validation and the ``[ride]`` table.
 
 Units
 -----
@@ -8,9 +8,9 @@ origin at the bottom bracket) and are converted at the model boundary.
 
 Default set
 -----------
-The values marked *report* are the section 4 specification of "Design of a
-bicycle rear suspension system" (Tesfaye & Berhanu), the engineering report
-this project follows for the vibration model:
+The values marked *report* are the section 4 specification of Bereket
+Tesfaye and Gudeta Berhanu, "Design of a bicycle rear suspension system",
+engineering design report (undated) (below: "the report"):
 
 ============================  ===========  ================================
 parameter                     default      source

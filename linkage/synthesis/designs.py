@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..curves import state_points
 from ..errors import UsageError
 from ..kinematics.solver import solve_batch, stroke_grid
 from .metrics import Metric, evaluate
@@ -198,7 +199,7 @@ def evaluate_designs(problem: Problem, xy) -> Evaluation:
         strokes = np.append(stroke_grid(bike, problem.steps), bike.shock.sag_stroke)
         w = bike.wheels
         sol = solve_batch(bike, coords[todo], strokes, eye_to_eye=problem.eye_to_eye(coords[todo]),
-                          points=(w.rear_axle,))
+                          points=state_points(bike))  # the axle first, then any idlers
         ok = sol.valid
         sub = np.zeros(todo.size, dtype=np.int8)
         sub[~ok] = 4
