@@ -305,6 +305,14 @@ SCHEMA: tuple[Table, ...] = (
         Key("tyre_clearance", NUMBER, "Exclude the area the rear tyre sweeps, grown by this much.", unit="mm",
             default_text="the tyre is not excluded", min=0.0, max=COORDINATE_LIMIT),
     )),
+    Table("photo", "A side photo traced in `linkage view`, shown behind the bike (read by `linkage.viewer.photo`).",
+          keys=(
+        Key("file", STRING, "The PNG or JPEG file, relative to the bike file's folder.", required=True),
+        Key("scale", NUMBER, "Photo scale.", unit="mm/px", default_text="the photo spans the bike",
+            min=0.0, min_open=True, max=1.0e4),
+        Key("offset", POINT, "Where the photo's top-left corner lies.", unit="mm",
+            default_text="the photo is centred on the bike", min=-COORDINATE_LIMIT, max=COORDINATE_LIMIT),
+    )),
 )
 
 _BY_PATH = {t.path: t for t in SCHEMA}

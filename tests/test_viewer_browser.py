@@ -2,16 +2,15 @@
 
 Needs ``/usr/bin/chromium`` (``apt-get install chromium``; never
 ``playwright install``).  Drags a pivot gizmo with the mouse, moves the
-stroke slider, and keeps a screenshot as a test artifact
-(tests/artifacts/viewer.png).  ``LINKAGE_UPDATE_SCREENSHOT=1 pytest
-tests/test_viewer_browser.py`` also copies it to docs/viewer.png, the
-README's picture.
+stroke slider, types coordinates, traces a photo with the mouse, checks that
+another origin or a missing token cannot connect, and takes the README's
+picture the way ``python -m linkage.viewer.screenshot`` does (screenshots are
+kept as test artifacts in tests/artifacts/).
 """
 
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import tomllib
 import time
@@ -132,7 +131,8 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             thumb.focus()
             page.keyboard.press("End")
             full = app.state.bike.shock.stroke
-            wait_for(lambda: app.state.stroke == pytest.approx(full), what="the stroke slider")
+            # wait on the scene's own update (the push that drew the full stroke), not on the state
+            wait_for(lambda: app.shown[0] == pytest.approx(full), what="the scene at full stroke")
             axle_after = np.array(app.scene.pivots["rear_axle"].position)
             travel = (axle_after[1] - axle_before[1]) / SCALE
             assert travel == pytest.approx(app.state.analysis.curves.wheel_travel[-1], abs=0.05)
@@ -148,9 +148,6 @@ def test_drag_a_gizmo_and_the_slider_in_chromium(bike_file):
             shot = ROOT / "tests" / "artifacts" / "viewer.png"
             shot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(shot))
-            if os.environ.get("LINKAGE_UPDATE_SCREENSHOT") == "1":
-                (ROOT / "docs").mkdir(exist_ok=True)
-                shutil.copy(shot, ROOT / "docs" / "viewer.png")
             img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
             pts = {n: app.state.pose.points[i] for i, n in enumerate(app.state.bike.point_names)}
             background = img[int(box["y"]) + 5, int(box["x"] + box["width"]) - 5]
@@ -212,6 +209,233 @@ def test_two_tabs_show_the_same_bike(bike_file):
                 assert np.mean(np.abs(a - b) > 40) > 1e-4
             # ... and both tabs show the same picture
             assert np.mean(np.abs(after[0] - after[1]) > 40) < 1e-3
+            browser.close()
+    finally:
+        app.stop()
+
+
+PROBE_JS = """
+(url) => new Promise((resolve) => {
+    let ws;
+    try { ws = new WebSocket(url, [PROTOCOL]); } catch (e) { resolve("throws"); return; }
+    const done = (what) => { try { ws.close(); } catch (e) {} resolve(what); };
+    ws.onopen = () => done("open");
+    ws.onerror = () => done("error");
+    setTimeout(() => done("timeout"), 10000);
+})
+"""
+
+
+def test_another_origin_cannot_connect_and_no_token_is_refused(bike_file):
+    """In real chromium: a page served from another local origin, even knowing the token, gets no
+    websocket; a page of the viewer's own origin gets none without the token, one with it."""
+    import http.server
+    import threading
+
+    import viser
+
+    probe = PROBE_JS.replace("PROTOCOL", repr(f"viser-v{viser.__version__}"))
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            body = b"<!doctype html><title>another site</title><p>hello"
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    other = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+    threading.Thread(target=other.serve_forever, daemon=True).start()
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = browser.new_page(viewport=VIEWPORT)
+            ws_url = f"ws://127.0.0.1:{app.port}/{app.gate.token}"
+            # --- another origin (another port on this machine), with the token: refused at the handshake
+            page.goto(f"http://127.0.0.1:{other.server_address[1]}/")
+            refused = app.gate.refused
+            assert page.evaluate(probe, ws_url) == "error"
+            assert page.evaluate(probe, f"ws://localhost:{app.port}/{app.gate.token}") == "error"
+            assert app.gate.refused >= refused + 2
+            assert app.server.get_clients() == {}
+            # --- the viewer's own origin without the token: the page says so, and no websocket
+            response = page.goto(f"http://127.0.0.1:{app.port}/")
+            assert response.status == 403 and "access token" in page.content()
+            assert page.evaluate(probe, f"ws://127.0.0.1:{app.port}/") == "error"
+            assert page.evaluate(probe, f"ws://127.0.0.1:{app.port}/{app.gate.token[:-2]}") == "error"
+            # --- with the token, from its own origin: it connects (the check is not refusing everything)
+            assert page.evaluate(probe, ws_url) == "open"
+            page.goto(app.url)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+            wait_for(lambda: len(app.server.get_clients()) == 1, what="the client with the token")
+            browser.close()
+    finally:
+        app.stop()
+        other.shutdown()
+
+
+def open_viewer(browser, app, viewport):
+    page = browser.new_page(viewport=viewport)
+    page.goto(app.url)
+    page.get_by_text("Connected", exact=True).wait_for(timeout=60_000)
+    wait_for(lambda: len(app.server.get_clients()) >= 1, what="the client")
+    for close in page.locator("button.mantine-Notification-closeButton").all():
+        close.click()
+    return page
+
+
+def type_point(page, name, x=None, y=None):
+    """Type a point's coordinates into the points panel, as a user does (then Enter)."""
+    xfield = page.get_by_label(name, exact=True)
+    yfield = xfield.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input").nth(1)
+    for field, value in ((xfield, x), (yfield, y)):
+        if value is not None:
+            field.fill(str(value))
+            field.press("Enter")
+
+
+def test_typed_coordinates_refusals_and_warnings_in_chromium(bike_file):
+    app = ViewerApp(load_bike(bike_file), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, {"width": 1280, "height": 720})
+            page.get_by_text("Points (mm, as drawn)").click()
+            # --- typing a coordinate moves the point and updates the curves
+            type_point(page, "horst_pivot", x=-395.5)
+            wait_for(lambda: app.state.bike.point("horst_pivot")[0] == -395.5, what="the typed x")
+            data = tomllib.loads(bike_file.read_text())
+            data["points"]["horst_pivot"] = [-395.5, -8.0]
+            ref = analyze(Bike.from_dict(data))
+            wait_for(lambda: np.allclose(app.plots[0].data[1], ref.curves.leverage_ratio, atol=1e-9),
+                     what="the plots")
+            travel = f"travel {ref.summary['wheel_travel']:.1f} mm"
+            page.get_by_text(travel).wait_for(timeout=10_000)  # the page's own read-out
+            values = page.get_by_text("at sag (").locator("xpath=ancestor::table[1]")
+            # --- a refused move leaves every read-out unchanged
+            before_page, before_plots = values.inner_text(), [np.array(d) for d in app.plots[0].data]
+            before_bike = app.state.bike
+            type_point(page, "rocker_stay", x=400)
+            page.get_by_text("Refused:", exact=False).wait_for(timeout=10_000)
+            page.wait_for_timeout(500)
+            assert app.state.bike is before_bike
+            assert values.inner_text() == before_page
+            for a, b in zip(app.plots[0].data, before_plots):
+                np.testing.assert_array_equal(np.array(a), b)
+            shown_x = page.get_by_label("rocker_stay", exact=True).input_value()
+            assert shown_x == str(before_bike.point("rocker_stay")[0])
+            # --- an implausible design that assembles: the warning appears in the panel
+            type_point(page, "rear_axle", x=-250)
+            page.get_by_text("Warning:", exact=False).first.wait_for(timeout=10_000)
+            assert "wheel travel" in page.get_by_text("Warning:", exact=False).first.locator("xpath=..").inner_text()
+            page.get_by_role("button", name="Back to the last design without warnings").click()
+            wait_for(lambda: app.state.bike.point("rear_axle")[0] == before_bike.point("rear_axle")[0],
+                     what="the way back")
+            browser.close()
+    finally:
+        app.stop()
+
+
+def test_readme_screenshot_at_1280x720_shows_both_wheels():
+    """What ``python -m linkage.viewer.screenshot docs/viewer.png`` does, checked: both wheels are in the picture."""
+    from PIL import Image
+
+    from linkage.viewer.screenshot import take
+
+    app = ViewerApp(examples.load("horst"), port=0, read_only=True)
+    seen = {}
+
+    def measure(page):
+        client = next(iter(app.server.get_clients().values()))
+        seen["project"] = Projector(client.camera, page.locator("canvas").first.bounding_box())
+        seen["box"] = page.locator("canvas").first.bounding_box()
+
+    try:
+        shot = take(app, ROOT / "tests" / "artifacts" / "viewer-1280x720.png", page_hook=measure)
+    finally:
+        app.stop()
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert img.shape[:2] == (720, 1280)
+    project, box = seen["project"], seen["box"]
+    bike = app.state.bike
+    w = bike.wheels
+    for axle, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
+        centre = app.state.pose.points[bike.index(axle)]
+        for angle in np.radians([0, 60, 120, 180, 240, 300]):
+            u, v = project(centre + r * np.array([np.cos(angle), np.sin(angle)]))
+            assert box["x"] + 2 <= u <= box["x"] + box["width"] - 2 and 0 <= v < 720, (axle, angle, u, v)
+            patch = img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4]
+            assert (255 * 3 - patch.sum(axis=-1)).max() > 150, f"no tyre drawn at {axle} {np.degrees(angle):.0f}"
+
+
+def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
+    from test_viewer_photo import render_side_view, true_px
+
+    truth = examples.load("horst")
+    photo = render_side_view(truth, tmp_path / "horst_side.png")
+    text = examples.path("horst").read_text()
+    for name, (x, y) in tomllib.loads(text)["points"].items():
+        text = text.replace(f"{name} = [{x}, {y}]", f"{name} = [{x + 12.0}, {y - 9.0}]", 1)
+    start = tmp_path / "start.toml"
+    start.write_text(text)
+    app = ViewerApp(load_bike(start), port=0)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, VIEWPORT)
+            client = next(iter(app.server.get_clients().values()))
+            wait_for(lambda: client.camera.image_height > 0, what="the camera")
+            project = Projector(client.camera, page.locator("canvas").first.bounding_box())
+            page.get_by_text("Photo tracing").click()
+            field = page.get_by_text("Photo file", exact=True).locator(
+                "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
+            field.fill(str(photo))
+            field.press("Enter")
+            page.get_by_role("button", name="Load photo").click()
+            wait_for(lambda: app.state.photo is not None, what="the photo")
+            page.wait_for_timeout(1500)
+
+            def click_true(xy):  # click where the photo now shows the true point xy
+                n = len(app._click_mode[1]) if app._click_mode else None
+                u, v = project(app.state.photo.to_mm(true_px(xy)))
+                for _ in range(3):  # a click the page sends before it has entered click mode is not taken
+                    page.mouse.click(u, v)
+                    try:
+                        wait_for(lambda: app._click_mode is None or len(app._click_mode[1]) != n, timeout=5.0,
+                                 what="the click")
+                        return
+                    except AssertionError:
+                        continue
+                raise AssertionError(f"the click at {xy} was never taken")
+
+            w = truth.wheels
+            wheelbase = float(np.hypot(*(truth.point(w.front_axle) - truth.point(w.rear_axle))))
+            app.photo_distance.value = round(wheelbase, 1)
+            page.get_by_role("button", name="Scale: click 2 points").click()
+            wait_for(lambda: app._click_mode is not None, what="scale mode")
+            page.wait_for_timeout(1200)
+            click_true(truth.point(w.rear_axle))
+            click_true(truth.point(w.front_axle))
+            assert app.state.photo.scale == pytest.approx(0.9, rel=2e-3)
+            page.get_by_role("button", name="Origin: click the BB").click()
+            wait_for(lambda: app._click_mode is not None, what="origin mode")
+            page.wait_for_timeout(1200)
+            click_true((0.0, 0.0))
+            page.get_by_role("button", name="Trace: click each point").click()
+            wait_for(lambda: app._click_mode is not None, what="trace mode")
+            page.wait_for_timeout(1200)
+            for name in truth.point_names:
+                click_true(truth.point(name))
+            wait_for(lambda: app._click_mode is None and "Traced" in app.photo_status.content,
+                     what="the end of tracing")
+            assert app.state.error is None, app.state.error
+            err = np.hypot(*(app.state.bike.coords - truth.coords).T)
+            assert err.max() < 2.0, dict(zip(truth.point_names, np.round(err, 2)))
             browser.close()
     finally:
         app.stop()
