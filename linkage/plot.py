@@ -67,7 +67,7 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
         Draw the wheels' and the first front sprocket's circles.
     pivot_label : str, optional
         Legend label of the joint markers (joints and shock eyes).
-    chain : bool or gear, optional
+    chain : bool or (int, int), optional
         Draw the chain's tension run in this gear (``True``: the default
         gear): front sprocket, idlers and cog, and every span; the last span,
         idler (or front sprocket) to cog, is the chain-force line (drawn thicker).
