@@ -20,13 +20,15 @@ import numpy as np
 from .curves import CURVE_NAMES, RADIUS_MODES, UNITS, Curves, RearState, rear_curves, rear_state
 from .errors import UsageError
 from .fileio import json_safe
+from .geometry import fork_mode
 from .ground import ATTITUDES
 from .kinematics.solver import Solution, solve, stroke_grid
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution"]
 
 def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude: str = "level",
-                         topout: Solution | None = None, radius: str = "exact") -> Curves:
+                         topout: Solution | None = None, radius: str = "exact", fork: str | None = None,
+                         travel: float | None = None) -> Curves:
     """Every curve from solved positions (the pipeline of :func:`linkage.curves.rear_curves`).
 
     Parameters
@@ -41,6 +43,11 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
         The solution at s = 0 (reference for travel, chain growth, kickback).
     radius : {"exact", "approx"}
         Sprocket pitch radius convention.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode (default: ``sag`` with a ``[fork]`` table, else ``top``).
+    travel : float, optional
+        Total rear wheel travel (mm), for ``follow`` when ``sol`` does not
+        reach the full stroke.
 
     Returns
     -------
@@ -50,7 +57,8 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     _check_attitude(attitude)
     if topout is None and sol.stroke[0] != 0.0:
         raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
-    return rear_curves(bike, rear_state(bike, sol, topout=topout), gear=gear, attitude=attitude, radius=radius)
+    state = rear_state(bike, sol, topout=topout, fork=fork, travel=travel)
+    return rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
 
 
 def _check_attitude(attitude: str) -> None:
@@ -76,6 +84,10 @@ class Analysis:
     gear_table : list of dict
         ``{"gear": [ring, cog], "anti_squat": %, "pedal_kickback": deg}`` at sag
         for every chainring x cog.
+    radius : str
+        Sprocket pitch radius convention.
+    fork : str
+        Fork mode (``top``, ``sag`` or ``follow``).
     """
 
     bike: object
@@ -86,6 +98,7 @@ class Analysis:
     at_sag: dict
     gear_table: list
     radius: str = "exact"
+    fork: str = "top"
 
     def __repr__(self) -> str:
         return (f"Analysis({self.bike.name!r}, gear={self.gear[0]}x{self.gear[1]}, attitude={self.attitude!r}, "
@@ -111,7 +124,7 @@ class Analysis:
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage analyze --format json`` (NaN as None)."""
         return json_safe({"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                          "sprocket_radius": self.radius, "summary": self.summary,
+                          "fork": self.fork, "sprocket_radius": self.radius, "summary": self.summary,
                              "curves": {k: v.tolist() for k, v in self.curves.as_dict().items()}})
 
     def to_json(self) -> str:
@@ -121,8 +134,9 @@ class Analysis:
         """One column per curve, one row per stroke sample; undefined values empty."""
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow([f"{n} ({UNITS[n]})" if UNITS[n] else n for n in CURVE_NAMES])
-        cols = [self.curves.as_dict()[n] for n in CURVE_NAMES]
+        names = list(self.curves.as_dict())  # CURVE_NAMES, then the geometry curves when present
+        writer.writerow([f"{n} ({UNITS[n]})" if UNITS[n] else n for n in names])
+        cols = [self.curves.as_dict()[n] for n in names]
         for row in zip(*cols):
             writer.writerow(["" if not math.isfinite(x) else repr(float(x)) for x in row])
         return buf.getvalue()
@@ -148,8 +162,8 @@ class Analysis:
 
     def plot_curve(self, name: str, *, ax=None, **kwargs):
         """Plot curve ``name`` against wheel travel on ``ax`` (new axes if None); returns the axes."""
-        if name not in CURVE_NAMES:
-            raise UsageError(f"unknown curve {name!r} (choose from {', '.join(CURVE_NAMES)})")
+        if name not in self.curves:
+            raise UsageError(f"unknown curve {name!r} (choose from {', '.join(self.curves)})")
         from .plot import plot_curve
 
         return plot_curve(self, name, ax=ax, **kwargs)
@@ -161,7 +175,8 @@ class Analysis:
         return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
 
 
-def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact") -> Analysis:
+def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact",
+            fork: str | None = None) -> Analysis:
     """Solve ``bike`` over its stroke and compute every curve.
 
     Parameters
@@ -174,10 +189,16 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     attitude : {"level", "pitch"}
     radius : {"exact", "approx"}
         Sprocket pitch radius: ``p / (2 sin(pi/N))`` (default) or ``N p / (2 pi)``.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode for the pitch attitude and the geometry curves (default:
+        ``sag`` with a ``[fork]`` table, else ``top``); the level attitude
+        ignores it.
 
     Returns
     -------
     Analysis
+        With the geometry curves (``head_angle``, ``bb_height``, ...) when
+        the bike has ``[geometry]``.
     """
     _check_attitude(attitude)
     if radius not in RADIUS_MODES:
@@ -185,22 +206,23 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 1_000_000:
         raise UsageError(f"steps must be an integer from 2 to 1000000, not {steps}")
     gear = bike.gear(gear)
+    fork = fork_mode(bike, fork)
     grid = stroke_grid(bike, int(steps))
     sag = bike.shock.sag_stroke
     sol_all = solve(bike, np.append(grid, sag))
-    state = rear_state(bike, sol_all)
+    state = rear_state(bike, sol_all, fork=fork)
     curves_all = rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
     sol = _take(sol_all, slice(0, -1))
     curves = curves_all.take(slice(0, -1))
     at_sag = curves_all.at(-1)
     table = _gear_table(bike, state, attitude, radius)
-    return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius)
+    return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius, fork)
 
 
 def _gear_table(bike, state, attitude: str, radius: str) -> list[dict]:
     """Anti-squat and kickback at sag (the state's last sample) for every chainring x cog, vectorised over gears."""
     rings, cogs = np.meshgrid(bike.drivetrain.chainrings, bike.drivetrain.cogs, indexing="ij")
-    sag = RearState(**{k: v[-1:] for k, v in vars(state).items()})
+    sag = RearState(**{k: None if v is None else v[-1:] for k, v in vars(state).items()})
     c = rear_curves(bike, sag, gear=(rings.ravel(), cogs.ravel()), attitude=attitude, radius=radius)
     return [{"gear": [int(r), int(g)], "anti_squat": float(a), "pedal_kickback": float(k)}
             for r, g, a, k in zip(rings.ravel(), cogs.ravel(), c.anti_squat, c.pedal_kickback)]

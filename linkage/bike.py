@@ -23,10 +23,11 @@ import numpy as np
 from . import schema as _schema
 from .errors import BikeFileError
 
-__all__ = ["Body", "Shock", "Wheels", "Drivetrain", "Bike", "load_bike", "parse_gear"]
+__all__ = ["Body", "Shock", "Wheels", "Drivetrain", "Fork", "Geometry", "Bike", "load_bike", "parse_gear"]
 
 #: Tables read into :class:`Bike` fields; every other table of the schema is kept in ``Bike.sections``.
-_KNOWN_TABLES = ("bike", "points", "frame", "links", "shock", "wheels", "drivetrain", "brake", "mass")
+_KNOWN_TABLES = ("bike", "points", "frame", "links", "shock", "wheels", "drivetrain", "brake", "mass", "fork",
+                 "geometry")
 
 #: A drawn shock length up to this much (mm) longer than ``eye_to_eye`` is taken as top-out.
 TOPOUT_TOLERANCE = 0.05
@@ -105,6 +106,28 @@ class Drivetrain:
         return sprocket_radius(teeth, self.pitch)
 
 
+@dataclass(frozen=True)
+class Fork:
+    """The suspension fork: travel (mm, along the steering axis) and sag (fraction of the travel)."""
+
+    travel: float
+    sag: float = 0.20
+
+    @property
+    def sag_compression(self) -> float:
+        """Fork compression at sag (mm)."""
+        return self.sag * self.travel
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Frame points of the geometry: the steering axis (``head_top``, ``head_bottom``) and the saddle."""
+
+    head_top: str
+    head_bottom: str
+    saddle: str
+
+
 @dataclass(frozen=True, eq=False)
 class Bike:
     """A validated rear-suspension description.
@@ -128,6 +151,10 @@ class Bike:
         Extra top-level TOML tables (for example ``[ride]``), as plain data.
     source : Path or None
         File the bike was read from.
+    fork : Fork or None
+        The ``[fork]`` table (the front axle is drawn with the fork at top-out).
+    geometry : Geometry or None
+        The ``[geometry]`` table (steering axis and saddle points).
 
     Bikes compare by identity; derived solver data is memoised on them.
     """
@@ -144,6 +171,8 @@ class Bike:
     mass_centre: np.ndarray
     sections: Mapping[str, Any] = field(default_factory=dict)
     source: Path | None = None
+    fork: Fork | None = None
+    geometry: Geometry | None = None
 
     def __repr__(self) -> str:
         s = self.shock
@@ -239,6 +268,11 @@ class Bike:
             "brake": {"link": self.brake_link},
             "mass": {"centre": [float(v) for v in self.mass_centre]},
         }
+        if self.fork is not None:
+            data["fork"] = {"travel": self.fork.travel, "sag": self.fork.sag}
+        if self.geometry is not None:
+            g = self.geometry
+            data["geometry"] = {"head_tube": [g.head_top, g.head_bottom], "saddle": g.saddle}
         for key, value in self.sections.items():
             data[key] = _thaw(value)
         return data
@@ -444,10 +478,56 @@ class _Validator:
         centre = np.array([float(v) for v in data["mass"]["centre"]])
         centre.setflags(write=False)
 
+        fork, geometry = self.front_end(data, points_t, names, coords, frame, wheels)
         extra = {k: _freeze(v) for k, v in data.items() if k not in _KNOWN_TABLES}
         return Bike(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
                     shock=shock, wheels=wheels, drivetrain=drivetrain, brake_link=brake,
-                    mass_centre=centre, sections=MappingProxyType(extra), source=self.source)
+                    mass_centre=centre, sections=MappingProxyType(extra), source=self.source,
+                    fork=fork, geometry=geometry)
+
+    def front_end(self, data, points_t, names, coords, frame, wheels) -> tuple[Fork | None, Geometry | None]:
+        """The ``[fork]`` and ``[geometry]`` tables: what the schema cannot check about them."""
+        fork_t, geo_t = data.get("fork"), data.get("geometry")
+        if fork_t is not None and geo_t is None:
+            self.fail("[fork] needs a [geometry] table: the fork slides along the steering axis through "
+                      "[geometry] head_tube", "fork")
+        if geo_t is None:
+            return None, None
+        top, bottom = geo_t["head_tube"]
+        for p in (top, bottom):
+            if p not in points_t:
+                self.fail(f"[geometry] head_tube names unknown point {p!r}", "geometry", "head_tube")
+            if p not in frame.points:
+                self.fail(f"[geometry] head_tube point {p!r} must be a [frame] point", "geometry", "head_tube")
+        saddle = self.point_name("geometry", geo_t, "saddle", points_t)
+        if saddle not in frame.points:
+            self.fail(f"[geometry] saddle {saddle!r} must be a [frame] point", "geometry", "saddle")
+        xy = {p: coords[names.index(p)] for p in (top, bottom, saddle, wheels.front_axle)}
+        axis = xy[top] - xy[bottom]
+        length = float(np.hypot(*axis))
+        if top == bottom or length < 1e-6:
+            self.fail(f"[geometry] head_tube points {top!r} and {bottom!r} are drawn at the same place",
+                      "geometry", "head_tube")
+        if axis[1] <= 0.0:
+            self.fail(f"[geometry] head_tube lists the top point first: {top!r} is drawn no higher than "
+                      f"{bottom!r}", "geometry", "head_tube")
+        if float(np.hypot(*xy[saddle])) < 1e-6:
+            self.fail(f"[geometry] saddle {saddle!r} is drawn at the BB: the seat angle is undefined",
+                      "geometry", "saddle")
+        # how far the drawn (top-out) front axle sits below the head tube's bottom, along the axis
+        below = -float((xy[wheels.front_axle] - xy[bottom]) @ axis) / length
+        if below <= 0.0:
+            self.fail(f"[geometry] the front axle {wheels.front_axle!r} is drawn {-below:.1f} mm above the "
+                      f"head tube's bottom {bottom!r} along the steering axis", "geometry", "head_tube")
+        geometry = Geometry(top, bottom, saddle)
+        if fork_t is None:
+            return None, geometry
+        travel = self.num("fork", fork_t, "travel")
+        if travel >= below:
+            self.fail(f"[fork] travel {travel:g} mm would move the front axle past the crown: the axle is "
+                      f"drawn {below:.1f} mm below the head tube's bottom {bottom!r} along the steering axis",
+                      "fork", "travel")
+        return Fork(travel, self.num("fork", fork_t, "sag")), geometry
 
     def shock(self, shock_t, points_t, names, coords, bodies) -> Shock:
         eyes = shock_t["eyes"]

@@ -17,6 +17,7 @@ from .errors import LinkageError
 #: Sub-command modules, in the order ``linkage --help`` lists them.
 COMMAND_MODULES = (
     "linkage.commands.analyze",
+    "linkage.commands.geometry",
     "linkage.commands.plot",
     "linkage.commands.pivots",
     "linkage.commands.view",

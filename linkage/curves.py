@@ -6,8 +6,11 @@ curve the project reports::
     RearState (axle, its exact velocity, body rotations, top-out axle, front axle)
       -> kinematics  (wheel travel, leverage ratio, instant centre)
       -> chain       (chain line, chain growth, pedal kickback)
+      -> front end   (fork compression moves the front axle along the steering axis)
       -> ground      (attitude: contact patches, wheelbase, h_cg, frame pitch)
       -> forces      (anti-squat, anti-rise by virtual work)
+      -> geometry    (with [geometry]: head and seat angles, BB height, ... in the
+                      pitch attitude at the fork's compression; linkage.geometry)
 
 :func:`rear_curves` runs it, vectorised over any leading batch shape
 (geometries x strokes x gears all broadcast), and is the single place where
@@ -30,6 +33,7 @@ import numpy as np
 
 from . import anti_squat as _forces
 from .chain import ChainLine, chain_growth, chain_line, pedal_kickback, sprocket_radius
+from . import geometry as _geometry
 from .errors import UsageError
 from .ground import ATTITUDES, Ground, ground
 from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
@@ -41,10 +45,10 @@ __all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "rear_state", "rear_cu
 CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
                "chain_growth", "pedal_kickback", "anti_squat", "anti_rise", "frame_pitch")
 
-#: Unit of each curve ("" for a ratio).
+#: Unit of each curve ("" for a ratio); the geometry curves follow the others when the bike has [geometry].
 UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "mm", "leverage_ratio": "",
          "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
-         "anti_rise": "%", "frame_pitch": "deg"}
+         "anti_rise": "%", "frame_pitch": "deg", **_geometry.UNITS}
 
 #: How sprocket pitch radii are computed (see :func:`linkage.chain.sprocket_radius`).
 RADIUS_MODES = ("exact", "approx")
@@ -70,7 +74,12 @@ class RearState:
     brake_omega : ndarray, shape B
         ``d angle / ds`` of the body carrying the brake caliper.
     front_axle : ndarray, shape B + (2,)
-        Front axle (mm).
+        Front axle (mm) as drawn, with the fork at top-out.
+    fork_compression : ndarray, shape B, optional
+        Fork compression (mm) moving the front axle along the steering axis
+        (pitch attitude and geometry); None: the axle as drawn.
+    front_points : ndarray, shape B + (3, 2), optional
+        Head tube top, bottom and saddle where a batch moves them; None: as drawn.
     """
 
     stroke: np.ndarray
@@ -80,6 +89,8 @@ class RearState:
     axle_omega: np.ndarray
     brake_omega: np.ndarray
     front_axle: np.ndarray
+    fork_compression: np.ndarray | None = None
+    front_points: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return f"RearState(batch shape {self.axle.shape[:-1]})"
@@ -153,7 +164,8 @@ def gear_radii(bike, gear, *, radius: str = "exact") -> tuple[np.ndarray, np.nda
     return sprocket_radius(ring, p, mode=radius), sprocket_radius(cog, p, mode=radius)
 
 
-def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> RearState:
+def rear_state(bike, sol, *, topout=None, index=slice(None), front=None, fork=None, travel=None,
+               front_points=None) -> RearState:
     """The :class:`RearState` of a solved mechanism.
 
     Parameters
@@ -169,6 +181,13 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
     front : array_like, shape (..., 2), optional
         The front axle (mm) where ``sol`` does not hold it (batches solved
         for the rear axle only); default: from ``sol``, else as drawn.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode (default: ``sag`` with a ``[fork]`` table, else ``top``).
+    travel : float or array_like, optional
+        Total rear wheel travel (mm) for ``follow``; default: from the
+        full-stroke sample of ``sol``.
+    front_points : array_like, shape (..., 3, 2), optional
+        Head tube top, bottom and saddle of each geometry where a batch moves them.
     """
     w = bike.wheels
     ia = sol.point_names.index(w.rear_axle)
@@ -183,10 +202,22 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
     elif front is None:
         front = bike.point(w.front_axle)
     shape = pts.shape
+    mode = _geometry.fork_mode(bike, fork)
+    if mode == "follow" and travel is None:
+        full = np.flatnonzero(np.abs(np.asarray(sol.stroke) - bike.shock.stroke) <= 1e-9 * bike.shock.stroke)
+        if full.size == 0:
+            raise UsageError("fork mode 'follow' needs the total rear wheel travel: solve the full stroke too")
+        travel = sol.points[..., full[0], ia, 1] - ref.points[..., 0, ref.point_names.index(w.rear_axle), 1]
+    if travel is not None:
+        travel = np.asarray(travel, dtype=float)[..., None]
+    compression = _geometry.fork_compression(bike, mode, pts[..., 1] - top[..., 1], travel)
+    if front_points is not None:
+        front_points = np.asarray(front_points, dtype=float)[..., None, :, :]
     return RearState(stroke=stroke, axle=pts, axle_velocity=vel, axle_topout=np.broadcast_to(top, shape),
                      axle_omega=omega[..., sol.body_names.index(bike.axle_body.name)],
                      brake_omega=omega[..., sol.body_names.index(bike.brake_link)],
-                     front_axle=np.broadcast_to(front, shape))
+                     front_axle=np.broadcast_to(front, shape), fork_compression=compression,
+                     front_points=front_points)
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
@@ -233,10 +264,15 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
         line0 = _chain_line(axle0, r_ring, r_cog, invalid)
         growth = chain_growth(line, line0, r_ring, r_cog)
     kick = pedal_kickback(growth, rearward_travel(axle, axle0), r_ring, r_cog, w.rear_radius)
+    # front end: the fork's compression moves the front axle (the level attitude ignores it)
+    drawn = np.broadcast_to(state.front_axle, vec)
+    compression = None if state.fork_compression is None else np.broadcast_to(state.fork_compression, shape)
+    points = None if state.front_points is None else np.broadcast_to(state.front_points, shape + (3, 2))
+    front = _geometry.compressed_front_axle(bike, drawn, compression, points)
     # ground
     with np.errstate(invalid="ignore", divide="ignore"):
-        gr = ground(axle, np.broadcast_to(state.front_axle, vec), w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
+        gr = ground(axle, front if attitude == "pitch" else drawn, w.rear_radius, w.front_radius,
+                    bike.mass_centre, attitude=attitude)
         # forces
         squat = _forces.anti_squat(v, line.direction, gr, r_cog, w.rear_radius)
         rise = _forces.anti_rise(axle, v, np.broadcast_to(state.brake_omega, shape), gr)
@@ -246,6 +282,10 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
               "axle_y": axle[..., 1].copy(), "leverage_ratio": leverage_ratio(v).copy(),
               "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
               "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
+    # geometry, always in the pitch attitude at the fork's compression
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values.update(_geometry.geometry_curves(bike, axle, front, compression, points=points,
+                                                pitch_ground=gr if attitude == "pitch" else None))
     return Curves(values, line, gr)
 
 

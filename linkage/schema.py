@@ -56,6 +56,9 @@ __all__ = ["COORDINATE_LIMIT", "TYPES", "Key", "Table", "SCHEMA", "table", "key"
 #: Largest absolute coordinate (mm) of any point in a bike file.
 COORDINATE_LIMIT = 1.0e5
 
+#: Longest fork travel (mm) a bike file may give.
+FORK_TRAVEL_LIMIT = 300.0
+
 STRING = "string"
 NUMBER = "number"
 INTEGER = "integer"
@@ -245,6 +248,19 @@ SCHEMA: tuple[Table, ...] = (
     Table("mass", "Bike + rider.", required=True, keys=(
         Key("centre", POINT, "Centre of mass, fixed to the frame.", unit="mm", required=True,
             min=-COORDINATE_LIMIT, max=COORDINATE_LIMIT),
+    )),
+    Table("fork", "The suspension fork. The front axle in `[points]` is drawn with the fork at top-out; "
+          "a compression f moves it by f along the steering axis towards the head tube. Needs `[geometry]`.",
+          keys=(
+        Key("travel", NUMBER, "Fork travel, along the steering axis.", unit="mm", required=True,
+            min=0.0, max=FORK_TRAVEL_LIMIT, min_open=True),
+        Key("sag", NUMBER, "Sag as a fraction of the travel.", default=0.20, **_FRACTION),
+    )),
+    Table("geometry", "Frame points of the geometry through the travel (`linkage geometry`).", keys=(
+        Key("head_tube", POINT_NAMES, "Two `[frame]` points on the steering axis, top first.", required=True,
+            length=2),
+        Key("saddle", POINT_NAME, "A `[frame]` point at the saddle: the effective seat angle is the line "
+            "from the BB to it.", required=True),
     )),
     Table("ride", "Bike-rider model parameters of `linkage ride` and `linkage spring` (SI units).", keys=(
         _ride("rider_mass", "Rider mass.", "kg", 70.0, **_POS),

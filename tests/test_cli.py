@@ -55,7 +55,7 @@ def test_analyze_json_in_a_process_matches_the_library(tmp_path):
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout, parse_constant=no_constants)
     expected = analyze(examples.load(), steps=21).to_json_dict()
-    assert list(doc) == ["bike", "gear", "attitude", "sprocket_radius", "summary", "curves"]
+    assert list(doc) == ["bike", "gear", "attitude", "fork", "sprocket_radius", "summary", "curves"]
     assert doc["bike"] == expected["bike"] and doc["gear"] == expected["gear"]
     assert list(doc["curves"]) == list(CURVE_NAMES)
     for key in CURVE_NAMES:

@@ -446,7 +446,7 @@ def test_json_schema():
         raise AssertionError(f"non-JSON constant {token} in output")
 
     doc = json.loads(text, parse_constant=no_constants)
-    assert list(doc) == ["bike", "gear", "attitude", "sprocket_radius", "summary", "curves"]
+    assert list(doc) == ["bike", "gear", "attitude", "fork", "sprocket_radius", "summary", "curves"]
     assert doc["bike"] == "test parallel four-bar"
     assert doc["gear"] == [32, 24]
     assert doc["attitude"] == "level"

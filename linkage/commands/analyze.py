@@ -11,6 +11,14 @@ def add_bike_argument(parser, *, nargs="?"):
                         help="bike file (default: the bundled Horst four-bar example)")
 
 
+def add_fork_argument(parser):
+    """The ``--fork top|sag|follow`` option shared by the commands that take ``--attitude``."""
+    parser.add_argument("--fork", choices=("top", "sag", "follow"), default=None,
+                        help="fork compression for the pitch attitude and the geometry: top (as drawn, at "
+                             "top-out), sag (held at the fork's sag) or follow (the fork's travel fraction "
+                             "follows the rear's); default sag with a [fork] table, else top")
+
+
 def load_bike_argument(value):
     """Load the bike named on the command line, or the bundled example."""
     from .. import examples
@@ -37,6 +45,7 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, default=201, help="stroke samples from top-out to full stroke (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level",
                    help="where the ground is (default level)")
+    add_fork_argument(p)
     p.add_argument("--sprocket-radius", choices=("exact", "approx"), default="exact", dest="radius",
                    help="sprocket pitch radius: exact p/(2 sin(pi/N)) (default) or approx N p/(2 pi), "
                         "the convention of some other tools")
@@ -49,7 +58,8 @@ def run(args) -> int:
     from ..analysis import analyze
 
     bike = load_bike_argument(args.bike)
-    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius)
+    result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius,
+                     fork=args.fork)
     text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
     emit(text, args.out)
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..fileio import json_safe
 
-from .analyze import add_bike_argument, emit, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, emit, load_bike_argument
 
 #: Default torque-map grid: a 500 mm square around the BB (XMIN XMAX YMIN YMAX NX NY).
 DEFAULT_TORQUE_GRID = (-200.0, 300.0, -100.0, 400.0, 101, 101)
@@ -30,6 +30,7 @@ def register(sub) -> None:
     p.add_argument("--crank-torque", type=float, default=100.0, metavar="NM",
                    help="crank torque (N*m, default 100)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
+    add_fork_argument(p)
     p.add_argument("--grid", nargs=6, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "NX", "NY"),
                    help="grid of candidates (mm; NX, NY nodes from 2 to 1000). Default: x -200..300, "
                         "y -100..400, 101 x 101 for a torque map; the moved point +-40 mm, 41 x 41 with "
@@ -221,7 +222,7 @@ def _run_torque(args, bike, metric):
     from ..pivots.maps import TORQUE_FIELDS, drive_state, torque_map
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
-                        attitude=args.attitude)
+                        attitude=args.attitude, fork=args.fork)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
     res = torque_map(bike, grid, state=state)
     best, wanted = _best(args, res, metric or "anti_squat")
@@ -278,7 +279,7 @@ def _run_move(args, bike):
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
-                          attitude=args.attitude, steps=args.steps)
+                          attitude=args.attitude, steps=args.steps, fork=args.fork)
     best, wanted = _best(args, res, metric)
     if args.format == "json":
         doc = {"bike": bike.name, "kind": "sensitivity", "point": args.move, "metric": metric,

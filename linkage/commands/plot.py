@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument
+from .analyze import add_bike_argument, add_fork_argument
 
 _FORMATS = ("png", "svg", "pdf")
 
@@ -17,8 +17,14 @@ def register(sub) -> None:
     p.add_argument("--gear", help="CHAINRINGxCOG for every bike (default: each bike's default gear)")
     p.add_argument("--steps", type=int, default=201, help="stroke samples (default 201)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level")
+    add_fork_argument(p)
     p.add_argument("--title", help="figure title")
     p.set_defaults(func=run)
+
+
+def _fork(mode, bike):
+    """The fork mode for one of the bikes: a bike without a [fork] table can only be drawn at top-out."""
+    return mode if mode is None or bike.fork is not None else "top"
 
 
 def run(args) -> int:
@@ -32,7 +38,8 @@ def run(args) -> int:
     if suffix not in _FORMATS:
         raise UsageError(f"{args.out}: output must end in .png, .svg or .pdf")
     bikes = [load_bike_argument(b) for b in (args.bike or [None])]
-    results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude) for b in bikes]
+    results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude,
+                       fork=_fork(args.fork, b)) for b in bikes]
     import matplotlib
 
     matplotlib.use("Agg")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, load_bike_argument
 
 
 def register(sub) -> None:
@@ -14,6 +14,7 @@ def register(sub) -> None:
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to bind (default 127.0.0.1, this machine only)")
     p.add_argument("--steps", type=int, default=201, help="stroke samples per analysis (default 201)")
+    add_fork_argument(p)
     p.set_defaults(func=run)
 
 
@@ -25,10 +26,13 @@ def run(args) -> int:
     if not 2 <= args.steps <= 100_000:
         raise UsageError(f"--steps must be 2..100000, not {args.steps}")
     bike = load_bike_argument(args.bike)
+    from ..geometry import fork_mode
+
+    fork_mode(bike, args.fork)  # a one-line error before the server starts
     from ..viewer.app import run as serve
 
     try:
-        serve(bike, host=args.host, port=args.port, steps=args.steps)
+        serve(bike, host=args.host, port=args.port, steps=args.steps, fork=args.fork)
     except OSError as exc:
         raise UsageError(f"cannot serve on {args.host}:{args.port} ({exc.strerror or exc})") from None
     return 0

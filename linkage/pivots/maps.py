@@ -48,6 +48,7 @@ import numpy as np
 
 from ..curves import RearState, rear_curves, rear_state
 from ..errors import UsageError
+from ..geometry import fork_compression, fork_mode
 from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
@@ -97,6 +98,8 @@ class DriveState:
         ``T``, ``F``, ``dN`` (N).
     resultant : ndarray, shape (2,)
         Sum of the three forces (N).
+    fork : str
+        Fork mode (``top``, ``sag``, ``follow``; the pitch attitude's front axle).
     """
 
     stroke: float
@@ -116,6 +119,7 @@ class DriveState:
     traction: float
     load_transfer: float
     resultant: np.ndarray
+    fork: str = "top"
 
     def forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Application points (mm) and force vectors (N) of T, F, dN, each shape (3, 2)."""
@@ -304,9 +308,15 @@ def _check_attitude(attitude):
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
 
 
-def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level") -> DriveState:
-    """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag)."""
+def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
+                fork: str | None = None) -> DriveState:
+    """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag).
+
+    ``fork`` is the fork mode of the pitch attitude (default: ``sag`` with a
+    ``[fork]`` table, else ``top``).
+    """
     _check_attitude(attitude)
+    fork = fork_mode(bike, fork)
     try:
         tau = float(crank_torque)
     except (TypeError, ValueError):
@@ -318,7 +328,8 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     w = bike.wheels
     sol = solve(bike, [0.0, s, bike.shock.stroke])
     axle0, axle, axle1 = sol[w.rear_axle]
-    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2)), gear=(ring, cog), attitude=attitude).take(0)
+    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2), fork=fork), gear=(ring, cog),
+                     attitude=attitude).take(0)
     line, gr = at.chain, at.ground
     r_ring, r_cog = float(line.r_ring), float(line.r_cog)
     tension = tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
@@ -327,7 +338,7 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     resultant = tension * line.direction + traction * gr.along + transfer * gr.normal
     return DriveState(s, (ring, cog), tau, attitude, axle.copy(), axle0.copy(), axle1.copy(), r_ring, r_cog,
                       float(w.rear_radius), line.cog_point.copy(), line.direction.copy(), gr, float(tension),
-                      float(traction), float(transfer), resultant)
+                      float(traction), float(transfer), resultant, fork)
 
 
 def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
@@ -375,7 +386,7 @@ def single_pivot_axle(P, axle, height) -> np.ndarray:
 
 
 def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
-                 state: DriveState | None = None) -> PivotTorque:
+                 fork: str | None = None, state: DriveState | None = None) -> PivotTorque:
     """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
 
     Parameters
@@ -390,6 +401,8 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     crank_torque : float
         ``tau`` (N·m), positive.
     attitude : {"level", "pitch"}
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else ``top``).
     state : DriveState, optional
         A precomputed :func:`drive_state` (then the other options are ignored).
 
@@ -406,7 +419,7 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     if not np.all(np.isfinite(P)):
         raise UsageError("candidate pivots must be finite")
     st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
-                                                     attitude=attitude)
+                                                     attitude=attitude, fork=fork)
     torque = _moment(st, P)
     c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan")
     squat, rise = c.anti_squat[..., 2], c.anti_rise[..., 2]
@@ -426,9 +439,12 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
     axle = np.stack([top, end, np.broadcast_to(st.axle, top.shape)], axis=-2)
     shape = axle.shape[:-1]
     ones = np.ones(shape)
+    y0, y1 = st.axle_topout[1], st.axle_end[1]
+    f = fork_compression(bike, st.fork, np.array([0.0, y1 - y0, st.axle[1] - y0]), y1 - y0)
     return RearState(stroke=np.broadcast_to(np.array([0.0, bike.shock.stroke, st.stroke]), shape),
                      axle=axle, axle_velocity=perp(axle - P[..., None, :]), axle_topout=top[..., None, :],
-                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle))
+                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle),
+                     fork_compression=None if f is None else np.broadcast_to(f, shape))
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
@@ -465,10 +481,10 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, *, gear, attitude, front) -> dict[str, np.ndarray]:
+def _metrics(bike, sol, *, gear, attitude, front, fork="top", front_points=None) -> dict[str, np.ndarray]:
     """Every metric of :data:`METRICS` from a batch solution; stroke 0 at sample 0, full at -2, state at -1."""
-    c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
-                    attitude=attitude, invalid="nan")
+    state = rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :], fork=fork, front_points=front_points)
+    c = rear_curves(bike, state, gear=gear, attitude=attitude, invalid="nan")
     lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
@@ -490,7 +506,8 @@ def _progress_bar(total, progress, desc):
 
 def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, stroke=None, gear=None,
                     attitude: str = "level", steps: int = 101, shape: tuple[int, int] = (41, 41),
-                    chunk: int | None = None, progress: bool | None = None) -> SensitivityMap:
+                    chunk: int | None = None, progress: bool | None = None,
+                    fork: str | None = None) -> SensitivityMap:
     """Move ``point`` over ``grid``, re-solve the whole mechanism at every node and map a metric.
 
     Parameters
@@ -510,6 +527,9 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         Shock stroke (mm) of the state; default: sag.
     gear : str or (int, int), optional
     attitude : {"level", "pitch"}
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else
+        ``top``); a moved head-tube point moves each candidate's steering axis.
     steps : int
         Stroke samples (0 to full stroke) on which each candidate is solved
         and checked for assembly.
@@ -534,6 +554,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     if metric not in METRICS:
         raise UsageError(f"unknown metric {metric!r} (choose from {', '.join(METRICS)})")
     _check_attitude(attitude)
+    fork = fork_mode(bike, fork)
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 100_000:
         raise UsageError(f"steps must be an integer from 2 to 100000, not {steps}")
     if not isinstance(grid, Grid):
@@ -552,6 +573,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
     out = {m: np.full(G + 1, np.nan) for m in METRICS}
+    g = bike.geometry
+    geo = None if g is None else [bike.index(g.head_top), bike.index(g.head_bottom), bike.index(g.saddle)]
     valid = np.zeros(G + 1, dtype=bool)
     bar = _progress_bar(G + 1, progress, f"{point} map")
     try:
@@ -560,7 +583,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=(bike.wheels.rear_axle,))
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front)
+            fronts = None if geo is None else coords[a:b][:, geo]
+            vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, fork=fork, front_points=fronts)
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)
             valid[a:b] = ok

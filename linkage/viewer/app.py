@@ -87,7 +87,25 @@ def readout_markdown(state: EditorState) -> str:
              f"progression {summary['progression']:.1f} %", "",
              f"| | at sag ({100 * state.sag:.0f} %) | shown |", "|---|---:|---:|"]
     lines += [f"| {a_} | {b} | {c} |" for a_, b, c in rows]
+    lines += _geometry_rows(state, f)
     return "\n".join(lines)
+
+
+#: Geometry read-out rows: curve, label, digits.
+_GEOMETRY_ROWS = (("head_angle", "head angle (deg)", 2), ("seat_angle", "seat angle (deg)", 2),
+                  ("bb_height", "BB height (mm)", 1), ("bb_drop", "BB drop (mm)", 1),
+                  ("wheelbase", "wheelbase (mm)", 1), ("reach", "reach (mm)", 1), ("stack", "stack (mm)", 1),
+                  ("trail", "trail (mm)", 1), ("fork_compression", "fork compression (mm)", 1))
+
+
+def _geometry_rows(state: EditorState, f) -> list[str]:
+    """Geometry at sag and at the shown stroke (pitch attitude, fork mode), when the bike has [geometry]."""
+    s, p = state.analysis.at_sag, state.pose.values
+    if "head_angle" not in s:
+        return []
+    rows = [f"| **geometry**, fork {state.fork} | | |"]
+    rows += [f"| {label} | {f(s[k], d)} | {f(p[k], d)} |" for k, label, d in _GEOMETRY_ROWS]
+    return rows
 
 
 class ViewerApp:
@@ -107,10 +125,10 @@ class ViewerApp:
     """
 
     def __init__(self, bike, *, host: str = "127.0.0.1", port: int = 8080, steps: int = 201,
-                 verbose: bool = False):
+                 verbose: bool = False, fork: str | None = None):
         import viser
 
-        self.state = EditorState(bike, steps=steps)
+        self.state = EditorState(bike, steps=steps, fork=fork)
         if port == 0:
             port = _free_port(host)
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
@@ -159,6 +177,10 @@ class ViewerApp:
             gears = [f"{r}x{c}" for r in bike.drivetrain.chainrings for c in sorted(bike.drivetrain.cogs)]
             self.gear_dropdown = gui.add_dropdown("Gear", gears, initial_value=f"{st.gear[0]}x{st.gear[1]}")
             self.attitude_dropdown = gui.add_dropdown("Attitude", ["level", "pitch"], initial_value=st.attitude)
+            forks = ["top", "sag", "follow"] if bike.fork is not None else ["top"]
+            self.fork_dropdown = gui.add_dropdown("Fork", forks, initial_value=st.fork,
+                                                  hint="fork compression: top-out, held at sag, or following the "
+                                                       "rear travel (pitch attitude and geometry)")
             self.construction_box = gui.add_checkbox("Anti-squat construction", False)
         with gui.add_folder("Pivot torque"):
             self.torque_box = gui.add_checkbox("Torque heatmap", False,
@@ -194,6 +216,7 @@ class ViewerApp:
         self.gear_dropdown.on_update(lambda _e: self._guard(lambda: self.state.set_gear(self.gear_dropdown.value)))
         self.attitude_dropdown.on_update(
             lambda _e: self._guard(lambda: self.state.set_attitude(self.attitude_dropdown.value)))
+        self.fork_dropdown.on_update(lambda _e: self._guard(lambda: self.state.set_fork(self.fork_dropdown.value)))
         self.construction_box.on_update(
             lambda _e: self.scene.set_construction_visible(self.construction_box.value))
         self.torque_box.on_update(lambda _e: self._guard(lambda: None))
@@ -397,9 +420,10 @@ def _free_port(host: str) -> int:
         return s.getsockname()[1]
 
 
-def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201) -> ViewerApp:
+def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201,
+        fork: str | None = None) -> ViewerApp:
     """Serve the viewer for ``bike`` and print its address; with ``block``, until Ctrl-C."""
-    app = ViewerApp(bike, host=host, port=port, steps=steps)
+    app = ViewerApp(bike, host=host, port=port, steps=steps, fork=fork)
     print(f"linkage view: {bike.name} at {app.url} (Ctrl-C to stop)", flush=True)
     if block:
         try:

@@ -143,6 +143,8 @@ class BikeScene:
         self.chain = scene.add_line_segments("/bike/drivetrain/chain", z, CHAIN_COLOUR,
                                              thickness=3.0, thickness_units="screen")
         self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
+        self.fork = scene.add_line_segments("/bike/fork", z, SHOCK_COLOUR, thickness=6.0, thickness_units="screen",
+                                            visible=bike.geometry is not None)
         self.axle_path = scene.add_line_segments("/bike/axle_path", z, PATH_COLOUR, **thin)
         self.original_axle_path = scene.add_line_segments("/bike/axle_path_loaded", z, (170, 190, 215),
                                                           thickness=1.5, thickness_units="screen")
@@ -206,7 +208,10 @@ class BikeScene:
         w = bike.wheels
         axle = pts[bike.index(w.rear_axle)]
         self.rear_wheel.points = circle_segments(axle, w.rear_radius)
-        self.front_wheel.points = circle_segments(pts[bike.index(w.front_axle)], w.front_radius)
+        front = pts[bike.index(w.front_axle)] if pose.front_axle is None else pose.front_axle
+        self.front_wheel.points = circle_segments(front, w.front_radius)
+        if bike.geometry is not None:  # the fork, from the head tube's bottom to the axle at its compression
+            self.fork.points = _line_through(pts[bike.index(bike.geometry.head_bottom)], front)
         self.ring.points = circle_segments((0.0, 0.0), pose.r_ring, 48)
         self.cog.points = circle_segments(axle, pose.r_cog, 32)
         self.chain.points = _line_through(pose.chain.cog_point, pose.chain.ring_point)

@@ -20,6 +20,7 @@ from ..anti_squat import anti_squat_construction
 from ..bike import Bike
 from ..chain import ChainLine
 from ..errors import LinkageError, UsageError
+from ..geometry import compressed_front_axle, fork_mode
 from ..kinematics.solver import solve
 
 __all__ = ["Pose", "EditorState", "SNAP"]
@@ -55,6 +56,9 @@ class Pose:
         Where the anti-squat line (from the rear contact through
         ``squat_point``) is over the front contact patch: its height there
         is ``anti_squat / 100 * h_cg``.
+    front_axle : ndarray, shape (2,), optional
+        The front axle at the fork's compression (the drawn one in ``points``
+        is at top-out).
     """
 
     stroke: float
@@ -70,6 +74,7 @@ class Pose:
     ic: np.ndarray
     squat_point: np.ndarray
     squat_end: np.ndarray
+    front_axle: np.ndarray | None = None
 
 
 class EditorState:
@@ -94,13 +99,14 @@ class EditorState:
         Why the last edit was refused (the library's one-line message).
     """
 
-    def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level"):
+    def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level", fork: str | None = None):
         self.lock = threading.RLock()
         self.steps = int(steps)
         self.original = bike
         self.bike = bike
         self.gear = bike.gear(gear)
         self.attitude = attitude
+        self.fork = fork_mode(bike, fork)
         self.sag = float(bike.shock.sag)
         self.stroke = float(np.clip(_drawn_stroke(bike), 0.0, bike.shock.stroke))
         self.error: str | None = None
@@ -126,7 +132,8 @@ class EditorState:
         return bike if math.isclose(bike.shock.sag, self.sag) else bike.with_shock(sag=self.sag)
 
     def _analyze(self, bike: Bike) -> Analysis:
-        return analyze(self._with_sag(bike), gear=self.gear, steps=self.steps, attitude=self.attitude)
+        return analyze(self._with_sag(bike), gear=self.gear, steps=self.steps, attitude=self.attitude,
+                       fork=self.fork)
 
     def _refresh(self) -> None:
         self.analysis = self._analyze(self.bike)
@@ -146,6 +153,12 @@ class EditorState:
             if attitude not in ("level", "pitch"):
                 raise UsageError(f"unknown attitude {attitude!r} (choose from level, pitch)")
             self.attitude = attitude
+            self._refresh()
+
+    def set_fork(self, fork: str) -> None:
+        """Select the fork mode (``"top"``, ``"sag"``, ``"follow"``; see :mod:`linkage.geometry`)."""
+        with self.lock:
+            self.fork = fork_mode(self.bike, fork)
             self._refresh()
 
     def set_sag(self, sag: float) -> None:
@@ -337,8 +350,8 @@ class EditorState:
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
         bike = analysis.bike
         sol = solve(bike, [self.stroke])
-        at = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude,
-                                  topout=analysis.solution).take(0)
+        at = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude, topout=analysis.solution,
+                                  fork=self.fork, travel=float(analysis.curves.wheel_travel[-1])).take(0)
         values = {k: float(v) for k, v in at.items()}
         line, gr = at.chain, at.ground
         r_ring, r_cog = float(line.r_ring), float(line.r_cog)
@@ -350,7 +363,8 @@ class EditorState:
         end = np.asarray(gr.front_contact) + height * np.asarray(gr.normal)
         return Pose(self.stroke, sol.points[0].copy(), values, line, r_ring, r_cog,
                     np.asarray(gr.rear_contact), np.asarray(gr.front_contact), np.asarray(gr.along),
-                    np.asarray(gr.normal), ic, np.asarray(point), end)
+                    np.asarray(gr.normal), ic, np.asarray(point), end,
+                    compressed_front_axle(bike, sol[bike.wheels.front_axle][0], values.get("fork_compression")))
 
 
 def _drawn_stroke(bike: Bike) -> float:

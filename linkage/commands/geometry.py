@@ -1,0 +1,27 @@
+"""``linkage geometry``: the bike's geometry at top-out, at sag and at full travel."""
+
+from __future__ import annotations
+
+from .analyze import add_bike_argument, add_fork_argument, emit, load_bike_argument
+
+
+def register(sub) -> None:
+    p = sub.add_parser("geometry", help="head and seat angles, BB height, reach, stack, ... through the travel",
+                       description="The geometry table a bike magazine prints (head angle, effective seat "
+                                   "angle, BB height and drop, wheelbase, reach, stack, trail, front and rear "
+                                   "centre), measured on level ground with both tyres touching it, at rear "
+                                   "top-out, at sag and at full travel, with the change per 10 mm of rear "
+                                   "wheel travel. Needs a [geometry] table.")
+    add_bike_argument(p)
+    add_fork_argument(p)
+    p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
+    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..geometry import geometry_table
+
+    table = geometry_table(load_bike_argument(args.bike), fork=args.fork)
+    emit({"table": table.to_table, "json": table.to_json, "csv": table.to_csv}[args.format](), args.out)
+    return 0
