@@ -15,6 +15,14 @@ _CURVE_LABELS = {
     "anti_rise": "anti-rise (%)",
     "chain_growth": "chain growth (mm)",
     "pedal_kickback": "pedal kickback (deg)",
+    "bb_height": "BB height (mm)",
+    "head_angle": "head angle (deg)",
+    "seat_angle": "seat angle (deg)",
+    "wheelbase": "wheelbase (mm)",
+    "reach": "reach (mm)",
+    "stack": "stack (mm)",
+    "trail": "trail (mm)",
+    "bb_drop": "BB drop (mm)",
 }
 
 
@@ -117,29 +125,38 @@ def plot_analyses(analyses, *, axes=None, title=None):
 
     Panels: the linkage at top-out (faint) and at sag with the axle path and
     the instant-centre trace; leverage ratio; anti-squat and anti-rise;
-    chain growth; pedal kickback -- each against wheel travel.
+    chain growth; pedal kickback; and, when a bike has ``[geometry]``, its
+    geometry (BB height, and head angle on the right-hand axis, measured in
+    the pitch attitude at the analysis's fork mode) -- each against wheel
+    travel.
 
     Parameters
     ----------
     analyses : list of Analysis
     axes : dict of Axes, optional
-        Keys ``"bike", "leverage_ratio", "anti", "chain_growth", "pedal_kickback"``;
-        created in a new figure when not given.
+        Keys ``"bike", "leverage_ratio", "anti", "chain_growth", "pedal_kickback"``
+        and, with geometry, ``"geometry"`` (its twin, the head-angle axis, is
+        ``"head_angle"``); created in a new figure when not given.
 
     Returns
     -------
     dict of Axes
     """
+    geometry = any("head_angle" in a.curves for a in analyses)
     if axes is None:
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(16, 10), layout="constrained")
-        grid = fig.add_gridspec(2, 4, height_ratios=[1.35, 1])
+        fig = plt.figure(figsize=(20 if geometry else 16, 10), layout="constrained")
+        grid = fig.add_gridspec(2, 5 if geometry else 4, height_ratios=[1.35, 1])
         axes = {"bike": fig.add_subplot(grid[0, :]), "leverage_ratio": fig.add_subplot(grid[1, 0]),
                 "anti": fig.add_subplot(grid[1, 1]), "chain_growth": fig.add_subplot(grid[1, 2]),
                 "pedal_kickback": fig.add_subplot(grid[1, 3])}
+        if geometry:
+            axes["geometry"] = fig.add_subplot(grid[1, 4])
         if title:
             fig.suptitle(title)
+    if geometry and "geometry" in axes and "head_angle" not in axes:
+        axes["head_angle"] = axes["geometry"].twinx()
     bounds = []
     for i, a in enumerate(analyses):
         color = f"C{i}"
@@ -159,6 +176,10 @@ def plot_analyses(analyses, *, axes=None, title=None):
         plot_curve(a, "anti_rise", ax=axes["anti"], color=color, ls="--", label=f"anti-rise, {label}")
         plot_curve(a, "chain_growth", ax=axes["chain_growth"], color=color, label=label)
         plot_curve(a, "pedal_kickback", ax=axes["pedal_kickback"], color=color, label=label)
+        if "head_angle" in c and "geometry" in axes:
+            plot_curve(a, "bb_height", ax=axes["geometry"], color=color, label=f"BB height, {label}")
+            plot_curve(a, "head_angle", ax=axes["head_angle"], color=color, ls="--",
+                       label=f"head angle, {label}")
         bounds.append(_extent(a.bike, sol.points))
     lo = np.min([b[0] for b in bounds], axis=0)
     hi = np.max([b[1] for b in bounds], axis=0)
@@ -181,6 +202,12 @@ def plot_analyses(analyses, *, axes=None, title=None):
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", fontsize="small")
     axes["leverage_ratio"].legend(fontsize="small")
+    if "geometry" in axes:
+        forks = sorted({a.fork for a in analyses if "head_angle" in a.curves})
+        axes["geometry"].set_title(f"geometry on level ground, fork {'/'.join(forks)}", fontsize="medium")
+        axes["geometry"].set_ylabel("BB height (mm, solid)")
+        axes["head_angle"].set_ylabel("head angle (deg, dashed)")
+        axes["head_angle"].grid(False)
     return axes
 
 

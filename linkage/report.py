@@ -34,6 +34,17 @@ def summary_table(analysis) -> str:
         f"    anti-squat          {_fmt(sag['anti_squat']):>8} %",
         f"    anti-rise           {_fmt(sag['anti_rise']):>8} %",
         "",
+    ]
+    if "head_angle" in sag:  # the bike has [geometry]: measured on level ground, both tyres on it
+        lines += [
+            f"  geometry at sag (fork {analysis.fork}, fork compression {sag['fork_compression']:.1f} mm):",
+            f"    head / seat angle   {sag['head_angle']:8.2f} / {sag['seat_angle']:.2f} deg",
+            f"    BB height / drop    {sag['bb_height']:8.1f} / {sag['bb_drop']:.1f} mm",
+            f"    reach / stack       {sag['reach']:8.1f} / {sag['stack']:.1f} mm",
+            f"    wheelbase / trail   {sag['wheelbase']:8.1f} / {sag['trail']:.1f} mm",
+            "",
+        ]
+    lines += [
         "  gear      anti-squat   kickback   (at sag)",
     ]
     for row in s["gears"]:

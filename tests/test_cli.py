@@ -16,6 +16,7 @@ import bikes
 import linkage.fileio
 from linkage import examples
 from linkage.analysis import CURVE_NAMES, analyze
+from linkage.geometry import GEOMETRY_NAMES
 from linkage.cli import main
 
 
@@ -57,8 +58,8 @@ def test_analyze_json_in_a_process_matches_the_library(tmp_path):
     expected = analyze(examples.load(), steps=21).to_json_dict()
     assert list(doc) == ["bike", "gear", "attitude", "fork", "sprocket_radius", "summary", "curves"]
     assert doc["bike"] == expected["bike"] and doc["gear"] == expected["gear"]
-    assert list(doc["curves"]) == list(CURVE_NAMES)
-    for key in CURVE_NAMES:
+    assert list(doc["curves"]) == list(CURVE_NAMES) + list(GEOMETRY_NAMES)  # the example has [geometry]
+    for key in doc["curves"]:
         a = np.array([np.nan if v is None else v for v in doc["curves"][key]], dtype=float)
         b = np.array([np.nan if v is None else v for v in expected["curves"][key]], dtype=float)
         np.testing.assert_allclose(a, b, rtol=1e-12, equal_nan=True, err_msg=key)

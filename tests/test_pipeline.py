@@ -87,7 +87,7 @@ def test_batch_shapes_broadcast_strokes_against_gears():
 def test_frame_pitch_puts_both_tyres_on_level_ground(name):
     """Rotate the frame by the reported pitch: both tyres' lowest points are then at one height."""
     bike = examples.load(name)
-    res = analyze(bike, attitude="pitch", steps=11)
+    res = analyze(bike, attitude="pitch", steps=11, fork="top")  # the front axle as drawn
     w = bike.wheels
     front = bike.point(w.front_axle)
     for k in range(11):

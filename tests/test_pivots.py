@@ -67,10 +67,13 @@ def single_pivot_bike(bike, P, state, *, arm=60.0) -> Bike:
     data = bike.to_dict()
     pts = {"main_pivot": list(P), "rear_axle": list(A), "shock_swingarm": list(q),
            "shock_frame": list(frame_eye), "front_axle": list(bike.point(bike.wheels.front_axle))}
+    front_end = [] if bike.geometry is None else [bike.geometry.head_top, bike.geometry.head_bottom,
+                                                  bike.geometry.saddle]  # the same steering axis and fork
+    pts.update({k: list(bike.point(k)) for k in front_end})
     data.update({
         "bike": {"name": "single pivot at P"},
         "points": {k: [float(v[0]), float(v[1])] for k, v in pts.items()},
-        "frame": {"points": ["main_pivot", "shock_frame", "front_axle"]},
+        "frame": {"points": ["main_pivot", "shock_frame", "front_axle", *front_end]},
         "links": [{"name": "swingarm", "points": ["main_pivot", "rear_axle", "shock_swingarm"]}],
         "shock": {"eyes": ["shock_frame", "shock_swingarm"], "stroke": stroke, "eye_to_eye": 200.0 + sag * stroke,
                   "sag": sag},
