@@ -221,7 +221,79 @@ def one_point_body(drop=(), **overrides) -> dict:
     return merge(base, overrides, drop)
 
 
-GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock")
+# ---------------------------------------------------------------- front ends
+def front_end_points(front_axle, *, head_angle=65.0, offset=44.0, stack=630.0, head_tube=110.0,
+                     seat_angle=76.0, saddle_height=720.0) -> dict:
+    """Head tube top and bottom and saddle, by hand from magazine numbers.
+
+    The steering axis leans back at ``head_angle`` (deg from the frame's x
+    axis); the line parallel to it ``offset`` mm ahead passes through
+    ``front_axle``; its top point is ``stack`` above the BB and the bottom
+    ``head_tube`` below it along the axis; the saddle is ``saddle_height``
+    above the BB on the line at ``seat_angle`` behind it.
+    """
+    a = math.radians(head_angle)
+    up = np.array([-math.cos(a), math.sin(a)])      # along the axis, bottom -> top
+    ahead = np.array([math.sin(a), math.cos(a)])    # perpendicular to it, forwards
+    axle = np.asarray(front_axle, dtype=float)
+    lam = (stack - axle[1] + offset * ahead[1]) / up[1]
+    top = axle - offset * ahead + lam * up
+    bottom = top - head_tube * up
+    saddle = (-saddle_height / math.tan(math.radians(seat_angle)), saddle_height)
+    return {"head_top": tuple(top), "head_bottom": tuple(bottom), "saddle": saddle}
+
+
+def with_front_end(data: dict, *, travel=160.0, sag=0.20, fork=True, **geometry) -> dict:
+    """``data`` with a steering axis and saddle on the frame, ``[geometry]`` and (``fork``) ``[fork]``."""
+    data = copy.deepcopy(data)
+    pts = front_end_points(data["points"]["front_axle"], **geometry)
+    data["points"].update({k: [float(v[0]), float(v[1])] for k, v in pts.items()})
+    data["frame"]["points"] = [*data["frame"]["points"], *pts]
+    data["geometry"] = {"head_tube": ["head_top", "head_bottom"], "saddle": "saddle"}
+    if fork:
+        data["fork"] = {"travel": float(travel), "sag": float(sag)}
+    return data
+
+
+def level_axles(drop=(), **overrides) -> dict:
+    """A single pivot with equal wheels and both axles drawn at y = 30, head angle 65 deg, a 160 mm fork."""
+    data = with_front_end(single_pivot(points={"rear_axle": [-432.0, 30.0]}))
+    data["bike"]["name"] = "test level axles"
+    return merge(data, overrides, drop)
+
+
+#: A published geometry chart: Liteville 301 MK15.3 (2022), size L, as listed by geometrics.mtb-news.de.
+LITEVILLE_301_L = {"reach": 462.0, "stack": 619.68, "head_angle": 64.5, "seat_angle": 75.24, "offset": 44.0,
+                   "bb_drop": 25.0, "chainstay": 438.0, "bb_height": 349.0, "wheelbase": 1232.0,
+                   "trail": 129.64}
+
+
+def chart_bike(chart: dict, drop=(), **overrides) -> dict:
+    """A single pivot drawn from a chart's reach, stack, head angle, offset, BB drop and height, chainstay.
+
+    Both wheels have the radius BB height + BB drop, both axles are drawn at
+    y = BB drop (static geometry, fork at top-out); the chainstay is the
+    straight BB-axle distance.  The other numbers of the chart are left for
+    the tests to reproduce.
+    """
+    drop_ = chart["bb_drop"]
+    rear = (-math.sqrt(chart["chainstay"] ** 2 - drop_ ** 2), drop_)
+    a = math.radians(chart["head_angle"])
+    # the front axle: on y = drop, offset ahead of the axis through the head tube's top (reach, stack)
+    up, ahead = np.array([-math.cos(a), math.sin(a)]), np.array([math.sin(a), math.cos(a)])
+    top = np.array([chart["reach"], chart["stack"]])
+    lam = (drop_ - top[1] - chart["offset"] * ahead[1]) / up[1]
+    front = top + lam * up + chart["offset"] * ahead
+    data = single_pivot(points={"rear_axle": list(rear), "front_axle": [float(front[0]), float(front[1])]})
+    radius = chart["bb_height"] + drop_
+    data["wheels"].update(rear_radius=radius, front_radius=radius)
+    data = with_front_end(data, head_angle=chart["head_angle"], offset=chart["offset"], stack=chart["stack"],
+                          seat_angle=chart["seat_angle"], fork=False)
+    data["bike"]["name"] = "test chart bike"
+    return merge(data, overrides, drop)
+
+
+GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock", "level_axles")
 BAD = ("cannot_assemble", "toggle", "two_dof", "zero_dof", "non_dyad", "eyes_on_one_body",
        "point_in_no_body", "one_point_body")
 FIXTURES = {name: globals()[name] for name in GOOD + BAD}
