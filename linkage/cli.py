@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "linkage.commands.geometry",
     "linkage.commands.plot",
     "linkage.commands.pivots",
+    "linkage.commands.optimize",
     "linkage.commands.view",
     "linkage.commands.spring",
     "linkage.commands.ride",
