@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument, emit, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, emit, load_bike_argument
 
 
 def register(sub) -> None:
@@ -27,6 +27,7 @@ def register(sub) -> None:
     p.add_argument("--samples", type=int, default=4096, help="designs sampled for --pareto (default 4096)")
     p.add_argument("--gear", help="CHAINRINGxCOG (default: first chainring, middle cog)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
+    add_fork_argument(p)
     p.add_argument("--steps", type=int, default=101, help="stroke samples per candidate (default 101)")
     p.add_argument("--region", action="append", default=[], metavar="[POINT=]SPEC",
                    help="the region a moved point must stay in: a polygon file or a [regions.NAME] table "
@@ -116,7 +117,7 @@ def run(args) -> int:
     bike = load_bike_argument(args.bike)
     if args.out and not args.out.lower().endswith(".toml"):
         raise UsageError(f"--out {args.out}: a bike file ends in .toml")
-    options = dict(gear=args.gear, attitude=args.attitude, steps=args.steps, regions=_regions(args),
+    options = dict(gear=args.gear, attitude=args.attitude, fork=args.fork, steps=args.steps, regions=_regions(args),
                    feasible=args.feasible, lengths=_lengths(args), span=args.span,
                    min_spacing=args.min_spacing, tyre_clearance=args.tyre_clearance,
                    default_keep_out=not args.no_default_keep_out)

@@ -45,7 +45,7 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
                  steps: int = 101, regions: Mapping | None = None, feasible: bool = False,
                  lengths: Sequence = (), keep_out: Sequence = (), span: float = DEFAULT_SPAN,
                  min_spacing: float = DEFAULT_MIN_SPACING, tyre_clearance: float = 0.0,
-                 default_keep_out: bool = True) -> Problem:
+                 default_keep_out: bool = True, fork: str | None = None) -> Problem:
     """The search space and checks of a design problem.
 
     Parameters
@@ -74,6 +74,8 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
         The default packaging keep-outs (mm): see :mod:`linkage.synthesis.designs`.
     default_keep_out : bool
         False turns both packaging keep-outs off.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else ``top``).
 
     Returns
     -------
@@ -89,6 +91,9 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
         bike.index(name)
     if attitude not in ATTITUDES:
         raise UsageError(f"unknown attitude {attitude!r} (choose from {', '.join(ATTITUDES)})")
+    from ..geometry import fork_mode
+
+    fork = fork_mode(bike, fork)
     if isinstance(steps, bool) or int(steps) != steps or not 11 <= int(steps) <= 10_000:
         raise UsageError(f"steps must be an integer from 11 to 10000, not {steps}")
     span = _positive(span, "span")
@@ -129,7 +134,8 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
     return Problem(bike, moves, tuple(geoms), np.array(bounds, dtype=float), parsed, bike.gear(gear),
                    attitude=attitude, steps=int(steps), lengths=tuple(checked),
                    min_spacing=_positive(min_spacing, "min spacing", zero=True) if default_keep_out else None,
-                   tyre_clearance=_positive(tyre_clearance, "tyre clearance", zero=True) if default_keep_out else None)
+                   tyre_clearance=_positive(tyre_clearance, "tyre clearance", zero=True) if default_keep_out else None,
+                   fork=fork)
 
 
 def _positive(value, what, *, zero=False) -> float:

@@ -65,6 +65,8 @@ class Problem:
         None turns the spacing check off.
     tyre_clearance : float or None
         Margin (mm) of the tyre keep-out; None turns it off.
+    fork : str or None
+        Fork mode of the pitch attitude (None: the bike's default).
     """
 
     bike: object
@@ -78,6 +80,7 @@ class Problem:
     lengths: tuple = ()
     min_spacing: float | None = DEFAULT_MIN_SPACING
     tyre_clearance: float | None = 0.0
+    fork: str | None = None
     _index: tuple = field(init=False, repr=False, default=())
     _tyre_points: tuple = field(init=False, repr=False, default=())
 
@@ -202,7 +205,11 @@ def evaluate_designs(problem: Problem, xy) -> Evaluation:
                 sub[(sub == 0) & hit] = 5
         front = coords[todo, bike.index(w.front_axle)]
         with np.errstate(invalid="ignore", divide="ignore"):
-            got = evaluate(bike, sol, problem.metrics, gear=problem.gear, attitude=problem.attitude, front=front)
+            g = bike.geometry
+            heads = None if g is None else coords[todo][:, [bike.index(g.head_top), bike.index(g.head_bottom),
+                                                            bike.index(g.saddle)]]
+            got = evaluate(bike, sol, problem.metrics, gear=problem.gear, attitude=problem.attitude, front=front,
+                           fork=problem.fork, front_points=heads)
         for key, v in got.items():
             values[key][todo] = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
         reason[todo] = sub

@@ -104,7 +104,8 @@ def parse_metric(text: str, bike=None) -> Metric:
     return Metric(raw, name, where, gear, all_gears)
 
 
-def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None) -> dict[str, np.ndarray]:
+def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, fork: str | None = None,
+             front_points=None) -> dict[str, np.ndarray]:
     """Every metric for a batch solution.
 
     Parameters
@@ -120,6 +121,10 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None) -
     attitude : {"level", "pitch"}
     front : ndarray, shape (G, 2), optional
         Front axle of each geometry (default: from ``sol`` or as drawn).
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else ``top``).
+    front_points : ndarray, shape (G, 3, 2), optional
+        Head tube top, bottom and saddle of each geometry (default: as drawn).
 
     Returns
     -------
@@ -128,7 +133,7 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None) -
         ``:all_gears``; NaN where a geometry does not assemble.
     """
     front = None if front is None else np.asarray(front)[:, None, :]
-    state = rear_state(bike, sol, index=[0, -2, -1], front=front)
+    state = rear_state(bike, sol, index=[0, -2, -1], front=front, fork=fork, front_points=front_points)
     cache: dict = {}
 
     def curves(g):
