@@ -356,3 +356,25 @@ def test_fork_without_geometry_and_modes_without_fork_are_errors(tmp_path, capsy
         assert fragment in err and len(err.strip().splitlines()) == 1, err
     with pytest.raises(UsageError, match="unknown fork mode"):
         analyze(bikes.bike("level_axles"), fork="half")
+
+
+def test_readme_example_table_quotes_the_geometry():
+    """The README's example table: head angle and BB height static (--fork top) and at sag, reach."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `linkage/examples/(\w+)\.toml` \|.*\| ([\d.]+) → ([\d.]+)° \| (\d+) → (\d+) mm \| "
+                      r"(\d+) mm \|$", text, flags=re.M)
+    assert sorted(r[0] for r in rows) == sorted(examples.names())
+    for name, ha0, ha1, bb0, bb1, reach in rows:
+        bike = examples.load(name)
+        static, sag = geometry_table(bike, fork="top").values, geometry_table(bike).values
+        assert (f"{static['head_angle']['top_out']:.1f}", f"{sag['head_angle']['sag']:.1f}") == (ha0, ha1), name
+        assert (f"{static['bb_height']['top_out']:.0f}", f"{sag['bb_height']['sag']:.0f}") == (bb0, bb1), name
+        assert f"{static['reach']['top_out']:.0f}" == reach, name
+        # the bundled front ends are trail/enduro numbers
+        assert 64.0 <= static["head_angle"]["top_out"] <= 66.0, name
+        assert 25.0 <= static["bb_drop"]["top_out"] <= 40.0, name
+        assert 450.0 <= static["reach"]["top_out"] <= 500.0, name
+        assert sag["bb_height"]["sag"] < static["bb_height"]["top_out"], name

@@ -59,7 +59,7 @@ def test_example_table_matches_the_analysis():
 
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     rows = re.findall(r"^\| `linkage/examples/(\w+)\.toml` \| [^|]+ \| ([\d.]+) \| ([\d.]+) → ([\d.]+) \((-?\d+) %\) "
-                      r"\| (-?\d+) % / (-?\d+) % \((\d+)x(\d+)\) \| ([\d.]+) mm \|$", text, flags=re.M)
+                      r"\| (-?\d+) % / (-?\d+) % \((\d+)x(\d+)\) \| ([\d.]+) mm \|(?: [^|]+ \|)*$", text, flags=re.M)
     assert sorted(r[0] for r in rows) == sorted(linkage.examples.names())
     for name, travel, lr0, lr1, prog, squat, rise, ring, cog, growth in rows:
         a = linkage.analyze(linkage.examples.load(name))
