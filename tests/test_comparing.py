@@ -131,7 +131,7 @@ def test_the_library_reproduces_the_other_conventions():
         bike = examples.load(name)
         r = row(name)
         assert abs(linkage.analyze(bike, radius="approx").at_sag["anti_squat"] - r["as_approx"]) < 1e-9, name
-        pitch = linkage.analyze(bike, attitude="pitch").curves.frame_pitch
+        pitch = linkage.analyze(bike, attitude="pitch", fork="top").curves.frame_pitch
         c = linkage.analyze(bike).curves
         np.testing.assert_allclose(pitch - pitch[0], frame_pitch(bike, np.stack([c.axle_x, c.axle_y], axis=-1)),
                                    atol=1e-9)  # the curve is the angle from frame x; here its change since top-out

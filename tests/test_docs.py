@@ -178,9 +178,9 @@ def test_no_file_refers_outside_the_repository():
 def test_quoted_frame_pitch_is_the_computed_one():
     import linkage
 
-    m = re.search(r"\(([\d.]+)° at full travel on the bundled Horst four-bar\)", DEFINITIONS)
+    m = re.search(r"\(([\d.]+)° at full travel on the bundled Horst four-bar with `--fork top`\)", DEFINITIONS)
     assert m
-    a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch")
+    a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch", fork="top")
     assert f"{a.curves.frame_pitch[-1]:.1f}" == m[1]
     level = linkage.analyze(linkage.examples.load("horst"))
     assert abs(level.curves.frame_pitch).max() == 0.0  # "always 0 in the level attitude"
