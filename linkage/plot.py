@@ -164,8 +164,8 @@ def plot_analyses(analyses, *, axes=None, title=None):
         sol, c = a.solution, a.curves
         k_sag = int(np.argmin(np.abs(c.shock_stroke - a.bike.shock.sag_stroke)))
         ax = axes["bike"]
-        draw_bike(a.bike, sol.points[0], ax=ax, color=color, alpha=0.3)
-        draw_bike(a.bike, sol.points[k_sag], ax=ax, color=color, label=label)
+        draw_bike(a.bike, _fork_points(a, 0), ax=ax, color=color, alpha=0.3)
+        draw_bike(a.bike, _fork_points(a, k_sag), ax=ax, color=color, label=label)
         ax.plot(c.axle_x, c.axle_y, "--", color=color, lw=1)
         ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
         ax.plot(c.ic_x[ok], c.ic_y[ok], ":", color=color, lw=1.5)
@@ -209,6 +209,21 @@ def plot_analyses(analyses, *, axes=None, title=None):
         axes["head_angle"].set_ylabel("head angle (deg, dashed)")
         axes["head_angle"].grid(False)
     return axes
+
+
+def _fork_points(analysis, k):
+    """Point positions at stroke sample ``k``, the front axle where the analysis's fork mode puts it."""
+    pts = analysis.solution.points[k]
+    c = analysis.curves
+    if "fork_compression" not in c or c.fork_compression[k] == 0.0:
+        return pts
+    from .geometry import compressed_front_axle
+
+    bike = analysis.bike
+    pts = pts.copy()
+    i = bike.index(bike.wheels.front_axle)
+    pts[i] = compressed_front_axle(bike, pts[i], c.fork_compression[k])
+    return pts
 
 
 def _extent(bike, points):

@@ -378,3 +378,33 @@ def test_readme_example_table_quotes_the_geometry():
         assert 25.0 <= static["bb_drop"]["top_out"] <= 40.0, name
         assert 450.0 <= static["reach"]["top_out"] <= 500.0, name
         assert sag["bb_height"]["sag"] < static["bb_height"]["top_out"], name
+
+
+def test_plot_geometry_panel_and_viewer_readout(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from linkage.plot import plot_analyses
+    from linkage.viewer.app import readout_markdown
+
+    with_geo, plain = analyze(examples.load("horst"), fork="follow", steps=21), analyze(bikes.bike("horst"), steps=21)
+    axes = plot_analyses([with_geo, plain])
+    bb, ha = axes["geometry"].get_lines(), axes["head_angle"].get_lines()
+    assert len(bb) == 1 and len(ha) == 1  # only the bike with [geometry]
+    np.testing.assert_array_equal(bb[0].get_ydata(), with_geo.curves.bb_height)
+    np.testing.assert_array_equal(ha[0].get_xdata(), with_geo.curves.wheel_travel)
+    assert "fork follow" in axes["geometry"].get_title()
+    # the bike drawn at sag has its front wheel where the fork's compression puts it
+    k = int(np.argmin(np.abs(with_geo.curves.shock_stroke - with_geo.bike.shock.sag_stroke)))
+    f = with_geo.curves.fork_compression[k]
+    centres = {tuple(np.round(p.center, 6)) for p in axes["bike"].patches}
+    assert tuple(np.round(front_axle_by_hand(with_geo.bike, f), 6)) in centres
+    assert "geometry" not in plot_analyses([plain])
+    state = EditorState(examples.load("horst"), fork="follow")
+    text = readout_markdown(state)
+    sag = state.analysis.at_sag
+    assert f"| head angle (deg) | {sag['head_angle']:.2f} |" in text and "fork follow" in text
+    state.set_fork("top")
+    assert state.pose.values["fork_compression"] == 0.0 and "fork top" in readout_markdown(state)
+    with pytest.raises(UsageError):
+        EditorState(bikes.bike("horst"), fork="sag")

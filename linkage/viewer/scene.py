@@ -200,6 +200,8 @@ class BikeScene:
             xy = pts[[bike.index(p) for p in body.points]]
             if body is bike.frame or body.name == bike.frame.name:
                 xy = np.vstack([[0.0, 0.0], xy])  # the BB is on the frame
+                if pose.front_axle is not None:  # the front axle where the fork's compression puts it
+                    xy[1 + body.points.index(bike.wheels.front_axle)] = pose.front_axle
             self.bodies[body.name].points = outline_segments(xy)
         e1, e2 = (pts[bike.index(e)] for e in bike.shock.eyes)
         self.shock.points = _line_through(e1, e2)
