@@ -197,6 +197,11 @@ def test_fork_modes_over_the_stroke():
     assert c["sag"].head_angle[0] > c["top"].head_angle[0]
     assert np.all(np.diff(c["top"].head_angle) < 0)
     assert analyze(bike).fork == "sag" and analyze(bikes.bike("horst")).fork == "top"
+    # the geometry is measured in the pitch attitude whatever the analysis's attitude
+    for m in MODES:
+        pitch = analyze(bike, fork=m, steps=11, attitude="pitch").curves
+        for key in GEOMETRY_NAMES:
+            np.testing.assert_array_equal(c[m][key], pitch[key], err_msg=key)
 
 
 def test_a_moved_head_tube_point_moves_each_candidates_steering_axis():
@@ -218,7 +223,7 @@ def test_a_moved_head_tube_point_moves_each_candidates_steering_axis():
 @given(stroke=st.floats(0.0, 55.0), f=st.floats(0.0, 150.0))
 def test_geometry_invariants(stroke, f):
     """Angles turn with the frame; wheelbase is front + rear centre; drop is mean axle height minus BB."""
-    bike = examples.load("horst").with_shock()
+    bike = examples.load("horst")
     from linkage.curves import rear_curves, rear_state
 
     sol = solve(bike, [0.0, stroke])
@@ -408,3 +413,22 @@ def test_plot_geometry_panel_and_viewer_readout(tmp_path):
     assert state.pose.values["fork_compression"] == 0.0 and "fork top" in readout_markdown(state)
     with pytest.raises(UsageError):
         EditorState(bikes.bike("horst"), fork="sag")
+
+
+@pytest.mark.parametrize("mode", ["sag", "follow"])
+def test_optimize_designs_use_each_candidates_steering_axis(mode):
+    from linkage.synthesis import make_problem
+    from linkage.synthesis.designs import evaluate_designs
+
+    bike = examples.load("horst")
+    problem = make_problem(bike, ["head_top"], ["anti_squat@sag"], attitude="pitch", fork=mode,
+                           default_keep_out=False)
+    assert problem.fork == mode
+    drawn = bike.point("head_top")
+    xy = np.array([[drawn], [drawn + [-15.0, 5.0]]])
+    ev = evaluate_designs(problem, xy)
+    assert ev.feasible.all()
+    for k in range(2):
+        expected = analyze(bike.with_points({"head_top": xy[k, 0]}), attitude="pitch", fork=mode)
+        assert ev.values["anti_squat@sag"][k] == pytest.approx(expected.at_sag["anti_squat"], abs=1e-8)
+    assert make_problem(bikes.bike("horst"), ["main_pivot"], ["anti_squat@sag"]).fork == "top"
