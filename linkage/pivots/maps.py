@@ -46,6 +46,8 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ..curves import RearState, rear_curves, rear_state
@@ -54,6 +56,9 @@ from ..geometry import fork_compression, fork_mode
 from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
+
+if TYPE_CHECKING:
+    from .regions import Grid
 
 __all__ = ["METRICS", "DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "SensitivityMap", "drive_state",
            "pivot_torque", "torque_map", "single_pivot_axle", "sensitivity_map", "moved_bike"]
@@ -208,6 +213,13 @@ class PivotTorque:
 class _OnGrid:
     """Grid axes of a map result (``x`` (NX,) and ``y`` (NY,) in mm) and its outputs."""
 
+    # fields of the map classes that use it
+    grid: Any
+    state: Any
+    point: str
+    metric: str
+    stroke: float
+
     @property
     def x(self) -> np.ndarray:
         return self.grid.x
@@ -222,8 +234,10 @@ class _OnGrid:
         return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
 
     def to_json_dict(self, *, choice=None) -> dict:
-        """The JSON document of ``linkage pivots`` (NaN as None); ``choice`` (a
-        :class:`~linkage.pivots.regions.Choice`) adds ``best``."""
+        """The JSON document of ``linkage pivots`` (NaN as None).
+
+        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        """
         from .output import json_dict
 
         return json_dict(self, choice)
@@ -274,7 +288,7 @@ class TorqueMap(_OnGrid, PivotTorque):
         Nodes outside ``grid.region`` hold NaN.
     """
 
-    grid: object = None
+    grid: Any = None
     bike: object = field(default=None, repr=False, compare=False)
 
     @property
@@ -317,7 +331,7 @@ class SensitivityMap(_OnGrid):
 
     point: str
     metric: str
-    grid: object
+    grid: Grid
     values: np.ndarray
     metrics: dict
     valid: np.ndarray
@@ -396,7 +410,7 @@ def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
     """M(P) (N·m) straight from the definition: minus the z-moment of T, F, dN at their points."""
     pts, forces = state.forces()
     mz = sum(cross(q - P, f) for q, f in zip(pts, forces))  # N*mm, counter-clockwise positive
-    return -mz / 1000.0
+    return np.asarray(-mz / 1000.0)
 
 
 def _zero_line(state: DriveState) -> ZeroLine:
@@ -463,6 +477,17 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
         ``torque`` (N·m, positive compressing a swingarm pivoted at ``P``
         ahead of the axle), single-pivot ``anti_squat``/``anti_rise`` (%),
         ``chain_growth_end`` (mm), ``kickback_end`` (deg), the zero-torque line.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import pivot_torque
+    >>> bike = examples.load("single_pivot")
+    >>> r = pivot_torque(bike, [(0.0, 0.0), bike.point("main_pivot")], gear="32x24")
+    >>> [f"{m:.1f}" for m in r.torque]  # N*m about the BB and about the main pivot
+    ['126.0', '-21.3']
+    >>> [f"{a:.0f}" for a in r.anti_squat]  # % of a single pivot there
+    ['-49', '126']
     """
     P = np.asarray(P, dtype=float)
     if P.ndim < 1 or P.shape[-1] != 2:
@@ -499,7 +524,10 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
-    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`); NaN outside its region."""
+    """:func:`pivot_torque` at every node of ``grid`` (a :class:`~linkage.pivots.regions.Grid`).
+
+    NaN outside the grid's region.
+    """
     res = pivot_torque(bike, grid.points, **options)
     masked = {k: np.where(grid.inside, v, np.nan) for k, v in res.fields().items()}
     return TorqueMap(res.points, state=res.state, zero_line=res.zero_line, grid=grid, bike=bike, **masked)
@@ -596,6 +624,18 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     SensitivityMap
         Candidates where the mechanism does not assemble (or toggles) at any
         sample are masked (NaN) and counted in ``failed``, never an error.
+
+    Examples
+    --------
+    >>> from linkage import examples
+    >>> from linkage.pivots import sensitivity_map
+    >>> from linkage.pivots.regions import make_grid
+    >>> grid = make_grid(-420, -380, 0, 40, 5, 5)
+    >>> m = sensitivity_map(examples.load("horst"), "horst_pivot", grid, "anti_squat", steps=21)
+    >>> m.values.shape, int(m.valid.sum()), m.failed
+    ((5, 5), 25, 0)
+    >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
+    anti-squat at sag 94.9 to 126.4 %
     """
     from .regions import Grid, grid_over
 

@@ -179,7 +179,7 @@ def to_table(m, choice=None) -> str:
                  f"  zero line       M = 0 N*m (100 % anti-squat): through the rear axle, direction "
                  f"({d[0]:.4f}, {d[1]:.4f}), {math.degrees(math.atan2(d[1], d[0])):.1f} deg from +x",
                  f"                  from {_xy(seg[0])} to {_xy(seg[1])}",
-                 f"                  M > 0 compresses a swingarm pivoted there (anti-squat below 100 %)", ""]
+                 "                  M > 0 compresses a swingarm pivoted there (anti-squat below 100 %)", ""]
         lines += _ranges({k: getattr(m, k) for k in TORQUE_FIELDS})
         lines += [""] + _best(choice, TORQUE_FIELDS)
     else:
