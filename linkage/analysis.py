@@ -250,7 +250,7 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
 def _gear_table(bike, state, attitude: str, radius: str) -> list[dict]:
     """Anti-squat and kickback at sag (the state's last sample) for every chainring x cog, vectorised over gears."""
     rings, cogs = np.meshgrid(bike.drivetrain.chainrings, bike.drivetrain.cogs, indexing="ij")
-    sag = RearState(**{k: None if v is None else v[-1:] for k, v in vars(state).items()})
+    sag = RearState(**{k: None if v is None else v[-1:] for k, v in vars(state).items()})  # type: ignore[arg-type]
     c = rear_curves(bike, sag, gear=(rings.ravel(), cogs.ravel()), attitude=attitude, radius=radius)
     return [{"gear": [int(r), int(g)], "anti_squat": float(a), "pedal_kickback": float(k)}
             for r, g, a, k in zip(rings.ravel(), cogs.ravel(), c.anti_squat, c.pedal_kickback)]

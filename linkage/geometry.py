@@ -114,7 +114,8 @@ def front_points(bike, points=None, shape=()) -> tuple[np.ndarray, np.ndarray, n
         points = np.stack([bike.point(g.head_top), bike.point(g.head_bottom), bike.point(g.saddle)])
     points = np.asarray(points, dtype=float)
     vec = tuple(shape) + (2,)
-    return tuple(np.broadcast_to(points[..., i, :], vec) for i in range(3))
+    top, bottom, saddle = (np.broadcast_to(points[..., i, :], vec) for i in range(3))
+    return top, bottom, saddle
 
 
 def compressed_front_axle(bike, front_axle, compression, points=None) -> np.ndarray:
@@ -227,6 +228,7 @@ class GeometryTable:
     values: dict
 
     def to_json_dict(self) -> dict:
+        """The JSON document of ``linkage geometry --format json`` (NaN as None)."""
         from .fileio import json_safe
 
         units = {"wheel_travel": "mm", **UNITS}
@@ -235,11 +237,13 @@ class GeometryTable:
                           "columns": list(COLUMNS), "geometry": self.values})
 
     def to_json(self) -> str:
+        """:meth:`to_json_dict` as JSON text."""
         import json
 
         return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
 
     def to_csv(self) -> str:
+        """One row per quantity: name, unit and the four columns; undefined values empty."""
         import csv
         import io
 
@@ -253,8 +257,9 @@ class GeometryTable:
         return buf.getvalue()
 
     def to_table(self) -> str:
+        """The table as aligned text."""
         units = {"wheel_travel": "mm", **UNITS}
-        fork = "" if self.fork_travel is None else \
+        fork = "" if self.fork_travel is None or self.fork_sag is None else \
             f", fork {self.fork_travel:g} mm, sag {100 * self.fork_sag:g} %"
         lines = [f"{self.bike}  (fork mode {self.fork}{fork}; pitch attitude, ground frame)", "",
                  f"  {'rear suspension at':30} {'top-out':>9} {'sag':>9} {'full':>9}   {'per 10 mm travel':>16}"]

@@ -65,9 +65,6 @@ def test_getting_started_is_executed(html):
 
 
 def test_api_reference_documents_the_public_api(html):
-    import linkage
-    import linkage.pivots
-
     text = (html / "_generated" / "api" / "linkage.html").read_text(encoding="utf-8")
     for name in ("analyze", "load_bike", "solve", "solve_batch", "Bike", "Analysis", "LinkageError"):
         assert f'id="linkage.{name}"' in text, name
@@ -128,7 +125,8 @@ def test_attitudes_and_road_classes_are_defined():
 
 
 def test_ride_and_comfort_measures_are_defined():
-    for term in ("Natural frequencies", "damping ratio", "dominant coordinate", "Critical speed", "excitation frequency",
+    for term in ("Natural frequencies", "damping ratio", "dominant coordinate", "Critical speed",
+                 "excitation frequency",
                  "a_w", "VDV", "Crest factor", "a_v total", "Comfort wording", "Wheel rate at sag",
                  "tangent wheel rate", "Rear natural frequency", "Rear sprung load", "Shock force at sag"):
         assert term in DEFINITIONS, term

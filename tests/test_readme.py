@@ -119,7 +119,8 @@ def test_dev_extra_installs_the_docs_tools():
     """The README says the set-up installs what the docs build needs: Sphinx and myst-nb are in the dev extra."""
     import tomllib
 
-    dev = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]["dev"]
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    dev = project["optional-dependencies"]["dev"]
     names = {re.split(r"[<>=\[ ]", d, maxsplit=1)[0].lower() for d in dev}
     assert {"sphinx", "myst-nb", "pytest"} <= names, names
 

@@ -314,7 +314,7 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
     >>> bike = linkage.examples.load("horst")
     >>> sol = linkage.solve(bike, [0.0, bike.shock.stroke])
     >>> sol.points.shape  # (strokes, points, xy)
-    (2, 8, 2)
+    (2, 11, 2)
     >>> sol[bike.wheels.rear_axle].round(1).tolist()  # the axle at top-out and at full stroke (mm)
     [[-435.0, 30.0], [-426.6, 176.1]]
     """
@@ -548,7 +548,7 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     >>> batch.valid.tolist()
     [True, True, False]
     >>> batch.points.shape  # (geometries, strokes, points, xy)
-    (3, 2, 8, 2)
+    (3, 2, 11, 2)
     """
     plan = plan_for(bike)
     ref = np.asarray(coords, dtype=float)

@@ -1,5 +1,7 @@
-"""Ride: spring and damper sizing through the linkage, a bike-rider vibration
-model, road inputs, ISO 2631-1 comfort and response surfaces.
+"""Ride: springs and dampers, the bike-rider vibration model, roads, comfort.
+
+Spring and damper sizing through the linkage, a bike-rider vibration model,
+road inputs, ISO 2631-1 comfort and response surfaces.
 
 Sources: the vibration model and the rear spring/damper sizing are those of
 Bereket Tesfaye and Gudeta Berhanu, "Design of a bicycle rear suspension
