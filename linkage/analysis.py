@@ -20,6 +20,7 @@ import numpy as np
 from .curves import CURVE_NAMES, RADIUS_MODES, UNITS, Curves, RearState, rear_curves, rear_state
 from .errors import UsageError
 from .fileio import json_safe
+from .geometry import fork_mode
 from .ground import ATTITUDES
 from .kinematics.solver import Solution, solve, stroke_grid
 
@@ -29,7 +30,8 @@ if TYPE_CHECKING:
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution", "leverage_extremes"]
 
 def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude: str = "level",
-                         topout: Solution | None = None, radius: str = "exact") -> Curves:
+                         topout: Solution | None = None, radius: str = "exact", fork: str | None = None,
+                         travel: float | None = None) -> Curves:
     """Every curve from solved positions (the pipeline of :func:`linkage.curves.rear_curves`).
 
     Parameters
@@ -44,6 +46,11 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
         The solution at s = 0 (reference for travel, chain growth, kickback).
     radius : {"exact", "approx"}
         Sprocket pitch radius convention.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode (default: ``sag`` with a ``[fork]`` table, else ``top``).
+    travel : float, optional
+        Total rear wheel travel (mm), for ``follow`` when ``sol`` does not
+        reach the full stroke.
 
     Returns
     -------
@@ -53,7 +60,8 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     _check_attitude(attitude)
     if topout is None and sol.stroke[0] != 0.0:
         raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
-    return rear_curves(bike, rear_state(bike, sol, topout=topout), gear=gear, attitude=attitude, radius=radius)
+    state = rear_state(bike, sol, topout=topout, fork=fork, travel=travel)
+    return rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
 
 
 def _check_attitude(attitude: str) -> None:
@@ -81,8 +89,11 @@ class Analysis:
         for every chainring x cog (and, with a gearbox, ``"gearbox_ratio"``
         for every ratio).
     radius : str
+        Sprocket pitch radius convention.
     gearbox_ratio : float or None
         Crank turns per output-sprocket turn of the curves; None without a gearbox.
+    fork : str
+        Fork mode (``top``, ``sag`` or ``follow``).
     """
 
     bike: Bike
@@ -94,6 +105,7 @@ class Analysis:
     gear_table: list
     radius: str = "exact"
     gearbox_ratio: float | None = None
+    fork: str = "top"
 
     def __repr__(self) -> str:
         return (f"Analysis({self.bike.name!r}, gear={self.gear[0]}x{self.gear[1]}, attitude={self.attitude!r}, "
@@ -131,7 +143,7 @@ class Analysis:
     # -- outputs (edges)
     def _document(self) -> dict:
         doc: dict[str, Any] = {"bike": self.bike.name, "gear": list(self.gear), "attitude": self.attitude,
-                               "sprocket_radius": self.radius}
+                               "fork": self.fork, "sprocket_radius": self.radius}
         if self.gearbox_ratio is not None:
             doc["gearbox_ratio"] = self.gearbox_ratio
         doc.update({"summary": self.summary, "curves": self.curves.as_dict()})
@@ -153,8 +165,9 @@ class Analysis:
         """One column per curve, one row per stroke sample; undefined values empty."""
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow([f"{n} ({UNITS[n]})" if UNITS[n] else n for n in CURVE_NAMES])
-        cols = [self.curves.as_dict()[n] for n in CURVE_NAMES]
+        names = list(self.curves.as_dict())  # CURVE_NAMES, then the geometry curves when present
+        writer.writerow([f"{n} ({UNITS[n]})" if UNITS[n] else n for n in names])
+        cols = [self.curves.as_dict()[n] for n in names]
         for row in zip(*cols):
             writer.writerow(["" if not math.isfinite(x) else repr(float(x)) for x in row])
         return buf.getvalue()
@@ -180,8 +193,8 @@ class Analysis:
 
     def plot_curve(self, name: str, *, ax=None, **kwargs):
         """Plot curve ``name`` against wheel travel on ``ax`` (new axes if None); returns the axes."""
-        if name not in CURVE_NAMES:
-            raise UsageError(f"unknown curve {name!r} (choose from {', '.join(CURVE_NAMES)})")
+        if name not in self.curves:
+            raise UsageError(f"unknown curve {name!r} (choose from {', '.join(self.curves)})")
         from .plot import plot_curve
 
         return plot_curve(self, name, ax=ax, **kwargs)
@@ -194,7 +207,7 @@ class Analysis:
 
 
 def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radius: str = "exact",
-            gearbox_ratio=None) -> Analysis:
+            gearbox_ratio=None, fork: str | None = None) -> Analysis:
     """Solve ``bike`` over its stroke and compute every curve.
 
     Parameters
@@ -210,10 +223,16 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
     gearbox_ratio : float, optional
         One of the bike's ``[drivetrain] gearbox_ratios`` (crank turns per
         output-sprocket turn; default the first); only pedal kickback depends on it.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode for the pitch attitude and the geometry curves (default:
+        ``sag`` with a ``[fork]`` table, else ``top``); the level attitude
+        ignores it.
 
     Returns
     -------
     Analysis
+        With the geometry curves (``head_angle``, ``bb_height``, ...) when
+        the bike has ``[geometry]``.
 
     Examples
     --------
@@ -232,17 +251,18 @@ def analyze(bike, *, gear=None, steps: int = 201, attitude: str = "level", radiu
         raise UsageError(f"steps must be an integer from 2 to 1000000, not {steps}")
     gear = bike.gear(gear)
     ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio)
+    fork = fork_mode(bike, fork)
     grid = stroke_grid(bike, int(steps))
     sag = bike.shock.sag_stroke
     sol_all = solve(bike, np.append(grid, sag))
-    state = rear_state(bike, sol_all)
+    state = rear_state(bike, sol_all, fork=fork)
     curves_all = rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius, gearbox_ratio=ratio)
     sol = _take(sol_all, slice(0, -1))
     curves = curves_all.take(slice(0, -1))
     at_sag = curves_all.at(-1)
     table = _gear_table(bike, state, attitude, radius)
     return Analysis(bike, gear, attitude, sol, curves, at_sag, table, radius,
-                    ratio if bike.drivetrain.gearbox_ratios else None)
+                    ratio if bike.drivetrain.gearbox_ratios else None, fork)
 
 
 def _gear_table(bike, state, attitude: str, radius: str) -> list[dict]:

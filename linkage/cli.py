@@ -21,6 +21,7 @@ _default_show = warnings.showwarning
 #: Sub-command modules, in the order ``linkage --help`` lists them.
 COMMAND_MODULES = (
     "linkage.commands.analyze",
+    "linkage.commands.geometry",
     "linkage.commands.plot",
     "linkage.commands.pivots",
     "linkage.commands.optimize",

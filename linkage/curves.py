@@ -6,8 +6,11 @@ curve the project reports::
     RearState (axle, its exact velocity, body rotations, top-out axle, front axle)
       -> kinematics  (wheel travel, leverage ratio, instant centre)
       -> chain       (chain line, chain growth, pedal kickback)
+      -> front end   (fork compression moves the front axle along the steering axis)
       -> ground      (attitude: contact patches, wheelbase, h_cg, frame pitch)
       -> forces      (anti-squat, anti-rise by virtual work)
+      -> geometry    (with [geometry]: head and seat angles, BB height, ... in the
+                      pitch attitude at the fork's compression; linkage.geometry)
 
 :func:`rear_curves` runs it, vectorised over any leading batch shape
 (geometries x strokes x gears all broadcast), and is the single place where
@@ -31,6 +34,7 @@ import numpy as np
 from . import anti_squat as _forces
 from . import routing as _routing
 from .chain import ChainLine, chain_growth, chain_line, pedal_kickback, sprocket_radius
+from . import geometry as _geometry
 from .errors import UsageError
 from .ground import ATTITUDES, Ground, ground
 from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
@@ -42,10 +46,10 @@ __all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "state_points", "rear_
 CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
                "chain_growth", "pedal_kickback", "anti_squat", "anti_rise", "frame_pitch")
 
-#: Unit of each curve ("" for a ratio).
+#: Unit of each curve ("" for a ratio); the geometry curves follow the others when the bike has [geometry].
 UNITS = {"shock_stroke": "mm", "wheel_travel": "mm", "axle_x": "mm", "axle_y": "mm", "leverage_ratio": "",
          "ic_x": "mm", "ic_y": "mm", "chain_growth": "mm", "pedal_kickback": "deg", "anti_squat": "%",
-         "anti_rise": "%", "frame_pitch": "deg"}
+         "anti_rise": "%", "frame_pitch": "deg", **_geometry.UNITS}
 
 #: Samples :func:`rear_curves` composes at once: its temporaries stay this small (and in cache),
 #: so time and memory grow linearly with the batch.
@@ -81,6 +85,12 @@ class RearState:
         in run order (bikes with idlers only).
     front_sprocket : ndarray, shape B + (2,), optional
         Centre of the front sprocket (a frame point; None: the BB).
+        Front axle (mm) as drawn, with the fork at top-out.
+    fork_compression : ndarray, shape B, optional
+        Fork compression (mm) moving the front axle along the steering axis
+        (pitch attitude and geometry); None: the axle as drawn.
+    front_points : ndarray, shape B + (3, 2), optional
+        Head tube top, bottom and saddle where a batch moves them; None: as drawn.
     """
 
     stroke: np.ndarray
@@ -94,6 +104,8 @@ class RearState:
     idler_velocity: np.ndarray | None = None
     idler_topout: np.ndarray | None = None
     front_sprocket: np.ndarray | None = None
+    fork_compression: np.ndarray | None = None
+    front_points: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return f"RearState(batch shape {self.axle.shape[:-1]})"
@@ -176,7 +188,8 @@ def state_points(bike) -> tuple[str, ...]:
     return tuple(dict.fromkeys(names))
 
 
-def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> RearState:
+def rear_state(bike, sol, *, topout=None, index=slice(None), front=None, fork=None, travel=None,
+               front_points=None) -> RearState:
     """The :class:`RearState` of a solved mechanism.
 
     Parameters
@@ -192,6 +205,13 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
     front : array_like, shape (..., 2), optional
         The front axle (mm) where ``sol`` does not hold it (batches solved
         for the rear axle only); default: from ``sol``, else as drawn.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode (default: ``sag`` with a ``[fork]`` table, else ``top``).
+    travel : float or array_like, optional
+        Total rear wheel travel (mm) for ``follow``; default: from the
+        full-stroke sample of ``sol``.
+    front_points : array_like, shape (..., 3, 2), optional
+        Head tube top, bottom and saddle of each geometry where a batch moves them.
     """
     w = bike.wheels
     ia = sol.point_names.index(w.rear_axle)
@@ -219,10 +239,22 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None) -> Rear
         out = (sol.points[..., index, sol.point_names.index(d.output), :] if d.output in sol.point_names
                else bike.point(d.output))
         route["front_sprocket"] = np.broadcast_to(out, shape)
+    mode = _geometry.fork_mode(bike, fork)
+    if mode == "follow" and travel is None:
+        full = np.flatnonzero(np.abs(np.asarray(sol.stroke) - bike.shock.stroke) <= 1e-9 * bike.shock.stroke)
+        if full.size == 0:
+            raise UsageError("fork mode 'follow' needs the total rear wheel travel: solve the full stroke too")
+        travel = sol.points[..., full[0], ia, 1] - ref.points[..., 0, ref.point_names.index(w.rear_axle), 1]
+    if travel is not None:
+        travel = np.asarray(travel, dtype=float)[..., None]
+    compression = _geometry.fork_compression(bike, mode, pts[..., 1] - top[..., 1], travel)
+    if front_points is not None:
+        front_points = np.asarray(front_points, dtype=float)[..., None, :, :]
     return RearState(stroke=stroke, axle=pts, axle_velocity=vel, axle_topout=np.broadcast_to(top, shape),
                      axle_omega=omega[..., sol.body_names.index(bike.axle_body.name)],
                      brake_omega=omega[..., sol.body_names.index(bike.brake_link)],
-                     front_axle=np.broadcast_to(front, shape), **route)
+                     front_axle=np.broadcast_to(front, shape), fork_compression=compression,
+                     front_points=front_points, **route)
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
@@ -293,10 +325,15 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     if bike.drivetrain.gearbox_ratios or gearbox_ratio is not None:
         ratio = bike.drivetrain.gearbox_ratio() if gearbox_ratio is None else np.asarray(gearbox_ratio, float)
         kick = np.broadcast_to(ratio * kick, shape) + 0.0
+    # front end: the fork's compression moves the front axle (the level attitude ignores it)
+    drawn = np.broadcast_to(state.front_axle, vec)
+    compression = None if state.fork_compression is None else np.broadcast_to(state.fork_compression, shape)
+    points = None if state.front_points is None else np.broadcast_to(state.front_points, shape + (3, 2))
+    front = _geometry.compressed_front_axle(bike, drawn, compression, points)
     # ground
     with np.errstate(invalid="ignore", divide="ignore"):
-        gr = ground(axle, np.broadcast_to(state.front_axle, vec), w.rear_radius, w.front_radius, bike.mass_centre,
-                    attitude=attitude)
+        gr = ground(axle, front if attitude == "pitch" else drawn, w.rear_radius, w.front_radius,
+                    bike.mass_centre, attitude=attitude)
         # forces
         if routed:
             squat = _forces.anti_squat_from_rate(stage.locked_rate, v, np.broadcast_to(state.axle_omega, shape),
@@ -310,6 +347,10 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
               "axle_y": axle[..., 1].copy(), "leverage_ratio": leverage_ratio(v).copy(),
               "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
               "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
+    # geometry, always in the pitch attitude at the fork's compression
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values.update(_geometry.geometry_curves(bike, axle, front, compression, points=points,
+                                                pitch_ground=gr if attitude == "pitch" else None))
     return Curves(values, line, gr)
 
 
@@ -319,8 +360,8 @@ def _check_invalid(invalid: str) -> str:
     return invalid
 
 
-#: The RearState fields that are points or vectors (a trailing axis of 2).
-_VECTORS = ("axle", "axle_velocity", "axle_topout", "front_axle")
+#: The trailing axes of the RearState fields that are points or vectors.
+_TAILS = {"axle": (2,), "axle_velocity": (2,), "axle_topout": (2,), "front_axle": (2,), "front_points": (3, 2)}
 
 
 def _chunked(bike, state: RearState, shape, gear, rows: int, **options) -> Curves:
@@ -332,7 +373,7 @@ def _chunked(bike, state: RearState, shape, gear, rows: int, **options) -> Curve
     out: list[dict] = []
     for r0 in range(0, shape[0], rows):
         sl = slice(r0, min(shape[0], r0 + rows))
-        part_state = RearState(**{k: cut(v, sl, (2,) if k in _VECTORS else ()) for k, v in vars(state).items()})
+        part_state = RearState(**{k: cut(v, sl, _TAILS.get(k, ())) for k, v in vars(state).items()})
         part = rear_curves(bike, part_state, gear=(teeth[0][sl], teeth[1][sl]), chunk=None, **options)
         if not out:
             out = [{k: np.empty(shape + np.shape(v)[len(shape):]) for k, v in values.items()}

@@ -15,6 +15,14 @@ _CURVE_LABELS = {
     "anti_rise": "anti-rise (%)",
     "chain_growth": "chain growth (mm)",
     "pedal_kickback": "pedal kickback (deg)",
+    "bb_height": "BB height (mm)",
+    "head_angle": "head angle (deg)",
+    "seat_angle": "seat angle (deg)",
+    "wheelbase": "wheelbase (mm)",
+    "reach": "reach (mm)",
+    "stack": "stack (mm)",
+    "trail": "trail (mm)",
+    "bb_drop": "BB drop (mm)",
 }
 
 
@@ -150,29 +158,38 @@ def plot_analyses(analyses, *, axes=None, title=None):
 
     Panels: the linkage at top-out (faint) and at sag with the axle path and
     the instant-centre trace; leverage ratio; anti-squat and anti-rise;
-    chain growth; pedal kickback -- each against wheel travel.
+    chain growth; pedal kickback; and, when a bike has ``[geometry]``, its
+    geometry (BB height, and head angle on the right-hand axis, measured in
+    the pitch attitude at the analysis's fork mode) -- each against wheel
+    travel.
 
     Parameters
     ----------
     analyses : list of Analysis
     axes : dict of Axes, optional
-        Keys ``"bike", "leverage_ratio", "anti", "chain_growth", "pedal_kickback"``;
-        created in a new figure when not given.
+        Keys ``"bike", "leverage_ratio", "anti", "chain_growth", "pedal_kickback"``
+        and, with geometry, ``"geometry"`` (its twin, the head-angle axis, is
+        ``"head_angle"``); created in a new figure when not given.
 
     Returns
     -------
     dict of Axes
     """
+    geometry = any("head_angle" in a.curves for a in analyses)
     if axes is None:
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(16, 10), layout="constrained")
-        grid = fig.add_gridspec(2, 4, height_ratios=[1.35, 1])
+        fig = plt.figure(figsize=(20 if geometry else 16, 10), layout="constrained")
+        grid = fig.add_gridspec(2, 5 if geometry else 4, height_ratios=[1.35, 1])
         axes = {"bike": fig.add_subplot(grid[0, :]), "leverage_ratio": fig.add_subplot(grid[1, 0]),
                 "anti": fig.add_subplot(grid[1, 1]), "chain_growth": fig.add_subplot(grid[1, 2]),
                 "pedal_kickback": fig.add_subplot(grid[1, 3])}
+        if geometry:
+            axes["geometry"] = fig.add_subplot(grid[1, 4])
         if title:
             fig.suptitle(title)
+    if geometry and "geometry" in axes and "head_angle" not in axes:
+        axes["head_angle"] = axes["geometry"].twinx()
     bounds = []
     for i, a in enumerate(analyses):
         color = f"C{i}"
@@ -180,8 +197,8 @@ def plot_analyses(analyses, *, axes=None, title=None):
         sol, c = a.solution, a.curves
         k_sag = int(np.argmin(np.abs(c.shock_stroke - a.bike.shock.sag_stroke)))
         ax = axes["bike"]
-        draw_bike(a.bike, sol.points[0], ax=ax, color=color, alpha=0.3)
-        draw_bike(a.bike, sol.points[k_sag], ax=ax, color=color, label=label, chain=a.gear)
+        draw_bike(a.bike, _fork_points(a, 0), ax=ax, color=color, alpha=0.3)
+        draw_bike(a.bike, _fork_points(a, k_sag), ax=ax, color=color, label=label, chain=a.gear)
         ax.plot(c.axle_x, c.axle_y, "--", color=color, lw=1)
         ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
         ax.plot(c.ic_x[ok], c.ic_y[ok], ":", color=color, lw=1.5)
@@ -192,6 +209,10 @@ def plot_analyses(analyses, *, axes=None, title=None):
         plot_curve(a, "anti_rise", ax=axes["anti"], color=color, ls="--", label=f"anti-rise, {label}")
         plot_curve(a, "chain_growth", ax=axes["chain_growth"], color=color, label=label)
         plot_curve(a, "pedal_kickback", ax=axes["pedal_kickback"], color=color, label=label)
+        if "head_angle" in c and "geometry" in axes:
+            plot_curve(a, "bb_height", ax=axes["geometry"], color=color, label=f"BB height, {label}")
+            plot_curve(a, "head_angle", ax=axes["head_angle"], color=color, ls="--",
+                       label=f"head angle, {label}")
         bounds.append(_extent(a.bike, sol.points))
     lo = np.min([b[0] for b in bounds], axis=0)
     hi = np.max([b[1] for b in bounds], axis=0)
@@ -214,7 +235,28 @@ def plot_analyses(analyses, *, axes=None, title=None):
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", fontsize="small")
     axes["leverage_ratio"].legend(fontsize="small")
+    if "geometry" in axes:
+        forks = sorted({a.fork for a in analyses if "head_angle" in a.curves})
+        axes["geometry"].set_title(f"geometry on level ground, fork {'/'.join(forks)}", fontsize="medium")
+        axes["geometry"].set_ylabel("BB height (mm, solid)")
+        axes["head_angle"].set_ylabel("head angle (deg, dashed)")
+        axes["head_angle"].grid(False)
     return axes
+
+
+def _fork_points(analysis, k):
+    """Point positions at stroke sample ``k``, the front axle where the analysis's fork mode puts it."""
+    pts = analysis.solution.points[k]
+    c = analysis.curves
+    if "fork_compression" not in c or c.fork_compression[k] == 0.0:
+        return pts
+    from .geometry import compressed_front_axle
+
+    bike = analysis.bike
+    pts = pts.copy()
+    i = bike.index(bike.wheels.front_axle)
+    pts[i] = compressed_front_axle(bike, pts[i], c.fork_compression[k])
+    return pts
 
 
 def _extent(bike, points):

@@ -176,13 +176,13 @@ def test_no_file_refers_outside_the_repository():
 def test_quoted_frame_pitch_is_the_computed_one():
     import linkage
 
-    m = re.search(r"\(([\d.]+)° at full travel on the bundled Horst four-bar\)", DEFINITIONS)
+    m = re.search(r"\(([\d.]+)° at full travel on the bundled Horst four-bar with `--fork top`\)", DEFINITIONS)
     assert m
-    a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch")
+    a = linkage.analyze(linkage.examples.load("horst"), attitude="pitch", fork="top")
     assert f"{a.curves.frame_pitch[-1]:.1f}" == m[1]
     m = re.search(r"(−[\d.]+)° for the bundled short-link, drawn at sag", DEFINITIONS)
     assert m
-    short = linkage.analyze(linkage.examples.load("short_link"), attitude="pitch")
+    short = linkage.analyze(linkage.examples.load("short_link"), attitude="pitch", fork="top")
     assert f"{short.curves.frame_pitch[0]:.2f}" == m[1].replace("−", "-")
     assert abs(a.curves.frame_pitch[0]) < 1e-9  # drawn at top-out, both axles at one height
     level = linkage.analyze(linkage.examples.load("horst"))

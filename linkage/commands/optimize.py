@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument, add_yes_argument, emit, finite_float, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, add_yes_argument, emit, finite_float, load_bike_argument
 
 
 def register(sub) -> None:
@@ -27,6 +27,7 @@ def register(sub) -> None:
     p.add_argument("--samples", type=int, default=4096, help="designs sampled for --pareto (default 4096)")
     p.add_argument("--gear", help="CHAINRINGxCOG (default: first chainring, middle cog)")
     p.add_argument("--attitude", choices=("level", "pitch"), default="level", help="where the ground is")
+    add_fork_argument(p)
     p.add_argument("--steps", type=int, default=101, help="stroke samples per candidate (default 101)")
     p.add_argument("--region", action="append", default=[], metavar="[POINT=]SPEC",
                    help="the region a moved point must stay in: a polygon file or a [regions.NAME] table "
@@ -126,7 +127,7 @@ def run(args) -> int:
     candidates = args.samples if args.pareto else args.popsize * 2 * max(len(args.move), 1) * (args.maxiter + 1)
     budget.confirm(budget.optimize(candidates, budget.check_steps(args.steps),
                                    shock_driven=plan_for(bike).shock_driven), yes=args.yes)
-    options = dict(gear=args.gear, attitude=args.attitude, steps=args.steps, regions=_regions(args),
+    options = dict(gear=args.gear, attitude=args.attitude, fork=args.fork, steps=args.steps, regions=_regions(args),
                    feasible=args.feasible, lengths=_lengths(args), span=args.span,
                    min_spacing=args.min_spacing, tyre_clearance=args.tyre_clearance,
                    default_keep_out=not args.no_default_keep_out)

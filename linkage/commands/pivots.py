@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from .analyze import add_bike_argument, add_yes_argument, emit, finite_float, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, add_yes_argument, emit, finite_float, load_bike_argument
 
 #: Option ranges: crank torque (N*m; a sprinting rider peaks near 200) and tyre clearance (mm).
 MAX_CRANK_TORQUE, MAX_TYRE_CLEARANCE = 10_000.0, 1000.0
@@ -32,6 +32,7 @@ def register(sub) -> None:
     p.add_argument("--gearbox-ratio", type=float, metavar="I", dest="gearbox_ratio",
                    help="gearbox ratio (crank turns per output-sprocket turn) of a bike with a gearbox; "
                         "default the first of [drivetrain] gearbox_ratios")
+    add_fork_argument(p)
     p.add_argument("--grid", nargs=6, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "NX", "NY"),
                    help="grid of candidates (mm; NX, NY nodes from 2 to 1000). Default: x -200..300, "
                         "y -100..400, 101 x 101 for a torque map; the moved point +-40 mm, 41 x 41 with "
@@ -178,7 +179,7 @@ def _run_torque(args, bike, metric):
     from ..pivots.regions import DEFAULT_REGION_NODES_TORQUE, DEFAULT_TORQUE_GRID
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
-                        attitude=args.attitude, gearbox_ratio=args.gearbox_ratio)
+                        attitude=args.attitude, gearbox_ratio=args.gearbox_ratio, fork=args.fork)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
     from .. import budget
 
@@ -215,7 +216,7 @@ def _run_move(args, bike):
     budget.confirm(budget.sensitivity_map(grid.x.size, grid.y.size, budget.check_steps(args.steps),
                                           shock_driven=plan_for(bike).shock_driven), yes=args.yes)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
-                          attitude=args.attitude, steps=args.steps, gearbox_ratio=args.gearbox_ratio)
+                          attitude=args.attitude, steps=args.steps, gearbox_ratio=args.gearbox_ratio, fork=args.fork)
     fmt = _format(args)
     choice = _choice(args, bike, res, metric, fmt)
     if res.failed:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .analyze import add_bike_argument, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, load_bike_argument
 
 
 def register(sub) -> None:
@@ -22,6 +22,7 @@ def register(sub) -> None:
                         "example, the current folder)")
     p.add_argument("--photo", metavar="IMAGE", help="a side photo (PNG/JPEG) to trace, laid behind the bike")
     p.add_argument("--steps", type=int, default=201, help="stroke samples per analysis (default 201)")
+    add_fork_argument(p)
     p.set_defaults(func=run)
 
 
@@ -33,10 +34,13 @@ def run(args) -> int:
     if not 2 <= args.steps <= 100_000:
         raise UsageError(f"--steps must be 2..100000, not {args.steps}")
     bike = load_bike_argument(args.bike)
+    from ..geometry import fork_mode
+
+    fork_mode(bike, args.fork)  # a one-line error before the server starts
     from ..viewer.app import run as serve
 
     try:
-        serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only,
+        serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only, fork=args.fork,
               save_dir=args.save_dir, photo=None if args.photo is None else str(Path(args.photo).resolve()))
     except OSError as exc:
         raise UsageError(f"cannot serve on {args.host}:{args.port} ({exc.strerror or exc})") from None

@@ -58,6 +58,7 @@ import numpy as np
 from ..curves import RearState, rear_curves, rear_state, state_points
 from ..routing import Run
 from ..errors import UsageError
+from ..geometry import fork_compression, fork_mode
 from ..ground import ATTITUDES, Ground
 from ..vector2d import cross, perp
 from ..kinematics.solver import solve, solve_batch, stroke_grid
@@ -121,6 +122,8 @@ class DriveState:
         Centre of the front sprocket (mm).
     gearbox_ratio : float
         Crank turns per output-sprocket turn (1 without a gearbox).
+    fork : str
+        Fork mode (``top``, ``sag``, ``follow``; the pitch attitude's front axle).
     """
 
     stroke: float
@@ -145,6 +148,7 @@ class DriveState:
     idler_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     front_sprocket: np.ndarray = field(default_factory=lambda: np.zeros(2))
     gearbox_ratio: float = 1.0
+    fork: str = "top"
 
     def forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Application points (mm) and force vectors (N) on a candidate swingarm, shape (3 + j, 2) each.
@@ -397,9 +401,14 @@ def _check_attitude(attitude):
 
 
 def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
-                gearbox_ratio=None) -> DriveState:
-    """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag)."""
+                gearbox_ratio=None, fork: str | None = None) -> DriveState:
+    """The drivetrain, wheel and pedalling forces of ``bike`` at shock stroke ``stroke`` (default: sag).
+
+    ``fork`` is the fork mode of the pitch attitude (default: ``sag`` with a
+    ``[fork]`` table, else ``top``).
+    """
     _check_attitude(attitude)
+    fork = fork_mode(bike, fork)
     try:
         tau = float(crank_torque)
     except (TypeError, ValueError):
@@ -412,7 +421,8 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
     w = bike.wheels
     sol = solve(bike, [0.0, s, bike.shock.stroke])
     axle0, axle, axle1 = sol[w.rear_axle]
-    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2)), gear=(ring, cog), attitude=attitude).take(0)
+    at = rear_curves(bike, rear_state(bike, sol, index=slice(1, 2), fork=fork), gear=(ring, cog),
+                     attitude=attitude).take(0)
     line, gr = at.chain, at.ground
     r_ring, r_cog = float(line.r_ring), float(line.r_cog)
     tension = ratio * tau * 1000.0 / r_ring  # N (tau in N*m, radius in mm)
@@ -432,7 +442,7 @@ def drive_state(bike, *, stroke=None, gear=None, crank_torque: float = 100.0, at
         resultant = resultant + route["idler_forces"][route["swingarm_idlers"]].sum(axis=0)
     return DriveState(s, (ring, cog), tau, attitude, axle.copy(), axle0.copy(), axle1.copy(), r_ring, r_cog,
                       float(w.rear_radius), line.cog_point.copy(), line.direction.copy(), gr, float(tension),
-                      float(traction), float(transfer), resultant, **route)
+                      float(traction), float(transfer), resultant, fork=fork, **route)
 
 
 def _moment(state: DriveState, P: np.ndarray) -> np.ndarray:
@@ -480,7 +490,7 @@ def single_pivot_axle(P, axle, height) -> np.ndarray:
 
 
 def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0, attitude: str = "level",
-                 gearbox_ratio=None, state: DriveState | None = None) -> PivotTorque:
+                 gearbox_ratio=None, fork: str | None = None, state: DriveState | None = None) -> PivotTorque:
     """Torque of the pedalling forces about candidate pivots ``P``, and their single-pivot metrics.
 
     Parameters
@@ -497,6 +507,8 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     attitude : {"level", "pitch"}
     gearbox_ratio : float, optional
         One of the bike's gearbox ratios (default the first); scales ``T``.
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else ``top``).
     state : DriveState, optional
         A precomputed :func:`drive_state` (then the other options are ignored).
 
@@ -524,7 +536,7 @@ def pivot_torque(bike, P, *, stroke=None, gear=None, crank_torque: float = 100.0
     if not np.all(np.isfinite(P)):
         raise UsageError("candidate pivots must be finite")
     st = state if state is not None else drive_state(bike, stroke=stroke, gear=gear, crank_torque=crank_torque,
-                                                     attitude=attitude, gearbox_ratio=gearbox_ratio)
+                                                     attitude=attitude, gearbox_ratio=gearbox_ratio, fork=fork)
     torque = _moment(st, P)
     c = rear_curves(bike, _single_pivot_state(bike, st, P), gear=st.gear, attitude=st.attitude, invalid="nan",
                     gearbox_ratio=st.gearbox_ratio if bike.drivetrain.gearbox_ratios else None)
@@ -562,9 +574,12 @@ def _single_pivot_state(bike, st: DriveState, P: np.ndarray) -> RearState:
         idl = np.where(on, turned, np.broadcast_to(st.idlers, turned.shape))
         vel = np.where(on, perp(idl - P[..., None, None, :]), 0.0)
         route.update(idlers=idl, idler_velocity=vel, idler_topout=idl[..., 0:1, :, :])
+    y0, y1 = st.axle_topout[1], st.axle_end[1]
+    f = fork_compression(bike, st.fork, np.array([0.0, y1 - y0, st.axle[1] - y0]), y1 - y0)
     return RearState(stroke=np.broadcast_to(np.array([0.0, bike.shock.stroke, st.stroke]), shape),
                      axle=axle, axle_velocity=perp(axle - P[..., None, :]), axle_topout=top[..., None, :],
-                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle), **route)
+                     axle_omega=ones, brake_omega=ones, front_axle=bike.point(bike.wheels.front_axle),
+                     fork_compression=None if f is None else np.broadcast_to(f, shape), **route)
 
 
 def torque_map(bike, grid, **options) -> TorqueMap:
@@ -621,14 +636,14 @@ def _eye_to_eye(bike, point, coords):
     return np.hypot(*(coords[:, i] - coords[:, j]).T) + drawn_s
 
 
-def _metrics(bike, sol, *, gear, attitude, front,
-             gearbox_ratio=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None, fork="top",
+             front_points=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(routable mask, every metric of :data:`METRICS`) of a batch solution.
 
     Stroke 0 at sample 0, full stroke at -2, the state at -1.
     """
-    c = rear_curves(bike, rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :]), gear=gear,
-                    attitude=attitude, invalid="nan", gearbox_ratio=gearbox_ratio)
+    state = rear_state(bike, sol, index=[0, -2, -1], front=front[:, None, :], fork=fork, front_points=front_points)
+    c = rear_curves(bike, state, gear=gear, attitude=attitude, invalid="nan", gearbox_ratio=gearbox_ratio)
     lr = c.leverage_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
@@ -653,7 +668,7 @@ def _progress_bar(total, progress, desc):
 def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, stroke=None, gear=None,
                     attitude: str = "level", steps: int = 101, shape: tuple[int, int] = (41, 41),
                     chunk: int | None = None, progress: bool | None = None,
-                    gearbox_ratio=None) -> SensitivityMap:
+                    gearbox_ratio=None, fork: str | None = None) -> SensitivityMap:
     """Move ``point`` over ``grid``, re-solve the whole mechanism at every node and map a metric.
 
     Parameters
@@ -673,6 +688,9 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         Shock stroke (mm) of the state; default: sag.
     gear : str or (int, int), optional
     attitude : {"level", "pitch"}
+    fork : {"top", "sag", "follow"}, optional
+        Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else
+        ``top``); a moved head-tube point moves each candidate's steering axis.
     steps : int
         Stroke samples (0 to full stroke) on which each candidate is solved
         and checked for assembly.
@@ -711,6 +729,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     if metric not in METRICS:
         raise UsageError(f"unknown metric {metric!r} (choose from {', '.join(METRICS)})")
     _check_attitude(attitude)
+    fork = fork_mode(bike, fork)
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 100_000:
         raise UsageError(f"steps must be an integer from 2 to 100000, not {steps}")
     if not isinstance(grid, Grid):
@@ -731,6 +750,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
     keep = state_points(bike)  # the rear axle, idlers and output sprocket: all the curves read
     out = {m: np.full(G + 1, np.nan) for m in METRICS}
+    g = bike.geometry
+    geo = None if g is None else [bike.index(g.head_top), bike.index(g.head_bottom), bike.index(g.saddle)]
     valid = np.zeros(G + 1, dtype=bool)
     bar = _progress_bar(G + 1, progress, f"{point} map")
     try:
@@ -739,7 +760,9 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
             sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
-            routable, vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, gearbox_ratio=ratio)
+            fronts = None if geo is None else coords[a:b][:, geo]
+            routable, vals = _metrics(bike, sol, gear=gear, attitude=attitude, front=front, gearbox_ratio=ratio,
+                                      fork=fork, front_points=fronts)
             ok &= routable
             for m, v in vals.items():
                 out[m][a:b] = np.where(ok, v, np.nan)

@@ -153,6 +153,8 @@ class BikeScene:
                                              thickness=3.0, thickness_units="screen")
         self.idlers = scene.add_line_segments("/bike/drivetrain/idlers", z, CHAIN_COLOUR, **thin)
         self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
+        self.fork = scene.add_line_segments("/bike/fork", z, SHOCK_COLOUR, thickness=6.0, thickness_units="screen",
+                                            visible=bike.geometry is not None)
         self.axle_path = scene.add_line_segments("/bike/axle_path", z, PATH_COLOUR, **thin)
         self.original_axle_path = scene.add_line_segments("/bike/axle_path_loaded", z, (170, 190, 215),
                                                           thickness=1.5, thickness_units="screen")
@@ -214,6 +216,8 @@ class BikeScene:
             xy = pts[[bike.index(p) for p in body.points]]
             if body is bike.frame or body.name == bike.frame.name:
                 xy = np.vstack([[0.0, 0.0], xy])  # the BB is on the frame
+                if pose.front_axle is not None:  # the front axle where the fork's compression puts it
+                    xy[1 + body.points.index(bike.wheels.front_axle)] = pose.front_axle
             self.bodies[body.name].points = outline_segments(xy)
         e1, e2 = (pts[bike.index(e)] for e in bike.shock.eyes)
         self.shock.points = _line_through(e1, e2)
@@ -222,7 +226,10 @@ class BikeScene:
         w = bike.wheels
         axle = pts[bike.index(w.rear_axle)]
         self.rear_wheel.points = circle_segments(axle, w.rear_radius)
-        self.front_wheel.points = circle_segments(pts[bike.index(w.front_axle)], w.front_radius)
+        front = pts[bike.index(w.front_axle)] if pose.front_axle is None else pose.front_axle
+        self.front_wheel.points = circle_segments(front, w.front_radius)
+        if bike.geometry is not None:  # the fork, from the head tube's bottom to the axle at its compression
+            self.fork.points = _line_through(pts[bike.index(bike.geometry.head_bottom)], front)
         centres, radii = pose.chain.sprockets()  # front sprocket, idlers, cog
         self.ring.points = circle_segments(centres[0], pose.r_ring, 48)
         self.cog.points = circle_segments(axle, pose.r_cog, 32)
