@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from linkage import examples
-from linkage.pivots.maps import sensitivity_map, torque_map
+from linkage.pivots import sensitivity_map, torque_map
 from linkage.pivots.regions import make_grid
 
 
@@ -57,7 +57,7 @@ def main() -> None:
     coords = np.broadcast_to(bike.coords, (sgrid.points.reshape(-1, 2).shape[0],) + bike.coords.shape).copy()
     coords[:, bike.index("horst_pivot")] = sgrid.points.reshape(-1, 2)
     strokes = np.append(stroke_grid(bike, 101), bike.shock.sag_stroke)
-    from linkage.pivots.maps import CHUNK as chunk
+    from linkage.pivots import CHUNK as chunk
 
     t, _ = best_of(lambda: [solve_batch(bike, coords[a:a + chunk], strokes, points=("rear_axle",))
                             for a in range(0, len(coords), chunk)], 3)

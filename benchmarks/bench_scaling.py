@@ -47,7 +47,7 @@ def child(case: str, size: int, repeat: int) -> None:
     import numpy as np
 
     import linkage
-    from linkage.pivots.maps import sensitivity_map, torque_map
+    from linkage.pivots import sensitivity_map, torque_map
     from linkage.pivots.regions import make_grid
 
     name = "stephenson_six_bar" if case == "sensitivity_rotation" else "horst"

@@ -14,6 +14,8 @@ import linkage
 
 #: Modules that run a command when imported.
 _SKIP = {"__main__"}
+#: Modules of an optional extra, and the package they need (skipped without it).
+_OPTIONAL = {"linkage.kinematics._numba": "numba", "linkage.ride._fast": "numba"}
 
 
 def _modules():
@@ -30,6 +32,8 @@ MODULES = _modules()
 @pytest.mark.parametrize("name", MODULES)
 def test_module_examples(name, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    if name in _OPTIONAL:
+        pytest.importorskip(_OPTIONAL[name])
     module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False,
                              report=False)

@@ -15,7 +15,7 @@ import bikes
 import linkage
 from linkage import examples
 from linkage.cli import main
-from linkage.pivots.maps import pivot_torque, sensitivity_map, torque_map
+from linkage.pivots import pivot_torque, sensitivity_map, torque_map
 from linkage.pivots.regions import choose, make_grid, packaging_region
 
 HORST = examples.load("horst")

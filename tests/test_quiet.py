@@ -118,7 +118,7 @@ def test_estimates_grow_with_the_work_and_match_a_timed_run():
     big = budget.sensitivity_map(1000, 1000, 100000, shock_driven=True)
     assert big.seconds > 1e4 * small.seconds and big.seconds > 3600
     # a real map: the estimate is right to within a factor of 10 (30 on the slow side: a shared 2-core machine)
-    from linkage.pivots.maps import sensitivity_map
+    from linkage.pivots import sensitivity_map
     from linkage.pivots.regions import make_grid
 
     bike = examples.load("horst")

@@ -175,7 +175,7 @@ def run(args) -> int:
 
 def _run_torque(args, bike, metric):
     """Torque map; ``metric`` (None: plot torque, target anti-squat) is plotted and targeted."""
-    from ..pivots.maps import drive_state, torque_map
+    from ..pivots import drive_state, torque_map
     from ..pivots.regions import DEFAULT_REGION_NODES_TORQUE, DEFAULT_TORQUE_GRID
 
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
@@ -199,7 +199,7 @@ def _run_torque(args, bike, metric):
 
 def _run_move(args, bike):
     from ..errors import UsageError
-    from ..pivots.maps import METRICS, sensitivity_map
+    from ..pivots import METRICS, sensitivity_map
     from ..pivots.regions import DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES, DEFAULT_REGION_NODES_MOVE
 
     if args.move not in bike.point_names:

@@ -1,4 +1,4 @@
-"""Torque and sensitivity maps as JSON, CSV and a readable table (the edge of :mod:`linkage.pivots.maps`).
+"""Torque and sensitivity maps as JSON, CSV and a readable table (the edge of the pivot maps).
 
 The maps' ``to_json``/``to_csv``/``to_table`` methods call these.  A
 :class:`~linkage.pivots.regions.Choice` (the best candidate asked for, and

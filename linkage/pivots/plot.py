@@ -88,7 +88,7 @@ def _apply(ax, limits):
 
 
 def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, extent: str = "bike"):
-    """Heatmap of a :class:`~linkage.pivots.maps.TorqueMap` over the bike at the map's state.
+    """Heatmap of a :class:`~linkage.pivots.TorqueMap` over the bike at the map's state.
 
     Parameters
     ----------
@@ -135,7 +135,7 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
 
 
 def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map"):
-    """Heatmap of a :class:`~linkage.pivots.maps.SensitivityMap` over the bike as drawn.
+    """Heatmap of a :class:`~linkage.pivots.SensitivityMap` over the bike as drawn.
 
     Masked candidates (the mechanism does not assemble) are left blank; the
     colour map is centred on 100 % for anti-squat/anti-rise, else on the

@@ -12,8 +12,9 @@ forwards, y up):
   rear tyre sweeps over the travel.
 
 :class:`Grid` samples a rectangle (optionally masked by a region) for the
-maps of :mod:`linkage.pivots.maps`; :func:`best_candidate` picks the candidate of
-a map whose metric is closest to a target under limits on other metrics.
+maps of :mod:`linkage.pivots.torque` and :mod:`linkage.pivots.sensitivity`;
+:func:`best_candidate` picks the candidate of a map whose metric is closest to
+a target under limits on other metrics.
 
 A ``[regions.NAME]`` table of a bike file may hold any of::
 

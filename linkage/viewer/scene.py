@@ -185,7 +185,7 @@ class BikeScene:
         self.squat_lines.visible = bool(visible)
 
     def show_torque_map(self, result) -> None:
-        """Draw a :class:`~linkage.pivots.maps.PivotTorque` grid (blue < 0 < red, N·m) and its zero line.
+        """Draw a :class:`~linkage.pivots.PivotTorque` grid (blue < 0 < red, N·m) and its zero line.
 
         None hides it.
         """

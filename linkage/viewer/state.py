@@ -377,7 +377,7 @@ class EditorState:
         PivotTorque
             ``points`` of shape (n, n, 2), ``torque`` (n, n) in N·m.
         """
-        from ..pivots.maps import pivot_torque
+        from ..pivots import pivot_torque
 
         with self.lock:
             centre = self.pose.points[self.bike.index(point)]
