@@ -67,6 +67,20 @@ def test_metrics_of_a_moved_design_match_the_analysis_of_that_bike():
     assert v["anti_squat@gear=32x51"] == pytest.approx(other.at_sag["anti_squat"], abs=1e-9)
 
 
+def test_geometry_metrics_of_a_moved_design_match_the_geometry_table():
+    from linkage.geometry import geometry_table
+
+    bike, moved, _ = _known_design()
+    texts = ["bb_height@sag", "head_angle@sag", "bb_height@top", "wheelbase@end", "reach@sag"]
+    ev = evaluate_designs(make_problem(bike, list(moved), texts), np.array([list(moved.values())]))
+    g = geometry_table(bike.with_points(moved)).values
+    for text, (name, col) in zip(texts, [("bb_height", "sag"), ("head_angle", "sag"), ("bb_height", "top_out"),
+                                         ("wheelbase", "full"), ("reach", "sag")]):
+        assert ev.values[text][0] == pytest.approx(g[name][col], abs=1e-9), text
+    with pytest.raises(UsageError, match=r"needs a \[geometry\] table"):
+        parse_metric("bb_height@sag", bikes.bike("horst"))
+
+
 @pytest.mark.parametrize("text, msg", [
     ("anti_squash", "unknown metric"), ("anti_squat@middle", "unknown qualifier"), ("travel@end", "whole-stroke"),
     ("anti_squat@gear=32", "gear=RINGxCOG"), ("anti_squat@gear=33x51", "no 33-tooth chainring"),

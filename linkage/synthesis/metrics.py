@@ -2,8 +2,10 @@
 
 A metric is written ``NAME[@WHERE][:all_gears]``:
 
-* ``NAME`` is any curve of :data:`linkage.curves.CURVE_NAMES` (taken at a
-  stroke) or a whole-stroke metric: ``travel`` (total wheel travel, mm),
+* ``NAME`` is any curve of :data:`linkage.curves.CURVE_NAMES` or, for a bike
+  with ``[geometry]``, of :data:`linkage.geometry.GEOMETRY_NAMES`
+  (``bb_height``, ``head_angle``, ``reach``, ...; taken at a stroke), or a
+  whole-stroke metric: ``travel`` (total wheel travel, mm),
   ``progression`` (``100 (LR0 - LRend) / LR0``, %), ``progression_end_ref``
   (``100 (LR0 - LRend) / LRend``, %), ``kickback_end`` (pedal kickback at
   full stroke, deg), ``leverage_ratio_min`` / ``leverage_ratio_max`` (over
@@ -29,6 +31,7 @@ import numpy as np
 
 from ..curves import CURVE_NAMES, UNITS, rear_curves, rear_state
 from ..errors import UsageError
+from ..geometry import GEOMETRY_NAMES
 
 __all__ = ["Metric", "parse_metric", "evaluate", "WHOLE_STROKE", "metric_unit"]
 
@@ -36,7 +39,7 @@ __all__ = ["Metric", "parse_metric", "evaluate", "WHOLE_STROKE", "metric_unit"]
 WHOLE_STROKE = {"travel": "mm", "progression": "%", "progression_end_ref": "%", "kickback_end": "deg",
                 "leverage_ratio_min": "", "leverage_ratio_max": ""}
 #: Curves that can be taken at a stroke (the stroke itself is not a design metric).
-STATE_CURVES = tuple(c for c in CURVE_NAMES if c != "shock_stroke")
+STATE_CURVES = tuple(c for c in CURVE_NAMES if c != "shock_stroke") + GEOMETRY_NAMES
 _WHERE = {"top": 0, "end": 1, "sag": 2}  # index into the samples [top-out, full stroke, state]
 
 
@@ -97,6 +100,9 @@ def parse_metric(text: str, bike=None) -> Metric:
                 bike.gear(gear)
         else:
             raise UsageError(f"metric {raw!r}: unknown qualifier {q!r} (use @sag, @top, @end, @gear=RxC)")
+    if name in GEOMETRY_NAMES and bike is not None and bike.geometry is None:
+        where = f"{bike.source}: " if bike.source else ""
+        raise UsageError(f"{where}metric {raw!r} needs a [geometry] table in the bike file")
     if name in WHOLE_STROKE and placed:
         raise UsageError(f"metric {raw!r}: {name} is a whole-stroke metric; it takes no @{where}")
     if all_gears and gear is not None:
