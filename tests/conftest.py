@@ -8,6 +8,7 @@ used.  ``--kernel numba`` needs the ``fast`` extra.
 from __future__ import annotations
 
 import os
+import shutil
 
 import pytest
 
@@ -27,3 +28,25 @@ def pytest_configure(config):
 
 def pytest_report_header(config):
     return f"linkage solver kernel: {os.environ.get('LINKAGE_KERNEL', 'numpy')}"
+
+
+# ------------------------------------------------ viewer fixtures (a module may define its own)
+@pytest.fixture
+def horst_file(tmp_path):
+    """The bundled Horst example copied to a temporary folder (a file the viewer may save)."""
+    from linkage import examples
+
+    path = tmp_path / "horst.toml"
+    shutil.copy(examples.path("horst"), path)
+    return path
+
+
+@pytest.fixture
+def app(horst_file):
+    """A viewer serving ``horst_file`` on any free port."""
+    from linkage import load_bike
+    from linkage.viewer.app import ViewerApp
+
+    viewer = ViewerApp(load_bike(horst_file), port=0)
+    yield viewer
+    viewer.stop()

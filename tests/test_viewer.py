@@ -22,6 +22,7 @@ pytest.importorskip("viser")
 
 from linkage.viewer.app import PLOTS, ViewerApp
 from linkage.viewer.scene import SCALE
+from viewing import drag
 from linkage.viewer.state import EditorState
 
 
@@ -96,14 +97,6 @@ def app(horst_file):
     viewer = ViewerApp(load_bike(horst_file), port=0)
     yield viewer
     viewer.stop()
-
-
-def drag(app, name, xy_mm):
-    """A whole gizmo gesture, through the transform controls' callback body."""
-    pos = (xy_mm[0] * SCALE, xy_mm[1] * SCALE, 0.0)
-    app.drag(name, pos, "start")
-    app.drag(name, pos, "update")
-    return app.drag(name, pos, "end")
 
 
 def assert_shows(app, bike, *, gear=None, attitude="level"):

@@ -2,35 +2,19 @@
 
 from __future__ import annotations
 
-import shutil
 import tomllib
 
 import numpy as np
 import pytest
 
-from linkage import Bike, examples, load_bike
+from linkage import Bike, examples
 from linkage.analysis import analyze
 from linkage.kinematics.solver import solve
 
 pytest.importorskip("viser")
 
-from linkage.viewer.app import ViewerApp
 from linkage.viewer.checks import design_warnings, slope_sign_changes
 from linkage.viewer.scene import SCALE
-
-
-@pytest.fixture
-def horst_file(tmp_path):
-    path = tmp_path / "horst.toml"
-    shutil.copy(examples.path("horst"), path)
-    return path
-
-
-@pytest.fixture
-def app(horst_file):
-    viewer = ViewerApp(load_bike(horst_file), port=0)
-    yield viewer
-    viewer.stop()
 
 
 def file_bike(path, **moved) -> Bike:

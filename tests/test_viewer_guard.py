@@ -24,29 +24,8 @@ pytest.importorskip("viser")
 
 from linkage.viewer import guard
 from linkage.viewer.app import ViewerApp
+from viewing import drag
 from linkage.viewer.guard import AccessGate, PortError, check_port
-from linkage.viewer.scene import SCALE
-
-
-@pytest.fixture
-def horst_file(tmp_path):
-    path = tmp_path / "horst.toml"
-    shutil.copy(examples.path("horst"), path)
-    return path
-
-
-@pytest.fixture
-def app(horst_file):
-    viewer = ViewerApp(load_bike(horst_file), port=0)
-    yield viewer
-    viewer.stop()
-
-
-def drag(app, name, xy_mm):
-    pos = (xy_mm[0] * SCALE, xy_mm[1] * SCALE, 0.0)
-    for phase in ("start", "update", "end"):
-        error = app.drag(name, pos, phase)
-    return error
 
 
 def status_of(url, headers=None):
