@@ -114,7 +114,10 @@ def test_ci_runs_exactly_the_readme_commands_in_a_fresh_venv():
     fresh = lines.index("rm -rf .venv")
     commands = lines[fresh + 1:]
     assert commands[0] in (setup, f"{setup} || exit 1"), commands[0]
-    assert commands[1:] == [tests], commands
+    assert commands[1] == tests, commands
+    # anything after is the documented extra step: the solver tests again on the compiled kernel
+    extra = commands[2:]
+    assert not extra or (extra[0] == 'pip install -e ".[fast]"' and extra[1].startswith("pytest --kernel numba")), extra
 
 
 def test_dev_extra_installs_the_docs_tools():
