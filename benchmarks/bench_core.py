@@ -30,15 +30,7 @@ import time
 import numpy as np
 
 import linkage
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times), float(np.median(times))
+from _common import best_of, kernels as available_kernels
 
 
 def line(what, value, unit, target, verdict, extra=""):
@@ -129,13 +121,7 @@ def main() -> None:
         return sol.points, sol.ic, sol.velocities[..., 0, 1]  # positions, IC, leverage ratio (views)
 
     per = {}
-    kernels = ["numpy"]
-    try:
-        import numba  # noqa: F401
-
-        kernels.append("numba")
-    except ImportError:
-        pass
+    kernels = available_kernels()
     for kernel in kernels:
         os.environ["LINKAGE_KERNEL"] = kernel
         batch()

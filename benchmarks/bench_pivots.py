@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from _common import kernels as available_kernels
 from linkage import examples
 from linkage.pivots import sensitivity_map, torque_map
 from linkage.pivots.regions import make_grid
@@ -63,13 +64,7 @@ def main() -> None:
                             for a in range(0, len(coords), chunk)], 3)
     print(f"  of which solve_batch (chunks of {chunk}):         {t * 1000:7.1f} ms")
 
-    kernels = ["numpy"]
-    try:
-        import numba  # noqa: F401
-
-        kernels.append("numba")
-    except ImportError:
-        pass
+    kernels = available_kernels()
     for kernel in kernels:
         os.environ["LINKAGE_KERNEL"] = kernel
         for name, point in (("horst", "horst_pivot"), ("floating_shock", "main_pivot"),

@@ -9,21 +9,11 @@ chainring to the cog).  Target: within 1.5x.
 from __future__ import annotations
 
 import copy
-import time
 
-import numpy as np
 
 import linkage
+from _common import best_of
 from linkage.bike import Bike
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times), float(np.median(times))
 
 
 def without_idlers(bike):

@@ -1,0 +1,26 @@
+"""What the benchmark scripts share: best-of timing and the solver kernels installed here."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def best_of(fn, repeat):
+    """Best and median wall time (s) of ``repeat`` calls of ``fn``."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times), float(np.median(times))
+
+
+def kernels() -> list[str]:
+    """``["numpy"]``, and ``"numba"`` when the ``fast`` extra is installed."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return ["numpy"]
+    return ["numpy", "numba"]
