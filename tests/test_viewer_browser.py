@@ -341,8 +341,10 @@ def test_typed_coordinates_refusals_and_warnings_in_chromium(bike_file):
         app.stop()
 
 
-def test_readme_screenshot_at_1280x720_shows_both_wheels():
-    """What ``python -m linkage.viewer.screenshot docs/viewer.png`` does, checked: both wheels are in the picture."""
+@pytest.mark.parametrize("size", [(1280, 720), (1920, 1080)])
+def test_readme_screenshot_shows_both_wheels(size):
+    """What ``python -m linkage.viewer.screenshot docs/viewer.png [--size WxH]`` does, checked at 1280x720 and
+    1920x1080: both whole wheels are in the picture, between the two side panels."""
     from PIL import Image
 
     from linkage.viewer.screenshot import take
@@ -350,27 +352,40 @@ def test_readme_screenshot_at_1280x720_shows_both_wheels():
     app = ViewerApp(examples.load("horst"), port=0, read_only=True)
     seen = {}
 
+    bike = app.state.bike
+    w = bike.wheels
+
+    def tyre_points():
+        for axle, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
+            pose = app.state.pose
+            centre = pose.points[bike.index(axle)]
+            if axle == w.front_axle and pose.front_axle is not None:
+                centre = pose.front_axle  # the fork compressed (the example's fork mode is "sag")
+            for angle in np.radians([0, 60, 120, 180, 240, 300]):
+                yield axle, angle, centre + r * np.array([np.cos(angle), np.sin(angle)])
+
     def measure(page):
         client = next(iter(app.server.get_clients().values()))
-        seen["project"] = Projector(client.camera, page.locator("canvas").first.bounding_box())
+        seen["project"] = project = Projector(client.camera, page.locator("canvas").first.bounding_box())
         seen["box"] = page.locator("canvas").first.bounding_box()
+        # what is on top at each tyre point: the 3D canvas, not a panel over it
+        seen["on_top"] = [page.evaluate("([u, v]) => document.elementFromPoint(u, v)?.tagName ?? null",
+                                        list(project(xy))) for _, _, xy in tyre_points()]
 
     try:
-        shot = take(app, ROOT / "tests" / "artifacts" / "viewer-1280x720.png", page_hook=measure)
+        shot = take(app, ROOT / "tests" / "artifacts" / f"viewer-{size[0]}x{size[1]}.png", width=size[0],
+                    height=size[1], page_hook=measure)
     finally:
         app.stop()
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    assert img.shape[:2] == (720, 1280)
+    assert img.shape[:2] == (size[1], size[0])
     project, box = seen["project"], seen["box"]
-    bike = app.state.bike
-    w = bike.wheels
-    for axle, r in ((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius)):
-        centre = app.state.pose.points[bike.index(axle)]
-        for angle in np.radians([0, 60, 120, 180, 240, 300]):
-            u, v = project(centre + r * np.array([np.cos(angle), np.sin(angle)]))
-            assert box["x"] + 2 <= u <= box["x"] + box["width"] - 2 and 0 <= v < 720, (axle, angle, u, v)
-            patch = img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4]
-            assert (255 * 3 - patch.sum(axis=-1)).max() > 150, f"no tyre drawn at {axle} {np.degrees(angle):.0f}"
+    for (axle, angle, xy), on_top in zip(tyre_points(), seen["on_top"], strict=True):
+        u, v = project(xy)
+        assert box["x"] + 2 <= u <= box["x"] + box["width"] - 2 and 2 <= v < size[1] - 2, (axle, angle, u, v)
+        assert on_top == "CANVAS", f"{axle} tyre at {np.degrees(angle):.0f} deg is under a {on_top}, not in view"
+        patch = img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4]
+        assert (255 * 3 - patch.sum(axis=-1)).max() > 150, f"no tyre drawn at {axle} {np.degrees(angle):.0f}"
 
 
 def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
@@ -436,6 +451,108 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
             assert app.state.error is None, app.state.error
             err = np.hypot(*(app.state.bike.coords - truth.coords).T)
             assert err.max() < 2.0, dict(zip(truth.point_names, np.round(err, 2)))
+            browser.close()
+    finally:
+        app.stop()
+
+
+#: Every axis value label of every uPlot chart on the page: its text, where uPlot's placement
+#: rules put it (CSS px in its canvas; its width measured with the axis font), and the chart's
+#: canvas and panel boxes; plus whether any pixel of the canvas's 1-px border is painted.
+LABELS_JS = """
+() => Object.entries(window.__viserTestpoints?.uplots ?? {}).map(([uuid, {chart: u}]) => {
+    const r = uPlotRatio(u), ctx = u.ctx;
+    const L = u.bbox.left / r, T = u.bbox.top / r, W = u.bbox.width / r, H = u.bbox.height / r;
+    const labels = [];
+    u.axes.forEach((a, i) => {
+        if (!a.show) return;
+        ctx.save(); ctx.font = a.font[0];
+        (a._splits ?? []).forEach((v, k) => {
+            const text = String(a._values[k] ?? "");
+            if (text === "") return;
+            const w = ctx.measureText(text).width / r, fs = a.font[1] / r, off = a.ticks.size / r + a.gap;
+            const p = u.valToPos(v, a.scale);
+            const box = a.side === 3 ? [L - off - w, T + p - fs / 2, L - off, T + p + fs / 2]
+                                     : [L + p - w / 2, T + H + off, L + p + w / 2, T + H + off + fs];
+            labels.push({axis: i, text, size: a._size, box});
+        });
+        ctx.restore();
+    });
+    const c = ctx.canvas, img = ctx.getImageData(0, 0, c.width, c.height).data;
+    let edge = 0;
+    for (let y = 0; y < c.height; y++) for (let x = 0; x < c.width; x++) {
+        if (x > 0 && y > 0 && x < c.width - 1 && y < c.height - 1) { x = c.width - 2; continue; }
+        if (img[4 * (y * c.width + x) + 3] > 40) edge++;
+    }
+    const cr = c.getBoundingClientRect(), pr = u.root.closest(".uplot-container").getBoundingClientRect();
+    return {uuid, width: u.width, height: u.height, labels, edge,
+            canvas: [cr.left, cr.top, cr.right, cr.bottom], panel: [pr.left, pr.top, pr.right, pr.bottom]};
+})
+""".replace("uPlotRatio(u)", "(u.pxRatio ?? window.devicePixelRatio ?? 1)")
+
+
+def unclipped(page, app, expected=None):
+    """Assert that every tick label of every plot lies inside its canvas and its panel, and that nothing
+    is drawn on the canvas's border (where a clipped label would be cut).
+
+    ``expected`` ({plot uuid: y labels}) waits until the page draws those labels first.
+    """
+    uuids = {h._impl.uuid for h in app.plots}
+
+    def charts():
+        got = {c["uuid"]: c for c in page.evaluate(LABELS_JS)}
+        if set(got) != uuids:
+            return None
+        for uuid, labels in (expected or {}).items():
+            if [lab["text"] for lab in got[uuid]["labels"] if lab["axis"] == 1] != list(labels):
+                return None
+        return got
+
+    wait_for(lambda: charts() is not None, what="every plot drawn with its labels")
+    page.wait_for_timeout(300)
+    got = charts()
+    for c in got.values():
+        assert c["labels"], c
+        for lab in c["labels"]:
+            x0, y0, x1, y1 = lab["box"]
+            assert 0 <= x0 and x1 <= c["width"] and 0 <= y0 and y1 <= c["height"], (lab, c["width"], c["height"])
+            # ... and inside its panel (within the panel's 1 px border)
+            (cx0, cy0, _, _), (px0, py0, px1, py1) = c["canvas"], c["panel"]
+            assert px0 + 1 <= cx0 + x0 and cx0 + x1 <= px1 - 1 and py0 + 1 <= cy0 + y0 and cy0 + y1 <= py1 - 1, \
+                (lab, c["canvas"], c["panel"])
+        assert c["edge"] == 0, f"a plot paints its canvas border (something is clipped): {c['labels']}"
+    return got
+
+
+@pytest.mark.parametrize("size", [(1280, 720), (1920, 1080)])
+def test_no_plot_clips_a_tick_label(size):
+    """The loaded bike's plots, then wide labels (−1,000 and −100,000 anti-squat), a tick at the very top
+    and tiny decimals: every value label is inside its canvas, in real chromium at both window sizes."""
+    from linkage.viewer.app import plot_axes, plot_scales
+
+    app = ViewerApp(examples.load("horst"), port=0, read_only=True)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, {"width": size[0], "height": size[1]})
+            unclipped(page, app)
+            x = np.asarray(app.plots[0].data[0])
+            ramp = np.linspace(0.0, 1.0, x.size)
+            cases = ((1, -1040.0 + 1200.0 * ramp), (1, -118_000.0 + 118_160.0 * ramp),
+                     (2, 141.5 * ramp), (0, 0.0011 + 0.002 * ramp))
+            for k, y in cases:
+                handle = app.plots[k]
+                data = list(handle.data)
+                data[1] = y
+                with app.lock:
+                    app.show_plot(handle, tuple(data))
+                labels = plot_axes(plot_scales(tuple(data)))[1]["values"]
+                got = unclipped(page, app, expected={handle._impl.uuid: labels})
+                drawn = [lab for lab in got[handle._impl.uuid]["labels"] if lab["axis"] == 1]
+                if k == 1:  # the widest labels are there, at the bottom of the y axis
+                    assert drawn[0]["text"] in ("\u22121,000", "\u2212100,000")
+                if k == 2:  # a tick at the very top of the y range: its label needs the top padding
+                    assert handle.scales["y"]["range"][1] == 150.0 and drawn[-1]["text"] == "150"
             browser.close()
     finally:
         app.stop()

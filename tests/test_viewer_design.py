@@ -6,6 +6,8 @@ import tomllib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from linkage import Bike, examples
 from linkage.analysis import analyze
@@ -204,3 +206,34 @@ def test_a_sane_drag_offers_nothing(app):
     xy = app.state.bike.point("rocker_pivot")
     assert drag_path(app, "rocker_pivot", [xy, xy + [2.0, 2.0]]) is None
     assert not app.back_button.visible and app.warnings_md.content == ""
+
+
+@given(lo=st.floats(-1e6, 1e6), span=st.floats(1e-4, 2e6))
+@settings(max_examples=300, deadline=None)
+def test_y_ticks_are_round_values_inside_the_range_and_their_labels_say_them(lo, span):
+    from linkage.viewer.app import Y_TICKS, y_ticks
+
+    hi = lo + span
+    values, labels = y_ticks(lo, hi)
+    assert 1 <= len(values) <= Y_TICKS and len(labels) == len(values)
+    if len(values) > 1:
+        step = (values[-1] - values[0]) / (len(values) - 1)
+        tol = 1e-9 * max(abs(lo), abs(hi), step)
+        np.testing.assert_allclose(np.diff(values), step, atol=tol)
+        mantissa = step / 10.0 ** np.floor(np.log10(step) + 1e-9)
+        assert min(abs(mantissa - m) for m in (1.0, 2.0, 5.0, 10.0)) < 1e-6 + tol / step  # a 1-2-5 step
+        assert lo - tol <= values[0] and values[-1] <= hi + tol
+        for v, text in zip(values, labels):  # read back (commas and the minus sign U+2212) = the value
+            assert float(text.replace(",", "").replace("\u2212", "-")) == pytest.approx(v, abs=step * 1e-6 + tol)
+        assert len(set(labels)) == len(labels)
+
+
+def test_the_y_axis_is_as_wide_as_its_widest_label():
+    from linkage.viewer.app import FONT_PX, GAP_PX, TICK_PX, Y_AXIS_MIN, label_width, plot_axes
+
+    # DejaVu Sans at 12 px, measured by hand: "0" is 7.63 px, "," 3.81 px, the minus sign 10.05 px
+    assert label_width("\u22121,000") == pytest.approx(10.05 + 3 * 7.63 + 3.81 + 7.63, abs=0.3)
+    assert plot_axes({"y": {"range": [2.4, 3.1]}})[1]["size"] == Y_AXIS_MIN  # usual values: the common width
+    wide = plot_axes({"y": {"range": [-120_000.0, 5.0]}})[1]
+    assert wide["values"][0] == "\u2212100,000"
+    assert wide["size"] >= TICK_PX + GAP_PX + FONT_PX * (0.838 + 6 * 0.637 + 0.318) > Y_AXIS_MIN

@@ -122,6 +122,56 @@ def plot_scales(data, keep=None) -> dict:
     return {"x": {"time": False, "auto": True}, "y": {"auto": False, "range": [float(lo), float(hi)]}}
 
 
+#: uPlot's axis geometry (CSS px): tick length and the gap between tick and value, its value
+#: font size, and the least y-axis width (so the plots' left edges line up for usual values).
+TICK_PX, GAP_PX, FONT_PX, Y_AXIS_MIN = 10, 5, 12, 62
+#: Plot padding (top, right, bottom, left; CSS px): room for half a value label above the top
+#: tick and beyond the last travel value.
+PLOT_PADDING = (8, 24, 0, 0)
+#: Advance widths (em) of the characters of a tick value in DejaVu Sans, the widest of the
+#: fonts uPlot's axis font list falls back to (Segoe UI, Roboto, Arial, Noto Sans are narrower).
+_ADVANCE_EM = {**dict.fromkeys("0123456789", 0.637), ",": 0.318, ".": 0.318, "\u2212": 0.838}
+#: Most y ticks on a plot of :data:`PLOT_HEIGHT` (uPlot's default spacing is 30 px).
+Y_TICKS = 4
+
+
+def y_ticks(lo: float, hi: float, *, most: int = Y_TICKS) -> tuple[list[float], list[str]]:
+    """Tick values in ``[lo, hi]`` at a 1-2-5 step (at most ``most`` of them, at least one) and their labels.
+
+    Labels use a thousands comma, as many decimals as the step needs and the
+    minus sign U+2212.
+    """
+    span = max(hi - lo, 1e-12)
+    step = 10.0 ** np.floor(np.log10(span / most))
+    for m in (1.0, 2.0, 5.0, 10.0, 20.0):
+        if np.floor(hi / (m * step) + 1e-9) - np.ceil(lo / (m * step) - 1e-9) + 1 <= most:
+            step *= m
+            break
+    first, last = int(np.ceil(lo / step - 1e-9)), int(np.floor(hi / step + 1e-9))
+    values = [k * step for k in range(first, last + 1)] or [0.5 * (lo + hi)]
+    digits = max(0, -int(np.floor(np.log10(step) + 1e-9)))
+    labels = [f"{v:,.{digits}f}".replace("-", "\u2212") for v in values]
+    return [float(v) for v in values], labels
+
+
+def label_width(text: str, *, font_px: float = FONT_PX) -> float:
+    """Width (CSS px) of a tick label at ``font_px``: an upper bound over the fonts uPlot may use."""
+    return font_px * sum(_ADVANCE_EM.get(ch, 1.0) for ch in text)
+
+
+def plot_axes(scales: dict) -> tuple[dict, dict]:
+    """uPlot axes for a plot with y scale ``scales``: the ticks set here, and a y axis wide enough for them.
+
+    The y axis is ``max(Y_AXIS_MIN, tick + gap + widest label)`` px wide, so
+    no value label is clipped (uPlot does not size axes to their labels).
+    """
+    ticks, labels = y_ticks(*scales["y"]["range"])
+    need = TICK_PX + GAP_PX + max(label_width(t) for t in labels)
+    size = float(max(Y_AXIS_MIN, int(np.ceil(need)) + 2))
+    return ({"label": "wheel travel (mm)", "size": 36, "labelSize": 18},
+            {"size": size, "splits": tuple(ticks), "values": tuple(labels)})
+
+
 def readout_markdown(state: EditorState) -> str:
     """The read-out: values at sag and at the shown stroke (markdown table)."""
     a = state.analysis
@@ -330,10 +380,10 @@ class ViewerApp:
                          "points": {"show": True, "size": 10 if mark == "shown" else 8, "width": 2,
                                     "fill": colour if mark == "shown" else "#ffffff", "stroke": colour}}
                         for mark in ("shown", "sag") for _, label, colour in series]
+                scales = plot_scales(data)
                 self.plots.append(gui.add_uplot(
                     data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": False},
-                    scales=plot_scales(data),
-                    axes=({"label": "wheel travel (mm)", "size": 36, "labelSize": 18}, {"size": 62})))
+                    scales=scales, axes=plot_axes(scales), padding=PLOT_PADDING))
         self.curves_panel.dock_left()
         self.curves_panel.set_width(CURVES_WIDTH)
 
@@ -698,10 +748,7 @@ class ViewerApp:
                 self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks())):
-                    scales = plot_scales(data, keep=handle.scales)
-                    if scales != handle.scales:
-                        handle.scales = scales
-                    handle.data = data
+                    self.show_plot(handle, data)
             _put(self.readout, "content", readout_markdown(st))
             self._syncing = True
             try:
@@ -725,6 +772,15 @@ class ViewerApp:
                      else "Drag a pivot, shock eye or axle gizmo.")
             #: What the scene handles now show: (stroke, revision) of the last push.
             self.shown = (st.pose.stroke, st.revision)
+
+    @staticmethod
+    def show_plot(handle, data) -> None:
+        """Send one plot its data, and its scales and axes when they change (each change redraws it)."""
+        scales = plot_scales(data, keep=handle.scales)
+        if scales != handle.scales:
+            handle.scales = scales
+            handle.axes = plot_axes(scales)
+        handle.data = data
 
     def push_torque_map(self):
         """Recompute and draw the pivot-torque heatmap when it is switched on; returns it (or None)."""
