@@ -556,3 +556,59 @@ def test_no_plot_clips_a_tick_label(size):
             browser.close()
     finally:
         app.stop()
+
+
+CURSORS_JS = """
+() => Object.entries(window.__viserTestpoints?.uplots ?? {}).map(([uuid, {chart: u}]) => {
+    const r = u.pxRatio ?? window.devicePixelRatio ?? 1, c = u.over.getBoundingClientRect();
+    return {uuid, left: u.cursor.left, over: [c.left, c.top, c.width, c.height],
+            x: [u.scales.x.min, u.scales.x.max], idx: u.cursor.idx};
+})
+"""
+
+
+def test_hovering_a_plot_shows_that_wheel_travel_on_every_plot():
+    """The mouse over one plot: every plot's cursor stands at the wheel travel under the mouse (uPlot's
+    cursor sync, in the page only); the shown stroke does not move (viser sends no plot events back).
+    A drag across a plot zooms in on that travel and a double-click zooms back out, as the README says."""
+    app = ViewerApp(examples.load("horst"), port=0, read_only=True)
+    try:
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, {"width": 1280, "height": 720})
+            wait_for(lambda: len(page.evaluate(CURSORS_JS)) == len(app.plots), what="the plots")
+            page.wait_for_timeout(500)
+            first = {c["uuid"]: c for c in page.evaluate(CURSORS_JS)}[app.plots[0]._impl.uuid]
+            x0, y0, w, h = first["over"]
+            stroke = app.state.stroke
+            for frac in (0.3, 0.8):
+                mx = x0 + frac * w
+                page.mouse.move(mx, y0 + 0.5 * h, steps=4)
+                lo, hi = first["x"]
+                travel = lo + (mx - x0) / w * (hi - lo)  # the travel under the mouse, from the plot's x range
+
+                def synced():
+                    cs = page.evaluate(CURSORS_JS)
+                    return all(c["left"] is not None and c["left"] >= 0 and abs(
+                        c["x"][0] + c["left"] / c["over"][2] * (c["x"][1] - c["x"][0]) - travel) < 1.0 for c in cs)
+
+                wait_for(synced, timeout=10.0, what=f"every plot's cursor at {travel:.1f} mm")
+            assert app.state.stroke == stroke
+            # drag across the plot: it zooms in on that travel; a double-click zooms back out
+            lo, hi = first["x"]
+            a, b = (lo + f * (hi - lo) for f in (0.3, 0.6))
+            page.mouse.move(x0 + 0.3 * w, y0 + 0.5 * h)
+            page.mouse.down()
+            page.mouse.move(x0 + 0.6 * w, y0 + 0.5 * h, steps=6)
+            page.mouse.up()
+
+            def x_range():
+                return {c["uuid"]: c for c in page.evaluate(CURSORS_JS)}[app.plots[0]._impl.uuid]["x"]
+
+            wait_for(lambda: np.allclose(x_range(), (a, b), atol=0.02 * (hi - lo)), timeout=10.0, what="the zoom")
+            page.mouse.dblclick(x0 + 0.5 * w, y0 + 0.5 * h)
+            wait_for(lambda: np.allclose(x_range(), (lo, hi), atol=1e-6 * (hi - lo)), timeout=10.0,
+                     what="the zoom back out")
+            browser.close()
+    finally:
+        app.stop()

@@ -128,6 +128,10 @@ TICK_PX, GAP_PX, FONT_PX, Y_AXIS_MIN = 10, 5, 12, 62
 #: Plot padding (top, right, bottom, left; CSS px): room for half a value label above the top
 #: tick and beyond the last travel value.
 PLOT_PADDING = (8, 24, 0, 0)
+#: The plots' cursor: hovering one plot shows the same wheel travel on all of them (in the
+#: browser only: viser's uPlot sends no cursor events back, so the shown stroke moves with
+#: the stroke slider, and each plot marks it with a dot).
+PLOT_CURSOR = {"sync": {"key": "linkage-wheel-travel"}}
 #: Advance widths (em) of the characters of a tick value in DejaVu Sans, the widest of the
 #: fonts uPlot's axis font list falls back to (Segoe UI, Roboto, Arial, Noto Sans are narrower).
 _ADVANCE_EM = {**dict.fromkeys("0123456789", 0.637), ",": 0.318, ".": 0.318, "\u2212": 0.838}
@@ -383,7 +387,7 @@ class ViewerApp:
                 scales = plot_scales(data)
                 self.plots.append(gui.add_uplot(
                     data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": False},
-                    scales=scales, axes=plot_axes(scales), padding=PLOT_PADDING))
+                    scales=scales, axes=plot_axes(scales), padding=PLOT_PADDING, cursor=PLOT_CURSOR))
         self.curves_panel.dock_left()
         self.curves_panel.set_width(CURVES_WIDTH)
 
