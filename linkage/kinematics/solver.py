@@ -596,7 +596,8 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         # the extra strokes of the validity rule: the uniform check grid (if
         # the request is sparse) and each geometry's drawn stroke
         grid = check_strokes(full, s)
-        extra = np.concatenate([np.broadcast_to(grid, (G, grid.size)), np.clip(drawn_s, 0.0, full)[:, None]], axis=1)
+        # (shared by every geometry: (1, M); each geometry's own: (G, 1))
+        extra = [q_ for q_ in (grid[None, :], np.clip(drawn_s, 0.0, full)[:, None]) if q_.size]
         checker = program(plan, n)
     else:
         # the angle scan and the Newton iteration in blocks of geometries (in cache, on every core)
@@ -629,7 +630,8 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         if plan.shock_driven:
             cc = constants(checker, ref)
             okc = np.ones(G, dtype=bool)
-            _numba.solve(checker, cc, ref, e2e, extra, None, None, None, None, okc)
+            for qc in extra:
+                _numba.solve(checker, cc, ref, e2e, qc, None, None, None, None, okc)
             valid &= okc
     else:
         def work(block):
@@ -661,15 +663,17 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         def check(g0):
             g = slice(g0, min(G, g0 + crow))
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                blk = run(checker, cc[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], extra[g])
-                for h2, rmin in blk.checks:
-                    okc[g] &= np.all(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), axis=-1)
+                for qc in extra:
+                    blk = run(checker, cc[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None],
+                              qc if qc.shape[0] == 1 else qc[g])
+                    for h2, rmin in blk.checks:
+                        okc[g] &= np.all(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), axis=-1)
 
         _map_chunks(work, blocks)
         if plan.shock_driven:
             cc = constants(checker, ref)
             okc = np.ones(G, dtype=bool)
-            crow = max(1, chunk // extra.shape[1])
+            crow = max(1, chunk // (grid.size + 1))
             _map_chunks(check, range(0, G, crow))
             valid &= okc
     valid &= ok_blocks.all(axis=1)
