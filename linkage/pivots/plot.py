@@ -87,6 +87,23 @@ def _apply(ax, limits):
     ax.set_ylim(*limits[1])
 
 
+def _heatmap(ax, bike, result, values, centre, label, *, stroke=None, gear=None):
+    """The shared body of a pivot heatmap: the centred mesh, the bike and the map's region."""
+    _centred_mesh(ax, result.x, result.y, values, centre, label)
+    draw_bike(bike, stroke=stroke, ax=ax, color="0.25", pivot_label="current pivots", chain=gear)
+    if result.grid.region is not None:
+        draw_region(result.grid.region, ax=ax)
+
+
+def _finish(ax, best, limits, title):
+    """The shared tail of a pivot heatmap: the best candidate, the limits, the title and the legend."""
+    _mark_best(ax, best)
+    _apply(ax, limits)
+    ax.set_title(title, fontsize="medium")
+    ax.legend(loc="upper left", fontsize="small")
+    return ax
+
+
 def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, extent: str = "bike"):
     """Heatmap of a :class:`~linkage.pivots.TorqueMap` over the bike at the map's state.
 
@@ -116,22 +133,15 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
     ax = _axes(ax, limits)
     centre = 100.0 if field in ("anti_squat", "anti_rise") else 0.0
     unit = TORQUE_FIELDS[field]
-    _centred_mesh(ax, result.x, result.y, getattr(result, field), centre,
-                  f"{field} ({unit})" if unit else field)
-    draw_bike(bike, stroke=st.stroke, ax=ax, color="0.25", pivot_label="current pivots", chain=st.gear)
-    if result.grid.region is not None:
-        draw_region(result.grid.region, ax=ax)
+    _heatmap(ax, bike, result, getattr(result, field), centre, f"{field} ({unit})" if unit else field,
+             stroke=st.stroke, gear=st.gear)
     zl = result.zero_line
     ax.axline(tuple(zl.point), tuple(zl.point + 100.0 * zl.direction), color="k", lw=1.8, zorder=4,
               label="zero torque (100 % anti-squat)")
     ax.plot(*st.axle, "s", ms=6, mfc="k", mec="k", zorder=6)
-    _mark_best(ax, best)
-    _apply(ax, limits)
     ring, cog = st.gear
-    ax.set_title(f"{bike.name}: pivot {field}\n{ring}x{cog}, {st.crank_torque:g} N·m crank torque, "
-                 f"stroke {st.stroke:.1f} mm, {st.attitude}", fontsize="medium")
-    ax.legend(loc="upper left", fontsize="small")
-    return ax
+    return _finish(ax, best, limits, f"{bike.name}: pivot {field}\n{ring}x{cog}, {st.crank_torque:g} N·m crank "
+                                     f"torque, stroke {st.stroke:.1f} mm, {st.attitude}")
 
 
 def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map"):
@@ -150,16 +160,9 @@ def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map
     if not np.isfinite(centre):
         centre = float(np.nanmedian(result.values)) if np.any(np.isfinite(result.values)) else 0.0
     unit = METRICS[m]
-    _centred_mesh(ax, result.x, result.y, result.values, centre, f"{m} ({unit})" if unit else m)
-    draw_bike(bike, ax=ax, color="0.25", pivot_label="current pivots", chain=result.gear)
-    if result.grid.region is not None:
-        draw_region(result.grid.region, ax=ax)
+    _heatmap(ax, bike, result, result.values, centre, f"{m} ({unit})" if unit else m, gear=result.gear)
     p = bike.point(result.point)
     ax.plot(*p, ls="none", marker="D", ms=8, mfc="none", mec="k", mew=2, zorder=7, label=f"{result.point} (drawn)")
-    _mark_best(ax, best)
-    _apply(ax, limits)
     ring, cog = result.gear
-    ax.set_title(f"{bike.name}: {m} vs {result.point} location\nstroke {result.stroke:.1f} mm, {ring}x{cog}, "
-                 f"{result.failed} masked", fontsize="medium")
-    ax.legend(loc="upper left", fontsize="small")
-    return ax
+    return _finish(ax, best, limits, f"{bike.name}: {m} vs {result.point} location\nstroke {result.stroke:.1f} mm, "
+                                     f"{ring}x{cog}, {result.failed} masked")
