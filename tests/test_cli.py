@@ -147,6 +147,23 @@ def test_out_writes_the_same_text_atomically(capsys, tmp_path):
     assert new.read_text().count("\n") == 6
 
 
+@pytest.mark.parametrize("command", [("analyze", "--steps", "5"), ("geometry",),
+                                     ("pivots", "--grid", "-40", "40", "250", "330", "3", "3"),
+                                     ("spring",)])
+def test_the_out_suffix_picks_the_format_unless_format_is_given(capsys, tmp_path, command):
+    formats = ("json", "table") if command[0] == "spring" else ("json", "csv", "table")
+    for fmt in formats:
+        _, printed, _ = in_process(capsys, *command, "--format", fmt)
+        suffix = {"table": "txt"}.get(fmt, fmt)
+        target = tmp_path / f"out.{suffix}"
+        assert in_process(capsys, *command, "--out", str(target))[0] == 0
+        assert target.read_text() == printed, (command, fmt)
+    if command[0] != "spring":  # --format wins over the suffix
+        target = tmp_path / "named.csv"
+        assert in_process(capsys, *command, "--format", "json", "--out", str(target))[0] == 0
+        json.loads(target.read_text())
+
+
 def test_failing_write_leaves_the_existing_file_intact(capsys, tmp_path, monkeypatch):
     target = tmp_path / "curves.json"
     target.write_text("precious\n")

@@ -272,6 +272,31 @@ def test_sensitivity_candidates_match_core_on_moved_bikes():
         assert res.metrics["travel"][j, i] == pytest.approx(an.curves.wheel_travel[-1], rel=1e-9)
 
 
+def test_sensitivity_geometry_metrics_match_the_moved_bikes_geometry():
+    from linkage.geometry import GEOMETRY_NAMES
+
+    bike = HORST  # has [geometry] and [fork]
+    g = _grid_through(bike.point("horst_pivot"), 20.0, 5)
+    res = sensitivity_map(bike, "horst_pivot", g, "bb_height", steps=101)
+    assert res.valid.all() and set(GEOMETRY_NAMES) <= set(res.metrics)
+    assert res.units["head_angle"] == "deg" and res.units["bb_height"] == "mm"
+    for j, i in [(0, 0), (2, 2), (4, 1)]:
+        an = linkage.analyze(moved_bike(bike, "horst_pivot", (g.x[i], g.y[j])))
+        for name in GEOMETRY_NAMES:
+            assert res.metrics[name][j, i] == pytest.approx(an.at_sag[name], rel=1e-9, abs=1e-9), name
+    assert np.ptp(res.values) > 0.1  # moving the Horst pivot moves the sag point, hence the BB height
+    doc = res.to_json_dict()
+    assert doc["units"]["reach"] == "mm" and len(doc["reach"]) == 5
+
+
+def test_geometry_metrics_need_a_geometry_table():
+    bike = bikes.bike("horst")  # the fixture has no [geometry]
+    assert bike.geometry is None
+    g = _grid_through(bike.point("horst_pivot"), 5.0, 3)
+    with pytest.raises(UsageError, match=r"unknown metric 'bb_height'.*need a \[geometry\] table"):
+        sensitivity_map(bike, "horst_pivot", g, "bb_height")
+
+
 def test_masked_candidates_really_fail_to_assemble():
     bike = HORST
     p = bike.point("rocker_stay")

@@ -62,6 +62,32 @@ def add_yes_argument(parser):
                         help="run even when the work is estimated to take more than a minute")
 
 
+#: The format an ``--out`` file's suffix asks for when ``--format`` is not given.
+SUFFIX_FORMATS = {".json": "json", ".csv": "csv", ".txt": "table"}
+
+
+def add_output_arguments(p, formats=("table", "json", "csv"), *, default: str = "a table") -> None:
+    """``--format`` (default: the ``--out`` file's suffix, else ``default``) and ``--out FILE``."""
+    suffixes = ", ".join(k for k, v in SUFFIX_FORMATS.items() if v in formats)
+    p.add_argument("--format", choices=formats,
+                   help=f"output format (default: from the --out file's suffix, {suffixes}; else {default})")
+    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    p.set_defaults(output_formats=formats)
+
+
+def output_format(args, default: str = "table") -> str:
+    """The ``--format`` given, else the one the ``--out`` file's suffix names, else ``default``."""
+    if args.format is not None:
+        return args.format
+    if args.out:
+        from pathlib import Path
+
+        fmt = SUFFIX_FORMATS.get(Path(args.out).suffix.lower())
+        if fmt in args.output_formats:
+            return fmt
+    return default
+
+
 def emit(text: str, out: str | None) -> None:
     """Print ``text``, or write it atomically to ``out``."""
     if out:
@@ -87,8 +113,7 @@ def register(sub) -> None:
     p.add_argument("--sprocket-radius", choices=("exact", "approx"), default="exact", dest="radius",
                    help="sprocket pitch radius: exact p/(2 sin(pi/N)) (default) or approx N p/(2 pi), "
                         "the convention of some other tools")
-    p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
-    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_output_arguments(p)
     add_yes_argument(p)
     p.set_defaults(func=run)
 
@@ -102,6 +127,6 @@ def run(args) -> int:
     with about(bike):
         result = analyze(bike, gear=args.gear, steps=args.steps, attitude=args.attitude, radius=args.radius,
                          gearbox_ratio=args.gearbox_ratio, fork=args.fork)
-        text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[args.format]()
+        text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[output_format(args)]()
     emit(text, args.out)
     return 0

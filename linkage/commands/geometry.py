@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .analyze import add_bike_argument, add_fork_argument, emit, load_bike_argument
+from .analyze import add_bike_argument, add_fork_argument, add_output_arguments, emit, load_bike_argument, output_format
 
 
 def register(sub) -> None:
@@ -14,8 +14,7 @@ def register(sub) -> None:
                                    "wheel travel. Needs a [geometry] table.")
     add_bike_argument(p)
     add_fork_argument(p)
-    p.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
-    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_output_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -23,5 +22,5 @@ def run(args) -> int:
     from ..geometry import geometry_table
 
     table = geometry_table(load_bike_argument(args.bike), fork=args.fork)
-    emit({"table": table.to_table, "json": table.to_json, "csv": table.to_csv}[args.format](), args.out)
+    emit({"table": table.to_table, "json": table.to_json, "csv": table.to_csv}[output_format(args)](), args.out)
     return 0

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import sys
 
-from .analyze import add_bike_argument, add_fork_argument, add_yes_argument, emit, finite_float, load_bike_argument
+from .analyze import (add_bike_argument, add_fork_argument, add_output_arguments, add_yes_argument, emit, finite_float,
+                      load_bike_argument, output_format)
 
 #: Option ranges: crank torque (N*m; a sprinting rider peaks near 200) and tyre clearance (mm).
 MAX_CRANK_TORQUE, MAX_TYRE_CLEARANCE = 10_000.0, 1000.0
@@ -39,7 +40,8 @@ def register(sub) -> None:
                         "--move; a region's bounding box when a region is given")
     p.add_argument("--move", metavar="POINT", help="sensitivity map: move this point of the bike")
     p.add_argument("--metric", help="sensitivity metric (anti_squat, anti_rise, leverage_ratio, progression, "
-                                    "kickback_end, travel; default anti_squat); for a torque map, the field "
+                                    "kickback_end, travel, and with [geometry] bb_height, head_angle, reach, ...; "
+                                    "default anti_squat); for a torque map, the field "
                                     "plotted and targeted: torque, anti_squat, anti_rise, chain_growth_end, "
                                     "kickback_end (default: plot torque, target anti_squat)")
     p.add_argument("--steps", type=int, default=101, help="stroke samples per candidate with --move (default 101)")
@@ -63,10 +65,8 @@ def register(sub) -> None:
                                                 "(default 100 for anti_squat/anti_rise, 0 for torque)")
     p.add_argument("--max-kickback", type=finite_float, metavar="DEG",
                    help="best candidate only among |kickback at end of travel| <= DEG")
-    p.add_argument("--format", choices=("table", "json", "csv"),
-                   help="output format (default: a table on a terminal, else JSON)")
     p.add_argument("--plot", metavar="PNG", help="also draw the map over the bike to this image")
-    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_output_arguments(p, default="a table on a terminal, else JSON")
     add_yes_argument(p)
     p.set_defaults(func=run)
 
@@ -95,9 +95,8 @@ def _grid(args, bike, default, nodes):
 
 
 def _format(args) -> str:
-    if args.format is not None:
-        return args.format
-    return "table" if args.out is None and getattr(sys.stdout, "isatty", lambda: False)() else "json"
+    tty = args.out is None and getattr(sys.stdout, "isatty", lambda: False)()
+    return output_format(args, "table" if tty else "json")
 
 
 def _choice(args, bike, result, metric, fmt):
@@ -199,14 +198,14 @@ def _run_torque(args, bike, metric):
 
 def _run_move(args, bike):
     from ..errors import UsageError
-    from ..pivots import METRICS, sensitivity_map
+    from ..pivots import sensitivity_map
+    from ..pivots.sensitivity import check_metric
     from ..pivots.regions import DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES, DEFAULT_REGION_NODES_MOVE
 
     if args.move not in bike.point_names:
         raise UsageError(f"--move: unknown point {args.move!r} (the bike has {', '.join(bike.point_names)})")
     metric = args.metric or "anti_squat"
-    if metric not in METRICS:
-        raise UsageError(f"unknown metric {metric!r} (choose from {', '.join(METRICS)})")
+    check_metric(bike, metric)
     px, py = bike.point(args.move)
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)

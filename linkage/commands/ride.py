@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..jsonio import dumps
-from .analyze import finite_float
+from .analyze import add_output_arguments, finite_float, output_format
 
 
 def register(subparsers) -> None:
@@ -27,8 +27,7 @@ def register(subparsers) -> None:
     p.add_argument("--linear", action="store_true",
                    help="linear model about sag (default: wheel rate along the leverage curve, end stops, "
                         "tyre lift-off)")
-    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
-    p.add_argument("--out", metavar="FILE", help="write the report to FILE (atomically)")
+    add_output_arguments(p, ("table", "json"))
     p.add_argument("--plot", metavar="FILE.png", help="write a figure of the time response and transmissibility "
                                                       "(.png, .svg or .pdf)")
     from .analyze import add_yes_argument
@@ -62,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     setup = build_setup(args)
     result = run_ride(setup, road, speed=args.speed, duration=args.duration, fs=args.sample_rate,
                       nonlinear=not args.linear)
-    text = dumps(result.to_dict()) if args.format == "json" else result.to_table()
+    text = dumps(result.to_dict()) if output_format(args) == "json" else result.to_table()
     if args.plot:
         _write_plot(result, args.plot)
     emit(text, args.out)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..jsonio import dumps
-from .analyze import finite_float
+from .analyze import add_output_arguments, finite_float, output_format
 
 
 def _spring_arguments(p) -> None:
@@ -39,8 +39,7 @@ def register(subparsers) -> None:
                     "linkage's leverage ratio, with the wheel rate, rear natural frequency and the shock damping "
                     "for a target damping ratio (c_shock = c_wheel LR^2).")
     _spring_arguments(p)
-    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
-    p.add_argument("--out", metavar="FILE", help="write to FILE (atomically) instead of standard output")
+    add_output_arguments(p, ("table", "json"))
     p.set_defaults(func=run)
 
 
@@ -123,6 +122,6 @@ def run(args: argparse.Namespace) -> int:
 
     setup = build_setup(args)
     summary = setup.spring_summary()
-    text = dumps(summary) if args.format == "json" else format_spring(summary)
+    text = dumps(summary) if output_format(args) == "json" else format_spring(summary)
     emit(text, args.out)
     return 0

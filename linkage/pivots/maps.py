@@ -13,11 +13,26 @@ import numpy as np
 
 from ..errors import UsageError
 
-__all__ = ["METRICS", "TORQUE_FIELDS", "CHUNK", "MapOutputs"]
+__all__ = ["METRICS", "TORQUE_FIELDS", "CHUNK", "MapOutputs", "sensitivity_metrics"]
 
-#: Sensitivity-map metrics and their units.
+#: Sensitivity-map metrics of every bike and their units.
 METRICS = {"anti_squat": "%", "anti_rise": "%", "leverage_ratio": "", "progression": "%", "kickback_end": "deg",
            "travel": "mm"}
+
+
+def sensitivity_metrics(bike) -> dict[str, str]:
+    """The sensitivity-map metrics of ``bike`` and their units.
+
+    :data:`METRICS`, then, for a bike with ``[geometry]``, every geometry
+    curve of :data:`linkage.geometry.GEOMETRY_NAMES` (``bb_height``,
+    ``head_angle``, ``reach``, ...) at the map's state, in the pitch attitude
+    at the fork's compression.
+    """
+    if getattr(bike, "geometry", None) is None:
+        return dict(METRICS)
+    from ..geometry import GEOMETRY_NAMES, UNITS
+
+    return {**METRICS, **{name: UNITS[name] for name in GEOMETRY_NAMES}}
 
 #: Units of the fields of a torque map.
 TORQUE_FIELDS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm",
@@ -51,7 +66,11 @@ class MapOutputs:
     @property
     def units(self) -> dict[str, str]:
         """Unit of every field."""
-        return dict(TORQUE_FIELDS if hasattr(self, "zero_line") else METRICS)
+        if hasattr(self, "zero_line"):
+            return dict(TORQUE_FIELDS)
+        from ..geometry import UNITS
+
+        return {k: METRICS[k] if k in METRICS else UNITS[k] for k in self.metrics}
 
     def to_json_dict(self, *, choice=None) -> dict:
         """The JSON document of ``linkage pivots`` (NaN as None).

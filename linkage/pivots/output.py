@@ -42,7 +42,7 @@ def _document(m, choice, plain: bool) -> dict:
     def arr(a):
         return a.tolist() if plain else a
 
-    from .maps import METRICS, TORQUE_FIELDS
+    from .maps import TORQUE_FIELDS
 
     name = getattr(m.bike, "name", None)
     if _is_torque(m):
@@ -70,8 +70,8 @@ def _document(m, choice, plain: bool) -> dict:
     else:
         doc = {"bike": name, "kind": "sensitivity", "point": m.point, "metric": m.metric,
                "stroke": m.stroke, "steps": m.steps, "gear": list(m.gear), "attitude": m.attitude,
-               "units": {"x": "mm", "y": "mm", **METRICS}, "x": m.x.tolist(), "y": m.y.tolist()}
-        for k in METRICS:
+               "units": {"x": "mm", "y": "mm", **m.units}, "x": m.x.tolist(), "y": m.y.tolist()}
+        for k in m.units:
             doc[k] = arr(m.metrics[k])
         doc["valid"] = arr(m.valid)
         doc["failed"] = m.failed
@@ -97,12 +97,12 @@ def to_json(m, choice=None) -> str:
 
 def to_csv(m) -> str:
     """One row per grid node: x, y and every field (units in the header); undefined values empty."""
-    from .maps import METRICS, TORQUE_FIELDS
+    from .maps import TORQUE_FIELDS
 
     if _is_torque(m):
         columns, units = {k: getattr(m, k) for k in TORQUE_FIELDS}, TORQUE_FIELDS
     else:
-        columns, units = {"valid": m.valid, **m.metrics}, METRICS
+        columns, units = {"valid": m.valid, **m.metrics}, m.units
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["x (mm)", "y (mm)"] + [f"{c} ({units[c]})" if units.get(c) else c for c in columns])
@@ -170,7 +170,7 @@ def _best(choice, fields) -> list[str]:
 
 def to_table(m, choice=None) -> str:
     """A readable summary of map ``m``: state, grid, zero line (torque map), field ranges, best candidate."""
-    from .maps import METRICS, TORQUE_FIELDS
+    from .maps import TORQUE_FIELDS
 
     name = getattr(m.bike, "name", "bike")
     g = m.grid
@@ -207,5 +207,5 @@ def to_table(m, choice=None) -> str:
                  *grid,
                  f"  masked          {m.failed} candidates do not assemble over the stroke", ""]
         lines += _ranges(dict(m.metrics), current=m.current)
-        lines += [""] + _best(choice, METRICS)
+        lines += [""] + _best(choice, m.units)
     return "\n".join(lines) + "\n"

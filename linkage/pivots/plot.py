@@ -151,15 +151,13 @@ def plot_sensitivity_map(result, bike, *, ax=None, best=None, extent: str = "map
     colour map is centred on 100 % for anti-squat/anti-rise, else on the
     bike's current value.
     """
-    from .maps import METRICS
-
     limits = _limits(bike, np.asarray(bike.coords, dtype=float), result.grid, extent)
     ax = _axes(ax, limits)
     m = result.metric
     centre = 100.0 if m in ("anti_squat", "anti_rise") else result.current[m]
     if not np.isfinite(centre):
         centre = float(np.nanmedian(result.values)) if np.any(np.isfinite(result.values)) else 0.0
-    unit = METRICS[m]
+    unit = result.units[m]
     _heatmap(ax, bike, result, result.values, centre, f"{m} ({unit})" if unit else m, gear=result.gear)
     p = bike.point(result.point)
     ax.plot(*p, ls="none", marker="D", ms=8, mfc="none", mec="k", mew=2, zorder=7, label=f"{result.point} (drawn)")

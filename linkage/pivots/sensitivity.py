@@ -18,13 +18,13 @@ from ..curves import rear_curves, rear_state, state_points
 from ..errors import UsageError
 from ..geometry import fork_mode
 from ..kinematics.solver import solve_batch, stroke_grid
-from .maps import CHUNK, METRICS, MapOutputs
+from .maps import CHUNK, MapOutputs, sensitivity_metrics
 from .torque import _check_attitude, _state_stroke
 
 if TYPE_CHECKING:
     from .regions import Grid
 
-__all__ = ["SensitivityMap", "sensitivity_map", "moved_bike"]
+__all__ = ["SensitivityMap", "sensitivity_map", "moved_bike", "check_metric"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -41,7 +41,7 @@ class SensitivityMap(MapOutputs):
     values : ndarray, shape (NY, NX)
         ``metric`` at each node; NaN where masked.
     metrics : dict of str -> ndarray, shape (NY, NX)
-        Every metric of :data:`METRICS`.
+        Every metric of :func:`~linkage.pivots.maps.sensitivity_metrics` of the bike.
     valid : ndarray of bool, shape (NY, NX)
         Nodes inside the region where the mechanism assembles over the
         whole stroke (and the chain can be routed at top-out, the state and
@@ -123,9 +123,25 @@ def _metrics(bike, sol, *, gear, attitude, front, gearbox_ratio=None, fork="top"
     with np.errstate(invalid="ignore", divide="ignore"):
         prog = 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
     routable = np.all(np.isfinite(c.chain_growth), axis=-1)  # False where the chain cannot be routed
-    return routable, {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2],
-                      "leverage_ratio": lr[:, 2].copy(), "progression": prog,
-                      "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
+    out = {"anti_squat": c.anti_squat[:, 2], "anti_rise": c.anti_rise[:, 2],
+           "leverage_ratio": lr[:, 2].copy(), "progression": prog,
+           "kickback_end": c.pedal_kickback[:, 1], "travel": c.wheel_travel[:, 1]}
+    for name in sensitivity_metrics(bike):  # the geometry curves at the state, with [geometry]
+        if name not in out:
+            out[name] = np.asarray(c[name])[:, 2]
+    return routable, out
+
+
+def check_metric(bike, metric: str) -> None:
+    """Raise a one-line :class:`~linkage.errors.UsageError` unless ``metric`` is a sensitivity metric of ``bike``."""
+    names = sensitivity_metrics(bike)
+    if metric in names:
+        return
+    from ..geometry import GEOMETRY_NAMES
+
+    where = f"{bike.source}: " if bike.source else ""
+    hint = "; geometry metrics need a [geometry] table in the bike file" if metric in GEOMETRY_NAMES else ""
+    raise UsageError(f"{where}unknown metric {metric!r} (choose from {', '.join(names)}){hint}")
 
 
 def _progress_bar(total, progress, desc):
@@ -157,8 +173,10 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     metric : str
         One of :data:`METRICS`: ``anti_squat``, ``anti_rise``, ``leverage_ratio``
         (at the state), ``progression``, ``kickback_end`` (pedal kickback at full
-        stroke), ``travel`` (total wheel travel).  All are computed; this one is
-        ``values``.
+        stroke), ``travel`` (total wheel travel); with ``[geometry]`` also a
+        geometry curve at the state (``bb_height``, ``head_angle``, ``reach``,
+        ... of :func:`~linkage.pivots.maps.sensitivity_metrics`).  All are
+        computed; this one is ``values``.
     stroke : float, optional
         Shock stroke (mm) of the state; default: sag.
     gear : str or (int, int), optional
@@ -201,8 +219,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     if point not in bike.point_names:
         where = f"{bike.source}: " if bike.source else ""
         raise UsageError(f"{where}unknown point {point!r} (the bike has {', '.join(bike.point_names)})")
-    if metric not in METRICS:
-        raise UsageError(f"unknown metric {metric!r} (choose from {', '.join(METRICS)})")
+    check_metric(bike, metric)
+    names = sensitivity_metrics(bike)
     _check_attitude(attitude)
     fork = fork_mode(bike, fork)
     if isinstance(steps, bool) or int(steps) != steps or not 2 <= int(steps) <= 100_000:
@@ -224,7 +242,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
     keep = state_points(bike)  # the rear axle, idlers and output sprocket: all the curves read
-    out = {m: np.full(G + 1, np.nan) for m in METRICS}
+    out = {m: np.full(G + 1, np.nan) for m in names}
     g = bike.geometry
     geo = None if g is None else [bike.index(g.head_top), bike.index(g.head_bottom), bike.index(g.saddle)]
     valid = np.zeros(G + 1, dtype=bool)
