@@ -13,13 +13,16 @@ import io
 import threading
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ..errors import LinkageError, UsageError
 from .scene import SCALE, BikeScene, camera_for
 from .state import EditorState, _drawn_stroke as _drawn
+
+if TYPE_CHECKING:
+    from viser import uplot
 
 __all__ = ["ViewerApp", "PLOTS", "run", "main"]
 
@@ -131,7 +134,7 @@ PLOT_PADDING = (8, 24, 0, 0)
 #: The plots' cursor: hovering one plot shows the same wheel travel on all of them (in the
 #: browser only: viser's uPlot sends no cursor events back, so the shown stroke moves with
 #: the stroke slider, and each plot marks it with a dot).
-PLOT_CURSOR = {"sync": {"key": "linkage-wheel-travel"}}
+PLOT_CURSOR: "uplot.Cursor" = {"sync": {"key": "linkage-wheel-travel"}}
 #: Advance widths (em) of the characters of a tick value in DejaVu Sans, the widest of the
 #: fonts uPlot's axis font list falls back to (Segoe UI, Roboto, Arial, Noto Sans are narrower).
 _ADVANCE_EM = {**dict.fromkeys("0123456789", 0.637), ",": 0.318, ".": 0.318, "\u2212": 0.838}
@@ -163,7 +166,7 @@ def label_width(text: str, *, font_px: float = FONT_PX) -> float:
     return font_px * sum(_ADVANCE_EM.get(ch, 1.0) for ch in text)
 
 
-def plot_axes(scales: dict) -> tuple[dict, dict]:
+def plot_axes(scales: dict) -> tuple["uplot.Axis", "uplot.Axis"]:
     """uPlot axes for a plot with y scale ``scales``: the ticks set here, and a y axis wide enough for them.
 
     The y axis is ``max(Y_AXIS_MIN, tick + gap + widest label)`` px wide, so
