@@ -205,7 +205,7 @@ def test_a_fifo_as_the_bike_file_is_refused_without_blocking(tmp_path):
 
 
 def test_an_oversized_bike_file_is_refused_before_it_is_read(tmp_path, capsys):
-    from linkage.bike import MAX_FILE_BYTES
+    from linkage.validate import MAX_FILE_BYTES
 
     path = tmp_path / "big.toml"
     text = bikes.to_toml(bikes.data("horst"))
@@ -218,7 +218,7 @@ def test_an_oversized_bike_file_is_refused_before_it_is_read(tmp_path, capsys):
 
 @pytest.mark.parametrize("table", ["points", "links"])
 def test_too_many_points_or_links_are_refused_before_validation(tmp_path, capsys, table):
-    from linkage.bike import MAX_LINKS, MAX_POINTS
+    from linkage.validate import MAX_LINKS, MAX_POINTS
 
     data = bikes.data("horst")
     n = (MAX_POINTS if table == "points" else MAX_LINKS) + 1
