@@ -16,7 +16,8 @@ import linkage
 from linkage import examples
 from linkage.cli import main
 from linkage.pivots import pivot_torque, sensitivity_map, torque_map
-from linkage.pivots.regions import choose, make_grid, packaging_region
+from linkage.pivots.candidates import choose, packaging_region
+from linkage.pivots.regions import make_grid
 
 HORST = examples.load("horst")
 

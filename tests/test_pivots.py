@@ -20,8 +20,9 @@ from linkage.bike import Bike
 from linkage.cli import main
 from linkage.errors import AssemblyError, ImplausibleError, UsageError
 from linkage.pivots import METRICS, drive_state, moved_bike, pivot_torque, sensitivity_map, torque_map
-from linkage.pivots.regions import (annulus, best_candidate, feasible_region, grid_over, load_region, make_grid,
-                             polygon, rectangle, region_from_bike, tyre_envelope)
+from linkage.pivots.candidates import best_candidate
+from linkage.pivots.regions import (annulus, feasible_region, grid_over, load_region, make_grid, polygon, rectangle,
+                             region_from_bike, tyre_envelope)
 
 HORST = examples.load("horst")
 SINGLE = examples.load("single_pivot")

@@ -83,7 +83,7 @@ def _num(text, what):
 
 def _grid(args, bike, default, nodes):
     from ..errors import UsageError
-    from ..pivots.regions import candidate_grid
+    from ..pivots.candidates import candidate_grid
 
     if args.feasible and args.move is None:
         raise UsageError("--feasible needs --move POINT (or give --region NAME)")
@@ -103,7 +103,7 @@ def _format(args) -> str:
 def _choice(args, bike, result, metric, fmt):
     """The best candidate: when asked for (--target, --max-kickback), or for a table when a default target exists."""
     from ..errors import UsageError
-    from ..pivots.regions import choose, default_target
+    from ..pivots.candidates import choose, default_target
 
     asked = args.target is not None or args.max_kickback is not None
     if not asked:
@@ -115,7 +115,7 @@ def _choice(args, bike, result, metric, fmt):
             return None
     keep = None
     if not args.no_default_keep_out:
-        from ..pivots.regions import packaging_region
+        from ..pivots.candidates import packaging_region
 
         keep = packaging_region(bike, moved=args.move, min_spacing=args.min_spacing,
                                 tyre_clearance=args.tyre_clearance or 0.0)

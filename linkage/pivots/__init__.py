@@ -4,8 +4,10 @@
 candidate pivots, :mod:`linkage.pivots.sensitivity` moves one point of any
 layout over a grid (both share :mod:`linkage.pivots.maps`; their outputs are
 written by :mod:`linkage.pivots.output`), :mod:`linkage.pivots.regions`
-builds the shapely regions a pivot may lie in, and :mod:`linkage.pivots.plot`
-draws them (imported on demand: it needs matplotlib).
+builds the shapely regions a pivot may lie in and grids over them,
+:mod:`linkage.pivots.candidates` picks the best candidate of a map, and
+:mod:`linkage.pivots.plot` draws them (imported on demand: it needs
+matplotlib).
 """
 
 from .maps import CHUNK, METRICS, TORQUE_FIELDS

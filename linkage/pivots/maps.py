@@ -56,7 +56,7 @@ class MapOutputs:
     def to_json_dict(self, *, choice=None) -> dict:
         """The JSON document of ``linkage pivots`` (NaN as None).
 
-        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        ``choice`` (a :class:`~linkage.pivots.candidates.Choice`) adds ``best``.
         """
         from .output import json_dict
 

@@ -1,7 +1,7 @@
 """Torque and sensitivity maps as JSON, CSV and a readable table (the edge of the pivot maps).
 
 The maps' ``to_json``/``to_csv``/``to_table`` methods call these.  A
-:class:`~linkage.pivots.regions.Choice` (the best candidate asked for, and
+:class:`~linkage.pivots.candidates.Choice` (the best candidate asked for, and
 the answer) adds a ``best`` entry to the JSON and a section to the table.
 """
 
