@@ -1,0 +1,130 @@
+"""What the viewer's panels show: the curve plots' data and scales, and the values read-out.
+
+Pure functions of an :class:`~linkage.viewer.state.EditorState` (no viser):
+:class:`~linkage.viewer.app.ViewerApp` pushes their results to the handles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .state import EditorState
+
+__all__ = ["PLOTS", "plot_data", "plot_scales", "readout_markdown"]
+
+#: The plots: title, then (curve name, label, colour) per series, all against wheel travel.
+PLOTS = (
+    ("Leverage ratio", (("leverage_ratio", "leverage ratio", "#d62728"),)),
+    ("Anti-squat (blue) / anti-rise (orange) (%)", (("anti_squat", "anti-squat", "#1f77b4"),
+                                    ("anti_rise", "anti-rise", "#ff7f0e"))),
+    ("Chain growth (mm)", (("chain_growth", "chain growth", "#2ca02c"),)),
+    ("Pedal kickback (deg)", (("pedal_kickback", "kickback", "#9467bd"),)),
+)
+
+
+def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
+    """uPlot data for :data:`PLOTS`: x = the edited design's wheel travel (mm).
+
+    Each plot holds, per curve, the edited design's values (exactly the
+    library's samples) and the loaded design's curve at the same travel
+    (NaN outside its range).  Samples are sorted by travel, as uPlot needs.
+    ``marks`` (``{"shown": values, "sag": values}``, curve values at one
+    stroke each) adds, per mark and curve, a series that is NaN except at
+    the sample nearest that stroke's wheel travel, where it holds the exact
+    value at that stroke: the cursor dots.
+    """
+    c = analysis.curves.as_dict()
+    o = original.curves.as_dict()
+    order = np.argsort(c["wheel_travel"], kind="stable")
+    x = c["wheel_travel"][order]
+    o_order = np.argsort(o["wheel_travel"], kind="stable")
+    ox = o["wheel_travel"][o_order]
+    out = []
+    for _, series in PLOTS:
+        arrays = [x]
+        for name, _, _ in series:
+            arrays.append(c[name][order])
+        for name, _, _ in series:
+            oy = o[name][o_order]
+            ok = np.isfinite(oy)
+            if ok.sum() >= 2:
+                arrays.append(np.interp(x, ox[ok], oy[ok], left=np.nan, right=np.nan))
+            else:
+                arrays.append(np.full_like(x, np.nan))
+        for values in (marks or {}).values():
+            k = int(np.nanargmin(np.abs(x - float(values["wheel_travel"])))) if np.isfinite(
+                values["wheel_travel"]) else None
+            for name, _, _ in series:
+                dot = np.full_like(x, np.nan)
+                if k is not None:
+                    dot[k] = float(values[name]) if values[name] is not None else np.nan
+                arrays.append(dot)
+        out.append(tuple(np.asarray(a, dtype=float) for a in arrays))
+    return out
+
+
+def plot_scales(data, keep=None) -> dict:
+    """uPlot scales for one plot's ``data``: x fits the travel, y a fixed range around every finite value.
+
+    The range is set here because uPlot's own autoscale does not skip the
+    NaN gaps of the loaded-design and cursor-dot series.  ``keep`` (the
+    scales in use) is returned unchanged while its range holds the data and
+    the data fill at least half of it, so a drag does not rescale every frame.
+    """
+    ys = np.concatenate([np.asarray(a, dtype=float) for a in data[1:]]) if len(data) > 1 else np.zeros(1)
+    ys = ys[np.isfinite(ys)]
+    lo, hi = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
+    try:
+        k_lo, k_hi = keep["y"]["range"]
+        if k_lo <= lo and hi <= k_hi and (hi - lo) >= 0.5 * (k_hi - k_lo):
+            return keep
+    except (TypeError, KeyError, ValueError):
+        pass
+    pad = max(0.06 * (hi - lo), 1e-3 * max(abs(lo), abs(hi)), 1e-6)
+    nice = 10.0 ** np.floor(np.log10(pad))
+    lo, hi = np.floor((lo - pad) / nice) * nice, np.ceil((hi + pad) / nice) * nice
+    return {"x": {"time": False, "auto": True}, "y": {"auto": False, "range": [float(lo), float(hi)]}}
+
+
+def readout_markdown(state: EditorState) -> str:
+    """The read-out: values at sag and at the shown stroke (markdown table)."""
+    a = state.analysis
+    s, p = a.at_sag, state.pose.values
+    summary = a.summary
+
+    def f(v, digits=1):
+        return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
+
+    rows = [("shock stroke (mm)", f(s["shock_stroke"]), f(p["shock_stroke"])),
+            ("wheel travel (mm)", f(s["wheel_travel"]), f(p["wheel_travel"])),
+            ("leverage ratio", f(s["leverage_ratio"], 3), f(p["leverage_ratio"], 3)),
+            ("anti-squat (%)", f(s["anti_squat"]), f(p["anti_squat"])),
+            ("anti-rise (%)", f(s["anti_rise"]), f(p["anti_rise"])),
+            ("chain growth (mm)", f(s["chain_growth"], 2), f(p["chain_growth"], 2)),
+            ("kickback (deg)", f(s["pedal_kickback"], 2), f(p["pedal_kickback"], 2)),
+            ("IC x, y (mm)", f"{f(s['ic_x'], 0)}, {f(s['ic_y'], 0)}", f"{f(p['ic_x'], 0)}, {f(p['ic_y'], 0)}")]
+    ring, cog = state.gear
+    lines = [f"**{ring}x{cog}, {state.attitude}** · travel {summary['wheel_travel']:.1f} mm · "
+             f"progression {summary['progression']:.1f} %", "",
+             f"| | at sag ({100 * state.sag:.0f} %) | shown |", "|---|---:|---:|"]
+    lines += [f"| {a_} | {b} | {c} |" for a_, b, c in rows]
+    lines += _geometry_rows(state, f)
+    return "\n".join(lines)
+
+
+#: Geometry read-out rows: curve, label, digits.
+_GEOMETRY_ROWS = (("head_angle", "head angle (deg)", 2), ("seat_angle", "seat angle (deg)", 2),
+                  ("bb_height", "BB height (mm)", 1), ("bb_drop", "BB drop (mm)", 1),
+                  ("wheelbase", "wheelbase (mm)", 1), ("reach", "reach (mm)", 1), ("stack", "stack (mm)", 1),
+                  ("trail", "trail (mm)", 1), ("fork_compression", "fork compression (mm)", 1))
+
+
+def _geometry_rows(state: EditorState, f) -> list[str]:
+    """Geometry at sag and at the shown stroke (pitch attitude, fork mode), when the bike has [geometry]."""
+    s, p = state.analysis.at_sag, state.pose.values
+    if "head_angle" not in s:
+        return []
+    rows = [f"| **geometry**, fork {state.fork} | | |"]
+    rows += [f"| {label} | {f(s[k], d)} | {f(p[k], d)} |" for k, label, d in _GEOMETRY_ROWS]
+    return rows
+
