@@ -1,11 +1,14 @@
 """``linkage view``: an interactive viser viewer to drag pivots and watch the curves.
 
-:mod:`.state` is the pure editing model, :mod:`.scene` pushes a solved state
-to viser scene handles, :mod:`.app` wires the GUI.  viser is imported only by
-:mod:`.scene` and :mod:`.app`.
+:mod:`.state` is the pure editing model (the bike at the shown stroke:
+:mod:`.pose`; Save, Save as and Reload: :mod:`.saving`), :mod:`.scene` pushes a solved state
+to viser scene handles, :mod:`.app` wires the GUI: its panels are built by
+:mod:`.panels` (what they show: :mod:`.readout`), photo tracing is
+:mod:`.tracing`.  viser is imported only by :mod:`.scene` and :mod:`.app`.
 """
 
-from .state import EditorState, Pose
+from .pose import Pose
+from .state import EditorState
 
 __all__ = ["EditorState", "Pose", "run"]
 

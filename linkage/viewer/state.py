@@ -1,29 +1,27 @@
-"""The viewer's editing model: a bike being edited, with undo, reset and save.
+"""The viewer's editing model: a bike being edited, with undo and reset.
 
 Pure Python and numpy, no viser: every kinematic number comes from the
 library (:func:`linkage.analyze`, :func:`linkage.kinematics.solver.solve`,
 :func:`linkage.curves.rear_curves`, :mod:`linkage.anti_squat`); this module only decides
-which bike is current and keeps the last valid one when an edit fails.
+which bike is current and keeps the last valid one when an edit fails.  The
+bike at the shown stroke is a :class:`~linkage.viewer.pose.Pose`; Save, Save as
+and Reload are :class:`~linkage.viewer.saving.Saving`.
 """
 
 from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from ..analysis import Analysis, analyze, curves_from_solution
-from ..anti_squat import anti_squat_construction
+from ..analysis import Analysis, analyze
 from ..bike import Bike
-from ..chain import ChainLine
-from ..routing import Run
 from ..errors import LinkageError, UsageError
-from ..geometry import compressed_front_axle, fork_mode
-from ..kinematics.solver import solve
+from ..geometry import fork_mode
+from .pose import Pose, pose_at
+from .saving import Saving
 
 __all__ = ["Pose", "EditorState", "SNAP"]
 
@@ -32,55 +30,7 @@ __all__ = ["Pose", "EditorState", "SNAP"]
 SNAP = 2
 
 
-@dataclass(frozen=True)
-class Pose:
-    """The bike at one shock stroke, everything the scene draws.
-
-    Attributes
-    ----------
-    stroke : float
-        Shock stroke (mm).
-    points : ndarray, shape (n, 2)
-        Point positions (mm), in ``bike.point_names`` order.
-    values : dict
-        Every curve's value at this stroke (see :class:`~linkage.analysis.Curves`).
-    chain : ChainLine or Run
-        Upper chain run (arrays of shape (2,) / scalars); a
-        :class:`~linkage.routing.Run` through the idlers of a routed drivetrain.
-    r_ring, r_cog : float
-        Sprocket pitch radii (mm).
-    rear_contact, front_contact, ground_along : ndarray, shape (2,)
-        Ground line through the contact patches (mm) and its direction.
-    ic : ndarray, shape (2,)
-        Instant centre of the axle body (NaN at infinity).
-    squat_point : ndarray, shape (2,)
-        Anti-squat construction point: chain line meets line axle-IC.
-    squat_end : ndarray, shape (2,)
-        Where the anti-squat line (from the rear contact through
-        ``squat_point``) is over the front contact patch: its height there
-        is ``anti_squat / 100 * h_cg``.
-    front_axle : ndarray, shape (2,), optional
-        The front axle at the fork's compression (the drawn one in ``points``
-        is at top-out).
-    """
-
-    stroke: float
-    points: np.ndarray
-    values: dict
-    chain: ChainLine | Run
-    r_ring: float
-    r_cog: float
-    rear_contact: np.ndarray
-    front_contact: np.ndarray
-    ground_along: np.ndarray
-    ground_normal: np.ndarray
-    ic: np.ndarray
-    squat_point: np.ndarray
-    squat_end: np.ndarray
-    front_axle: np.ndarray | None = None
-
-
-class EditorState:
+class EditorState(Saving):
     """A bike being edited in the viewer.
 
     Parameters
@@ -130,33 +80,7 @@ class EditorState:
         #: The last design without :meth:`warnings` (the loaded one, then the start of each drag).
         self.last_sane: Bike = bike
         self._warnings: tuple[int, list[str]] | None = None
-        from .tomlsave import is_bundled, text_hash
-
-        src = bike.source
-        #: Where Save writes (None for a bundled example: only Save as).
-        self.save_path: Path | None = Path(src) if src is not None and not is_bundled(src) else None
-        #: Nothing is written (``--read-only``).
-        self.read_only = bool(read_only)
-        #: The folder Save as writes under: ``save_dir``, else the loaded file's
-        #: folder, else (a bundled example) the current folder.
-        if save_dir is not None:
-            self.save_dir = Path(save_dir).resolve()
-        elif src is not None and not is_bundled(src):
-            self.save_dir = Path(src).resolve().parent
-        else:
-            self.save_dir = Path.cwd().resolve()
-        if not self.save_dir.is_dir():
-            raise UsageError(f"--save-dir {save_dir}: no such folder")
-        #: The traced photo (:class:`~linkage.viewer.photo.Photo`), written to ``[photo]`` on save.
-        self.photo: Any = None
-        #: The text Save edits (as loaded or last saved) and its hash on disk.
-        self.template_text: str | None = None
-        self.disk_hash: str | None = None
-        if src is not None:
-            from .tomlsave import read_raw_text
-
-            self.template_text = read_raw_text(src)
-            self.disk_hash = text_hash(self.template_text)
+        self._init_saving(bike, save_dir=save_dir, read_only=read_only)
 
     # ------------------------------------------------------------ settings
     def _with_sag(self, bike: Bike) -> Bike:
@@ -386,111 +310,9 @@ class EditorState:
             return pivot_torque(self.analysis.bike, np.stack([gx, gy], axis=-1), stroke=self.stroke,
                                 gear=self.gear, crank_torque=crank_torque, attitude=self.attitude)
 
-    # --------------------------------------------------------------- saving
-    def save_as_target(self, name: str | Path) -> Path:
-        """The absolute path Save as would write for ``name`` (see :func:`~linkage.viewer.tomlsave.resolve_save_as`)."""
-        from .tomlsave import resolve_save_as
-
-        return resolve_save_as(str(name), self.save_dir)
-
-    def disk_state(self) -> str:
-        """``"same"``, ``"changed"`` or ``"missing"``: the Save file now, against the text loaded or last saved."""
-        from .tomlsave import text_hash
-
-        if self.save_path is None:
-            return "missing"
-        try:
-            now = Path(self.save_path).read_bytes()
-        except FileNotFoundError:
-            return "missing"
-        except OSError:
-            return "changed"
-        try:
-            return "same" if text_hash(now.decode("utf-8")) == self.disk_hash else "changed"
-        except UnicodeDecodeError:
-            return "changed"
-
-    def save(self, path: str | Path | None = None) -> Path:
-        """Save (``path`` None) or Save as ``path``; returns the absolute path written.
-
-        Save writes the file loaded or last saved, and refuses (a
-        :class:`~linkage.viewer.tomlsave.FileChangedError`) when that file
-        changed on disk since: use Save as, or :meth:`reload`.  A file that
-        disappeared is written anew.  Save as writes only a ``.toml`` file
-        under :attr:`save_dir` (see :meth:`save_as_target`).  Only the moved
-        coordinates change in the text; comments, layout and line endings are
-        kept; the text is read back through the loader before it replaces
-        anything, atomically.
-        """
-        from .tomlsave import FileChangedError, text_hash, write_bike
-
-        with self.lock:
-            if self.read_only:
-                raise UsageError("read-only viewer (--read-only): nothing is saved")
-            if self.template_text is None:
-                raise UsageError("this bike was not read from a file: nothing to keep the layout of")
-            if path is None:
-                if self.save_path is None:
-                    raise UsageError("no file to save to: use Save as")
-                if self.disk_state() == "changed":
-                    raise FileChangedError(f"{self.save_path} changed on disk since it was loaded: "
-                                           "use Save as for a new file, or Reload it")
-                target = Path(self.save_path)
-                if target.is_symlink():
-                    target = target.resolve()  # write through the link, keep it
-            else:
-                target = self.save_as_target(path)
-            tables = None
-            if self.photo is not None:
-                from .photo import TABLE, photo_table
-
-                tables = {TABLE: photo_table(self.photo, folder=target.parent)}
-            new = write_bike(self.bike, self.template_text, target, source=str(target), tables=tables)
-            self.template_text, self.disk_hash = new, text_hash(new)
-            if path is not None:
-                self.save_path = target  # Save now writes the copy
-            return target
-
-    def reload(self) -> None:
-        """Read the Save file again (edits are dropped; the loaded design becomes it)."""
-        from ..bike import load_bike
-        from .tomlsave import read_raw_text, text_hash
-
-        with self.lock:
-            if self.save_path is None:
-                raise UsageError("nothing to reload: this bike was not read from a file you can save")
-            bike = load_bike(self.save_path)
-            text = read_raw_text(self.save_path)
-            analysis = self._analyze(bike)
-            self.original = self.bike = bike
-            self.original_analysis = self.analysis = analysis
-            self.template_text, self.disk_hash = text, text_hash(text)
-            self.eye_to_eye_from_drawing = not bike.shock.eye_to_eye_given
-            self.undo_stack.clear()
-            self.stroke = float(np.clip(self.stroke, 0.0, bike.shock.stroke))
-            self.pose = self._pose(bike, analysis)
-            self.error = None
-            self.revision += 1
-
     # ----------------------------------------------------------------- pose
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
-        bike = analysis.bike
-        sol = solve(bike, [self.stroke])
-        at = curves_from_solution(bike, sol, gear=self.gear, attitude=self.attitude, topout=analysis.solution,
-                                  fork=self.fork, travel=float(analysis.curves.wheel_travel[-1])).take(0)
-        values = {k: float(v) for k, v in at.items()}
-        line, gr = at.chain, at.ground
-        r_ring, r_cog = float(line.r_ring), float(line.r_cog)
-        axle = sol[bike.wheels.rear_axle][0]
-        ic = np.array([values["ic_x"], values["ic_y"]])
-        _, point = anti_squat_construction(axle, ic, line.cog_point, line.direction, gr,
-                                           axle_velocity=sol.velocity(bike.wheels.rear_axle)[0])
-        height = float(values["anti_squat"]) * float(gr.cg_height) / 100.0
-        end = np.asarray(gr.front_contact) + height * np.asarray(gr.normal)
-        return Pose(self.stroke, sol.points[0].copy(), values, line, r_ring, r_cog,
-                    np.asarray(gr.rear_contact), np.asarray(gr.front_contact), np.asarray(gr.along),
-                    np.asarray(gr.normal), ic, np.asarray(point), end,
-                    compressed_front_axle(bike, sol[bike.wheels.front_axle][0], values.get("fork_compression")))
+        return pose_at(analysis, stroke=self.stroke, gear=self.gear, attitude=self.attitude, fork=self.fork)
 
 
 def _drawn_stroke(bike: Bike) -> float:
