@@ -1,11 +1,12 @@
-"""Time and frequency responses (linkage.ride.response)."""
+"""Time and frequency responses (linkage.ride.response, linkage.ride.frequency)."""
 
 import numpy as np
 import pytest
 
 from linkage.ride.model import RideGeometry, build_model
 from linkage.ride.params import DEFAULTS
-from linkage.ride.response import RearSuspension, critical_speeds, frequency_response, simulate
+from linkage.ride.frequency import critical_speeds, frequency_response
+from linkage.ride.response import RearSuspension, simulate
 from linkage.ride.roads import ISO8608Road, SineRoad, road_input
 from linkage.ride.spring import CoilSpring, LeverageCurve, wheel_rate
 

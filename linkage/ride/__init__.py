@@ -23,9 +23,13 @@ Modules
     the generated module (``python -m linkage.ride``).
 :mod:`~linkage.ride.roads`
     Sine, bump and ISO 8608 roads.
-:mod:`~linkage.ride.response`
-    Linear and nonlinear time response, frequency response, critical speeds,
-    comfort of a ride.
+:mod:`~linkage.ride.response`, :mod:`~linkage.ride.nonlinear`
+    Linear and nonlinear time response (the nonlinear rear suspension along
+    the linkage, end stops, tyre lift-off).
+:mod:`~linkage.ride.frequency`
+    Frequency response, critical speeds of a sine road.
+:mod:`~linkage.ride.comfort`
+    ISO 2631-1 comfort of a ride at the saddle and the handlebar.
 :mod:`~linkage.ride.iso2631`
     Wk/Wd weightings, a_w, VDV, crest factor, comfort wording.
 :mod:`~linkage.ride.response_surface`
@@ -42,8 +46,9 @@ from __future__ import annotations
 from .iso2631 import ComfortResult, comfort_reaction, evaluate, weight, weighting_magnitude
 from .model import COORDINATES, Modes, RideGeometry, RideModel, build_model
 from .params import DEFAULTS, RideParameters, parameters_from_section
-from .response import (CriticalSpeeds, FrequencyResponse, RearSuspension, RideComfort, TimeResponse,
-                       critical_speeds, frequency_response, ride_comfort, simulate)
+from .comfort import RideComfort, ride_comfort
+from .frequency import CriticalSpeeds, FrequencyResponse, critical_speeds, frequency_response
+from .response import RearSuspension, TimeResponse, simulate
 from .response_surface import (ResponseSurface, fit_response_surface, minimise_direct, minimise_surface,
                                bu2010_equation_5, bu2010_equation_6, study)
 from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input

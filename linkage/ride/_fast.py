@@ -124,7 +124,7 @@ def _discrete(PhiG, drive, Pm, Q, G1r, U, x0, r, tol, c, travel, force, damping,
 
 
 def discrete(PhiG, drive, Pm, Q, G1r, U, x0, r0, tol, consts, travel, force, damping, liftoff) -> np.ndarray:
-    """The nonlinear ride's discrete stepping (see ``linkage.ride.response``), compiled; states (N, 10)."""
+    """The nonlinear ride's discrete stepping (see ``linkage.ride.nonlinear``), compiled; states (N, 10)."""
     X = np.empty((U.shape[0], 10))
     f = np.ascontiguousarray
     _discrete(f(PhiG), f(drive), f(Pm), f(Q), f(G1r), f(U), f(x0, dtype=float), np.asarray(r0, dtype=float),

@@ -8,8 +8,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .model import Modes
-from .response import (CriticalSpeeds, FrequencyResponse, RideComfort, TimeResponse, critical_speeds,
-                       frequency_response, ride_comfort, simulate)
+from .comfort import RideComfort, ride_comfort
+from .frequency import CriticalSpeeds, FrequencyResponse, critical_speeds, frequency_response
+from .response import TimeResponse, simulate
 from .roads import BumpRoad, ISO8608Road, SineRoad, road_input
 
 if TYPE_CHECKING:
