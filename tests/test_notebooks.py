@@ -26,8 +26,9 @@ CELL_TIMEOUT = 120
 #: Seconds a whole notebook may take (each must run in under a minute).
 NOTEBOOK_BUDGET = 60.0
 #: The public modules a notebook may import from linkage.
-PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.pivots.regions", "linkage.plot",
-          "linkage.synthesis", "linkage.viewer", "linkage.anti_squat", "linkage.routing"}
+PUBLIC = {"linkage", "linkage.examples", "linkage.symbolic", "linkage.pivots", "linkage.pivots.regions",
+          "linkage.pivots.candidates", "linkage.plot", "linkage.synthesis", "linkage.viewer", "linkage.anti_squat",
+          "linkage.routing"}
 
 
 def _notebooks() -> list[Path]:
