@@ -83,7 +83,7 @@ def output_format(args, default: str = "table") -> str:
         from pathlib import Path
 
         fmt = SUFFIX_FORMATS.get(Path(args.out).suffix.lower())
-        if fmt in args.output_formats:
+        if fmt is not None and fmt in args.output_formats:
             return fmt
     return default
 

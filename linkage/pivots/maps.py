@@ -51,6 +51,7 @@ class MapOutputs:
     state: Any
     point: str
     metric: str
+    metrics: dict
     stroke: float
 
     @property
