@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from linkage.errors import UsageError
-from linkage.ride.spring import (AirSpring, CoilSpring, LeverageCurve, N_PER_MM_PER_LB_PER_IN, mass_split,
-                                 tesfaye_rear_sizing, size_air, size_coil, size_damper, wheel_force, wheel_rate)
+from linkage.ride.sizing import size_air, size_coil, size_damper, tesfaye_rear_sizing
+from linkage.ride.spring import (AirSpring, CoilSpring, LeverageCurve, N_PER_MM_PER_LB_PER_IN, mass_split, wheel_force,
+                                 wheel_rate)
 
 
 def progressive(lr0, lr1, stroke, n=201):

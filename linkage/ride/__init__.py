@@ -13,8 +13,10 @@ University 16 (2010) 45-49, doi:10.1007/s12209-010-0009-2.
 Modules
 -------
 :mod:`~linkage.ride.spring`
-    Wheel rate, coil/air sizing for a sag, mass split, damping, and the
-    reproduction of Tesfaye & Berhanu's K4/C4.
+    Leverage curve, coil and air springs, wheel force and rate, mass split.
+:mod:`~linkage.ride.sizing`
+    Coil/air sizing for a sag, damping, and the reproduction of Tesfaye &
+    Berhanu's K4/C4.
 :mod:`~linkage.ride.model`
     The five-coordinate Lagrange model (run time uses the generated numpy
     code in :mod:`~linkage.ride._generated_model`).
@@ -53,8 +55,8 @@ from .response_surface import (ResponseSurface, fit_response_surface, minimise_d
                                bu2010_equation_5, bu2010_equation_6, study)
 from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input
 from .setup import AirSpec, RideSetup, from_bike, ride_setup
-from .spring import (AirSpring, CoilSpring, LeverageCurve, mass_split, tesfaye_rear_sizing, size_air, size_coil,
-                     size_damper, wheel_rate)
+from .sizing import size_air, size_coil, size_damper, tesfaye_rear_sizing
+from .spring import AirSpring, CoilSpring, LeverageCurve, mass_split, wheel_rate
 
 __all__ = [
     "ComfortResult", "comfort_reaction", "evaluate", "weight", "weighting_magnitude",

@@ -34,8 +34,8 @@ from ..errors import UsageError
 from .model import RideGeometry, RideModel, build_model
 from .params import RideParameters, parameters_from_section
 from .response import RearSuspension
-from .spring import (CoilSpring, LeverageCurve, MassSplit, SpringSizing, DamperSizing, mass_split, size_air, size_coil,
-                     size_damper)
+from .sizing import DamperSizing, SpringSizing, size_air, size_coil, size_damper
+from .spring import CoilSpring, LeverageCurve, MassSplit, mass_split
 
 __all__ = ["AirSpec", "RideSetup", "ride_setup", "from_bike", "ride_geometry"]
 
