@@ -528,7 +528,7 @@ def unclipped(page, app, expected=None):
 def test_no_plot_clips_a_tick_label(size):
     """The loaded bike's plots, then wide labels (−1,000 and −100,000 anti-squat), a tick at the very top
     and tiny decimals: every value label is inside its canvas, in real chromium at both window sizes."""
-    from linkage.viewer.app import plot_axes, plot_scales
+    from linkage.viewer.readout import plot_axes, plot_scales
 
     app = ViewerApp(examples.load("horst"), port=0, read_only=True)
     try:

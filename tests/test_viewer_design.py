@@ -211,7 +211,7 @@ def test_a_sane_drag_offers_nothing(app):
 @given(lo=st.floats(-1e6, 1e6), span=st.floats(1e-4, 2e6))
 @settings(max_examples=300, deadline=None)
 def test_y_ticks_are_round_values_inside_the_range_and_their_labels_say_them(lo, span):
-    from linkage.viewer.app import Y_TICKS, y_ticks
+    from linkage.viewer.readout import Y_TICKS, y_ticks
 
     hi = lo + span
     values, labels = y_ticks(lo, hi)
@@ -229,7 +229,7 @@ def test_y_ticks_are_round_values_inside_the_range_and_their_labels_say_them(lo,
 
 
 def test_the_y_axis_is_as_wide_as_its_widest_label():
-    from linkage.viewer.app import FONT_PX, GAP_PX, TICK_PX, Y_AXIS_MIN, label_width, plot_axes
+    from linkage.viewer.readout import FONT_PX, GAP_PX, TICK_PX, Y_AXIS_MIN, label_width, plot_axes
 
     # DejaVu Sans at 12 px, measured by hand: "0" is 7.63 px, "," 3.81 px, the minus sign 10.05 px
     assert label_width("\u22121,000") == pytest.approx(10.05 + 3 * 7.63 + 3.81 + 7.63, abs=0.3)

@@ -13,8 +13,10 @@ University 16 (2010) 45-49, doi:10.1007/s12209-010-0009-2.
 Modules
 -------
 :mod:`~linkage.ride.spring`
-    Wheel rate, coil/air sizing for a sag, mass split, damping, and the
-    reproduction of Tesfaye & Berhanu's K4/C4.
+    Leverage curve, coil and air springs, wheel force and rate, mass split.
+:mod:`~linkage.ride.sizing`
+    Coil/air sizing for a sag, damping, and the reproduction of Tesfaye &
+    Berhanu's K4/C4.
 :mod:`~linkage.ride.model`
     The five-coordinate Lagrange model (run time uses the generated numpy
     code in :mod:`~linkage.ride._generated_model`).
@@ -23,9 +25,13 @@ Modules
     the generated module (``python -m linkage.ride``).
 :mod:`~linkage.ride.roads`
     Sine, bump and ISO 8608 roads.
-:mod:`~linkage.ride.response`
-    Linear and nonlinear time response, frequency response, critical speeds,
-    comfort of a ride.
+:mod:`~linkage.ride.response`, :mod:`~linkage.ride.nonlinear`
+    Linear and nonlinear time response (the nonlinear rear suspension along
+    the linkage, end stops, tyre lift-off).
+:mod:`~linkage.ride.frequency`
+    Frequency response, critical speeds of a sine road.
+:mod:`~linkage.ride.comfort`
+    ISO 2631-1 comfort of a ride at the saddle and the handlebar.
 :mod:`~linkage.ride.iso2631`
     Wk/Wd weightings, a_w, VDV, crest factor, comfort wording.
 :mod:`~linkage.ride.response_surface`
@@ -42,14 +48,15 @@ from __future__ import annotations
 from .iso2631 import ComfortResult, comfort_reaction, evaluate, weight, weighting_magnitude
 from .model import COORDINATES, Modes, RideGeometry, RideModel, build_model
 from .params import DEFAULTS, RideParameters, parameters_from_section
-from .response import (CriticalSpeeds, FrequencyResponse, RearSuspension, RideComfort, TimeResponse,
-                       critical_speeds, frequency_response, ride_comfort, simulate)
+from .comfort import RideComfort, ride_comfort
+from .frequency import CriticalSpeeds, FrequencyResponse, critical_speeds, frequency_response
+from .response import RearSuspension, TimeResponse, simulate
 from .response_surface import (ResponseSurface, fit_response_surface, minimise_direct, minimise_surface,
                                bu2010_equation_5, bu2010_equation_6, study)
 from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input
 from .setup import AirSpec, RideSetup, from_bike, ride_setup
-from .spring import (AirSpring, CoilSpring, LeverageCurve, mass_split, tesfaye_rear_sizing, size_air, size_coil,
-                     size_damper, wheel_rate)
+from .sizing import size_air, size_coil, size_damper, tesfaye_rear_sizing
+from .spring import AirSpring, CoilSpring, LeverageCurve, mass_split, wheel_rate
 
 __all__ = [
     "ComfortResult", "comfort_reaction", "evaluate", "weight", "weighting_magnitude",
