@@ -31,7 +31,7 @@ __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution
 
 def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude: str = "level",
                          topout: Solution | None = None, radius: str = "exact", fork: str | None = None,
-                         travel: float | None = None) -> Curves:
+                         travel: float | None = None, gearbox_ratio=None) -> Curves:
     """Every curve from solved positions (the pipeline of :func:`linkage.curves.rear_curves`).
 
     Parameters
@@ -51,6 +51,8 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     travel : float, optional
         Total rear wheel travel (mm), for ``follow`` when ``sol`` does not
         reach the full stroke.
+    gearbox_ratio : float, optional
+        One of the bike's gearbox ratios (default the first; see :func:`analyze`).
 
     Returns
     -------
@@ -61,7 +63,8 @@ def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude
     if topout is None and sol.stroke[0] != 0.0:
         raise UsageError("the first stroke sample must be 0 (top-out) or a top-out solution given")
     state = rear_state(bike, sol, topout=topout, fork=fork, travel=travel)
-    return rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius)
+    ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio) if bike.drivetrain.gearbox_ratios else None
+    return rear_curves(bike, state, gear=gear, attitude=attitude, radius=radius, gearbox_ratio=ratio)
 
 
 def _check_attitude(attitude: str) -> None:

@@ -196,8 +196,8 @@ class ViewerApp(Panels, PhotoTracing):
             self.push(message="Back to the last design without warnings.")
 
     def _marks(self) -> dict:
-        """Curve values at the shown stroke and at sag, for the plots' cursor dots."""
-        return {"shown": self.state.pose.values, "sag": self.state.analysis.at_sag}
+        """Curve values at sag and at the shown stroke, for the plots' cursor dots (see :data:`MARKS`)."""
+        return {"sag": self.state.analysis.at_sag, "shown": self.state.pose.values}
 
     def move_points(self, moved: dict, *, dragging: str | None = None, shown: bool = True) -> str | None:
         """Move points (mm, as shown at the current stroke) and push the result."""

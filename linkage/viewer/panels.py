@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from .readout import PLOT_CURSOR, PLOT_PADDING, PLOTS, plot_axes, plot_data, plot_scales
+from .readout import MARK_STYLE, MARKS, PLOT_CURSOR, PLOT_PADDING, PLOTS, plot_axes, plot_data, plot_scales
 from .state import EditorState
 
 if TYPE_CHECKING:
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
     from .scene import BikeScene
 
-__all__ = ["Panels", "PANEL_WIDTH", "CURVES_WIDTH", "PLOT_HEIGHT", "SNAPS"]
+__all__ = ["Panels", "PANEL_WIDTH", "CURVES_WIDTH", "PLOT_HEIGHT", "SNAPS", "gearbox_label"]
 
 _FAINT = "rgba(0, 0, 0, 0.28)"
 #: Width (CSS px) of the control panel (docked right) and of the curves panel
@@ -40,6 +40,11 @@ def _cb(action) -> Callable[[Any], None]:
         action()
 
     return callback
+
+
+def gearbox_label(ratio: float) -> str:
+    """The gearbox dropdown's text for ``ratio`` (it reads back to the same float)."""
+    return repr(float(ratio))
 
 
 def _save_as_default(bike) -> str:
@@ -95,6 +100,13 @@ class Panels:
         with gui.add_folder("Drivetrain and ground"):
             gears = [f"{r}x{c}" for r in bike.drivetrain.chainrings for c in sorted(bike.drivetrain.cogs)]
             self.gear_dropdown = gui.add_dropdown("Gear", gears, initial_value=f"{st.gear[0]}x{st.gear[1]}")
+            self.gearbox_dropdown: Any = None
+            if bike.drivetrain.gearbox_ratios:
+                self.gearbox_dropdown = gui.add_dropdown(
+                    "Gearbox ratio", [gearbox_label(r) for r in bike.drivetrain.gearbox_ratios],
+                    initial_value=gearbox_label(st.gearbox_ratio),
+                    hint="crank turns per output-sprocket turn: scales pedal kickback and the chain force "
+                         "(as linkage analyze --gearbox-ratio)")
             self.attitude_dropdown = gui.add_dropdown("Attitude", ["level", "pitch"], initial_value=st.attitude)
             forks = ["top", "sag", "follow"] if bike.fork is not None else ["top"]
             self.fork_dropdown = gui.add_dropdown("Fork", forks, initial_value=st.fork,
@@ -153,9 +165,10 @@ class Panels:
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
                 cfg += [{"label": f"{label} ({mark})", "stroke": colour, "width": 0,
-                         "points": {"show": True, "size": 10 if mark == "shown" else 8, "width": 2,
-                                    "fill": colour if mark == "shown" else "#ffffff", "stroke": colour}}
-                        for mark in ("shown", "sag") for _, label, colour in series]
+                         "points": {"show": True, "size": MARK_STYLE[mark]["size"],
+                                    "width": MARK_STYLE[mark]["width"], "stroke": colour,
+                                    "fill": colour if MARK_STYLE[mark]["filled"] else "rgba(0, 0, 0, 0)"}}
+                        for mark in MARKS for _, label, colour in series]
                 scales = plot_scales(data)
                 self.plots.append(gui.add_uplot(
                     data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": False},
@@ -166,6 +179,9 @@ class Panels:
         self.stroke_slider.on_update(lambda _e: self._guard(lambda: self.set_stroke(self.stroke_slider.value)))
         self.sag_slider.on_update(lambda _e: self._guard(lambda: self.state.set_sag(self.sag_slider.value / 100)))
         self.gear_dropdown.on_update(lambda _e: self._guard(lambda: self.state.set_gear(self.gear_dropdown.value)))
+        if self.gearbox_dropdown is not None:
+            self.gearbox_dropdown.on_update(
+                lambda _e: self._guard(lambda: self.state.set_gearbox_ratio(self.gearbox_dropdown.value)))
         self.attitude_dropdown.on_update(
             lambda _e: self._guard(lambda: self.state.set_attitude(self.attitude_dropdown.value)))
         self.fork_dropdown.on_update(lambda _e: self._guard(lambda: self.state.set_fork(self.fork_dropdown.value)))

@@ -15,7 +15,8 @@ from .state import EditorState
 if TYPE_CHECKING:
     from viser import uplot
 
-__all__ = ["PLOTS", "plot_data", "plot_scales", "plot_axes", "y_ticks", "label_width", "readout_markdown"]
+__all__ = ["PLOTS", "MARKS", "MARK_STYLE", "plot_data", "plot_scales", "plot_axes", "y_ticks", "label_width", "readout_markdown",
+           "ground_captions"]
 
 #: The plots: title, then (curve name, label, colour) per series, all against wheel travel.
 PLOTS = (
@@ -27,16 +28,23 @@ PLOTS = (
 )
 
 
+#: The cursor-dot series of every plot, in drawing order (uPlot draws later series on top): the sag
+#: marker, a ring wide enough to leave a dot inside it visible, then the filled dot at the shown stroke.
+MARKS = ("sag", "shown")
+#: Each mark's uPlot point style: diameter (px), stroke width (px), and whether it is filled.
+MARK_STYLE = {"sag": {"size": 16, "width": 2, "filled": False}, "shown": {"size": 10, "width": 2, "filled": True}}
+
+
 def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
     """uPlot data for :data:`PLOTS`: x = the edited design's wheel travel (mm).
 
     Each plot holds, per curve, the edited design's values (exactly the
     library's samples) and the loaded design's curve at the same travel
     (NaN outside its range).  Samples are sorted by travel, as uPlot needs.
-    ``marks`` (``{"shown": values, "sag": values}``, curve values at one
-    stroke each) adds, per mark and curve, a series that is NaN except at
-    the sample nearest that stroke's wheel travel, where it holds the exact
-    value at that stroke: the cursor dots.
+    ``marks`` (``{"sag": values, "shown": values}``, curve values at one
+    stroke each) adds, per mark (in :data:`MARKS` order) and curve, a series
+    that is NaN except at the sample nearest that stroke's wheel travel,
+    where it holds the exact value at that stroke: the cursor dots.
     """
     c = analysis.curves.as_dict()
     o = original.curves.as_dict()
@@ -56,7 +64,7 @@ def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
                 arrays.append(np.interp(x, ox[ok], oy[ok], left=np.nan, right=np.nan))
             else:
                 arrays.append(np.full_like(x, np.nan))
-        for values in (marks or {}).values():
+        for values in (marks[m] for m in MARKS if m in (marks or {})):
             k = int(np.nanargmin(np.abs(x - float(values["wheel_travel"])))) if np.isfinite(
                 values["wheel_travel"]) else None
             for name, _, _ in series:
@@ -163,12 +171,34 @@ def readout_markdown(state: EditorState) -> str:
             ("kickback (deg)", f(s["pedal_kickback"], 2), f(p["pedal_kickback"], 2)),
             ("IC x, y (mm)", f"{f(s['ic_x'], 0)}, {f(s['ic_y'], 0)}", f"{f(p['ic_x'], 0)}, {f(p['ic_y'], 0)}")]
     ring, cog = state.gear
-    lines = [f"**{ring}x{cog}, {state.attitude}** · travel {summary['wheel_travel']:.1f} mm · "
+    box = "" if state.gearbox_ratio is None else f", gearbox {state.gearbox_ratio:g}"
+    lines = [f"**{ring}x{cog}{box}, {state.attitude}** · travel {summary['wheel_travel']:.1f} mm · "
              f"progression {summary['progression']:.1f} %", "",
              f"| | at sag ({100 * state.sag:.0f} %) | shown |", "|---|---:|---:|"]
     lines += [f"| {a_} | {b} | {c} |" for a_, b, c in rows]
     lines += _geometry_rows(state, f)
+    if state.pose.squat_note is not None:
+        lines += ["", f"*No anti-squat construction:* {state.pose.squat_note}."]
+    caption, geo_caption = ground_captions(state)
+    lines += ["", f"*Ground (brown line):* {caption}."]
+    if geo_caption is not None:
+        lines += [f"*Geometry (amber line):* {geo_caption}."]
     return "\n".join(lines)
+
+
+def ground_captions(state: EditorState) -> tuple[str, str | None]:
+    """What the drawn ground lines are: the force metrics' ground, and (level attitude with
+    ``[geometry]``) the other one the geometry rows are measured on (None when there is none)."""
+    geometry = state.pose.geometry_ground is not None
+    fork = state.pose.values.get("fork_compression")
+    at = f", fork at {fork:.0f} mm" if geometry and fork is not None and np.isfinite(fork) else ""
+    if state.attitude == "pitch":
+        what = "anti-squat, anti-rise and geometry" if geometry else "anti-squat and anti-rise"
+        return f"both tyres touch it (pitch{at}): {what}", None
+    caption = "level through the rear contact patch: anti-squat and anti-rise"
+    if not geometry:
+        return caption, None
+    return caption, f"both tyres touch it (pitch{at}): head angle, BB height and every geometry row"
 
 
 #: Geometry read-out rows: curve, label, digits.

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .readout import ground_captions
 from .state import EditorState
 
 __all__ = ["SCALE", "HANDLE_SCALE", "BikeScene", "camera_for", "circle_segments", "outline_segments",
@@ -27,6 +28,8 @@ SHOCK_COLOUR = (230, 170, 0)
 CHAIN_COLOUR = (90, 90, 90)
 WHEEL_COLOUR = (120, 120, 120)
 GROUND_COLOUR = (110, 80, 50)
+#: The ground the geometry is measured on, where it is not the force metrics' one (level attitude).
+GEOMETRY_GROUND_COLOUR = (215, 150, 40)
 IC_COLOUR = (200, 0, 200)
 PATH_COLOUR = (31, 119, 180)
 SQUAT_COLOUR = (0, 150, 136)
@@ -94,6 +97,13 @@ def _line_through(a, b, extend: float = 0.0) -> np.ndarray:
     return polyline_segments(np.stack([a - extend * d, b + extend * d]))
 
 
+def _ground_ends(rear_contact, front_contact, along) -> tuple[np.ndarray, np.ndarray]:
+    """The drawn ground segment: the contact patches' line, 15 % of their distance beyond each."""
+    rear_contact, front_contact, along = (np.asarray(v, dtype=float) for v in (rear_contact, front_contact, along))
+    span = max(1.0, float(np.hypot(*(front_contact - rear_contact))))
+    return rear_contact - 0.15 * span * along, front_contact + 0.15 * span * along
+
+
 def camera_for(bike, *, fov_deg: float = 40.0, margin: float = 1.08, aspect: float = 0.8) -> dict:
     """A deterministic side-on camera framing ``bike``: position, look_at, up (scene units), fov (rad).
 
@@ -153,6 +163,11 @@ class BikeScene:
                                              thickness=3.0, thickness_units="screen")
         self.idlers = scene.add_line_segments("/bike/drivetrain/idlers", z, CHAIN_COLOUR, **thin)
         self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
+        self.ground_label = scene.add_label("/bike/ground/label", "", anchor="bottom-left", font_screen_scale=0.8)
+        self.geometry_ground = scene.add_line_segments("/bike/geometry_ground", z, GEOMETRY_GROUND_COLOUR, **thin,
+                                                       visible=False)
+        self.geometry_ground_label = scene.add_label("/bike/geometry_ground/label", "", anchor="top-right",
+                                                     font_screen_scale=0.8, visible=False)
         self.fork = scene.add_line_segments("/bike/fork", z, SHOCK_COLOUR, thickness=6.0, thickness_units="screen",
                                             visible=bike.geometry is not None)
         self.axle_path = scene.add_line_segments("/bike/axle_path", z, PATH_COLOUR, **thin)
@@ -172,6 +187,8 @@ class BikeScene:
                                                   point_shape="square", point_shading="flat", visible=False)
         self.zero_line = scene.add_line_segments("/bike/pivot_torque_zero", z, (0, 0, 0),
                                                  thickness=2.0, thickness_units="screen", visible=False)
+        self._construction_wanted = False
+        self._construction_holds = True
         self.controls = {}
         for name in bike.point_names:
             self.controls[name] = scene.add_transform_controls(
@@ -181,8 +198,9 @@ class BikeScene:
 
     # ----------------------------------------------------------------- push
     def set_construction_visible(self, visible: bool) -> None:
-        """Show or hide the anti-squat construction lines."""
-        self.squat_lines.visible = bool(visible)
+        """Show or hide the anti-squat construction lines (never shown where the construction does not hold)."""
+        self._construction_wanted = bool(visible)
+        self.squat_lines.visible = self._construction_wanted and self._construction_holds
 
     def show_torque_map(self, result) -> None:
         """Draw a :class:`~linkage.pivots.PivotTorque` grid (blue < 0 < red, N·m) and its zero line.
@@ -236,10 +254,24 @@ class BikeScene:
         self.chain.points = _xyz(pose.chain.segments())  # every span of the tension run
         self.idlers.points = (np.concatenate([circle_segments(c, r, 32) for c, r in zip(centres[1:-1], radii[1:-1])])
                               if len(centres) > 2 else polyline_segments(np.full((2, 2), np.nan)))
-        span = max(1.0, float(np.hypot(*(pose.front_contact - pose.rear_contact))))
-        a = pose.rear_contact - 0.15 * span * pose.ground_along
-        b = pose.front_contact + 0.15 * span * pose.ground_along
+        caption, geo_caption = ground_captions(state)
+        caption = f"ground: {caption}"
+        geo_caption = None if geo_caption is None else f"geometry ground: {geo_caption}"
+        a, b = _ground_ends(pose.rear_contact, pose.front_contact, pose.ground_along)
         self.ground.points = _line_through(a, b)
+        self.ground_label.position = tuple(map(float, _xyz(a + 12.0 * pose.ground_normal)))
+        if self.ground_label.text != caption:
+            self.ground_label.text = caption
+        geo = pose.geometry_ground
+        if geo is not None and geo_caption is not None:
+            ga, gb = _ground_ends(geo.rear_contact, geo.front_contact, geo.along)
+            self.geometry_ground.points = _line_through(ga, gb)
+            self.geometry_ground_label.position = tuple(map(float, _xyz(gb - 12.0 * np.asarray(geo.normal))))
+            if self.geometry_ground_label.text != geo_caption:
+                self.geometry_ground_label.text = geo_caption
+        for handle in (self.geometry_ground, self.geometry_ground_label):
+            if handle.visible != (geo_caption is not None):
+                handle.visible = geo_caption is not None
         c = state.analysis.curves
         self.axle_path.points = polyline_segments(np.stack([c.axle_x, c.axle_y], axis=-1))
         oc = state.original_analysis.curves
@@ -251,11 +283,16 @@ class BikeScene:
         else:
             self.ic.visible = False
         self.cg.position = tuple(map(float, _xyz(bike.mass_centre)))
-        self.squat_lines.points = np.concatenate([
-            _line_through(pose.rear_contact, pose.squat_end),     # the anti-squat line
-            _line_through(axle, pose.ic) if np.all(np.isfinite(pose.ic)) else _line_through(axle, axle),
-            _line_through(pose.chain.cog_point, pose.squat_point),  # chain line to the construction point
-        ])
+        self._construction_holds = pose.squat_note is None
+        if self._construction_holds:
+            self.squat_lines.points = np.concatenate([
+                _line_through(pose.rear_contact, pose.squat_end),     # the anti-squat line
+                _line_through(axle, pose.ic) if np.all(np.isfinite(pose.ic)) else _line_through(axle, axle),
+                _line_through(pose.chain.cog_point, pose.squat_point),  # chain line to the construction point
+            ])
+        else:  # an idler on a moving body: no line construction is the pipeline's anti-squat
+            self.squat_lines.points = polyline_segments(np.full((2, 2), np.nan))
+        self.set_construction_visible(self._construction_wanted)
         for name, handle in self.controls.items():
             if name != dragging:
                 handle.position = tuple(map(float, _xyz(pts[bike.index(name)])))

@@ -41,6 +41,9 @@ class EditorState(Saving):
         Stroke samples of every analysis.
     gear : str or (int, int), optional
     attitude : {"level", "pitch"}
+    gearbox_ratio : float, optional
+        One of the bike's ``[drivetrain] gearbox_ratios`` (default the first;
+        None without a gearbox).
 
     Attributes
     ----------
@@ -53,12 +56,14 @@ class EditorState(Saving):
     """
 
     def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level", fork: str | None = None,
-                 save_dir: str | Path | None = None, read_only: bool = False):
+                 gearbox_ratio=None, save_dir: str | Path | None = None, read_only: bool = False):
         self.lock = threading.RLock()
         self.steps = int(steps)
         self.original = bike
         self.bike = bike
         self.gear = bike.gear(gear)
+        #: The gearbox ratio of the curves (crank turns per output-sprocket turn); None without a gearbox.
+        self.gearbox_ratio = _gearbox_ratio(bike, gearbox_ratio)
         self.attitude = attitude
         self.fork = fork_mode(bike, fork)
         self.sag = float(bike.shock.sag)
@@ -88,7 +93,7 @@ class EditorState(Saving):
 
     def _analyze(self, bike: Bike) -> Analysis:
         return analyze(self._with_sag(bike), gear=self.gear, steps=self.steps, attitude=self.attitude,
-                       fork=self.fork)
+                       fork=self.fork, gearbox_ratio=self.gearbox_ratio)
 
     def _refresh(self) -> None:
         self.analysis = self._analyze(self.bike)
@@ -100,6 +105,12 @@ class EditorState(Saving):
         """Select the gear (``"32x24"`` or ``(32, 24)``)."""
         with self.lock:
             self.gear = self.bike.gear(gear)
+            self._refresh()
+
+    def set_gearbox_ratio(self, ratio) -> None:
+        """Select one of the bike's gearbox ratios (a number, or its text as the dropdown shows it)."""
+        with self.lock:
+            self.gearbox_ratio = _gearbox_ratio(self.bike, ratio)
             self._refresh()
 
     def set_attitude(self, attitude: str) -> None:
@@ -308,11 +319,19 @@ class EditorState(Saving):
             t = np.linspace(-half, half, int(n))
             gx, gy = np.meshgrid(centre[0] + t, centre[1] + t)
             return pivot_torque(self.analysis.bike, np.stack([gx, gy], axis=-1), stroke=self.stroke,
-                                gear=self.gear, crank_torque=crank_torque, attitude=self.attitude)
+                                gear=self.gear, crank_torque=crank_torque, attitude=self.attitude,
+                                gearbox_ratio=self.gearbox_ratio, fork=self.fork)
 
     # ----------------------------------------------------------------- pose
     def _pose(self, bike: Bike, analysis: Analysis) -> Pose:
-        return pose_at(analysis, stroke=self.stroke, gear=self.gear, attitude=self.attitude, fork=self.fork)
+        return pose_at(analysis, stroke=self.stroke, gear=self.gear, attitude=self.attitude, fork=self.fork,
+                       gearbox_ratio=self.gearbox_ratio)
+
+
+def _gearbox_ratio(bike: Bike, ratio) -> float | None:
+    """``ratio`` checked against the bike's gearbox ratios (None: the first); None without a gearbox."""
+    checked = bike.drivetrain.gearbox_ratio(ratio)
+    return checked if bike.drivetrain.gearbox_ratios else None
 
 
 def _drawn_stroke(bike: Bike) -> float:
