@@ -269,6 +269,13 @@ def under_idler(drop=(), **overrides) -> dict:
     return merge(data, overrides, drop)
 
 
+def link_idler(drop=(), **overrides) -> dict:
+    """The Horst four-bar with an ``over`` idler on its chainstay: a moving link that does not carry the axle."""
+    data = with_idlers(horst(), [("idler", 16, "over")], points={"idler": (-150.0, 80.0)},
+                       links={"chainstay": ["idler"]})
+    return merge(data, overrides, drop)
+
+
 def gearbox_single_pivot(drop=(), **overrides) -> dict:
     """The single pivot driven by a gearbox output sprocket behind the BB, three ratios."""
     data = with_idlers(single_pivot(), [], points={"output": (-40.0, 25.0)}, frame=["output"],
@@ -411,7 +418,7 @@ def chart_bike(chart: dict, drop=(), **overrides) -> dict:
 
 
 GOOD = ("single_pivot", "horst", "parallel_four_bar", "split_pivot", "floating_shock", "level_axles")
-ROUTED = ("high_pivot_idler", "swingarm_idler", "under_idler", "gearbox_single_pivot")
+ROUTED = ("high_pivot_idler", "swingarm_idler", "under_idler", "link_idler", "gearbox_single_pivot")
 BAD = ("cannot_assemble", "toggle", "two_dof", "zero_dof", "non_dyad", "eyes_on_one_body",
        "point_in_no_body", "one_point_body")
 FIXTURES = {name: globals()[name] for name in GOOD + ROUTED + BAD + IMPLAUSIBLE}

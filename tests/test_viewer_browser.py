@@ -612,3 +612,55 @@ def test_hovering_a_plot_shows_that_wheel_travel_on_every_plot():
             browser.close()
     finally:
         app.stop()
+
+
+#: The pixels of one uPlot chart on a circle of ``radius`` CSS px (16 directions) about a data point,
+#: read from its canvas.
+DOT_PIXELS_JS = """
+([uuid, x, y, radius]) => {
+    const u = window.__viserTestpoints.uplots[uuid].chart, r = u.pxRatio ?? window.devicePixelRatio ?? 1;
+    const px = u.valToPos(x, "x", true), py = u.valToPos(y, "y", true), ring = [];
+    for (let k = 0; k < 16; k++) {
+        const dx = radius * Math.cos(k * Math.PI / 8), dy = radius * Math.sin(k * Math.PI / 8);
+        ring.push(Array.from(u.ctx.getImageData(Math.round(px + dx * r), Math.round(py + dy * r), 1, 1).data));
+    }
+    return ring;
+}
+"""
+
+
+def test_at_sag_the_shown_stroke_dot_stays_visible_inside_the_sag_ring():
+    """At sag the two marks sit on one sample: the filled shown-stroke dot is seen whole (its colour all
+    round a circle inside it, where the curve line alone covers two directions), and so is the sag ring
+    around it (its colour all round the ring's middle circle)."""
+    from linkage.viewer.readout import MARK_STYLE, PLOTS
+
+    app = ViewerApp(examples.load("horst"), port=0, read_only=True)
+    try:
+        app.set_stroke(app.state.bike.shock.sag_stroke)
+        with playwright.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = open_viewer(browser, app, {"width": 1280, "height": 720})
+            uuids = {h._impl.uuid for h in app.plots}
+            wait_for(lambda: set(page.evaluate("() => Object.keys(window.__viserTestpoints?.uplots ?? {})")) == uuids,
+                     what="the plots")
+            ring = MARK_STYLE["sag"]
+            for (title, series), handle in zip(PLOTS, app.plots):
+                data, m = handle.data, len(series)
+                for j, (name, _, colour) in enumerate(series):
+                    rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)])
+                    shown = np.asarray(data[1 + 3 * m + j], dtype=float)
+                    k = int(np.flatnonzero(np.isfinite(shown))[0])
+                    assert np.isfinite(data[1 + 2 * m + j][k])  # the sag mark is on the same sample
+
+                    def hits(radius):
+                        got = page.evaluate(DOT_PIXELS_JS, [handle._impl.uuid, float(data[0][k]), float(shown[k]),
+                                                            radius])
+                        return sum(1 for p in got if p[3] > 100 and np.abs(np.array(p[:3]) - rgb).max() < 110)
+
+                    # the dot (radius 5 px) is filled where the ring (its middle 7 px out) is not
+                    wait_for(lambda: hits(3.0) == 16 and hits((ring["size"] - ring["width"]) / 2) >= 13,
+                             timeout=15.0, what=f"{title}: the {name} dot inside the sag ring")
+            browser.close()
+    finally:
+        app.stop()
