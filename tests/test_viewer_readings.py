@@ -22,8 +22,8 @@ from linkage.viewer.state import EditorState
 
 pytest.importorskip("viser")
 
-from linkage.viewer.app import ViewerApp  # noqa: E402
-from linkage.viewer.scene import SCALE  # noqa: E402
+from linkage.viewer.app import ViewerApp
+from linkage.viewer.scene import SCALE
 
 FAR = 1e5  # mm: half-length of the shapely lines standing for infinite ones
 

@@ -104,7 +104,7 @@ class Panels:
             if bike.drivetrain.gearbox_ratios:
                 self.gearbox_dropdown = gui.add_dropdown(
                     "Gearbox ratio", [gearbox_label(r) for r in bike.drivetrain.gearbox_ratios],
-                    initial_value=gearbox_label(st.gearbox_ratio),
+                    initial_value=gearbox_label(bike.drivetrain.gearbox_ratio(st.gearbox_ratio)),
                     hint="crank turns per output-sprocket turn: scales pedal kickback and the chain force "
                          "(as linkage analyze --gearbox-ratio)")
             self.attitude_dropdown = gui.add_dropdown("Attitude", ["level", "pitch"], initial_value=st.attitude)

@@ -15,8 +15,8 @@ from .state import EditorState
 if TYPE_CHECKING:
     from viser import uplot
 
-__all__ = ["PLOTS", "MARKS", "MARK_STYLE", "plot_data", "plot_scales", "plot_axes", "y_ticks", "label_width", "readout_markdown",
-           "ground_captions"]
+__all__ = ["PLOTS", "MARKS", "MARK_STYLE", "plot_data", "plot_scales", "plot_axes", "y_ticks", "label_width",
+           "readout_markdown", "ground_captions"]
 
 #: The plots: title, then (curve name, label, colour) per series, all against wheel travel.
 PLOTS = (
@@ -187,8 +187,12 @@ def readout_markdown(state: EditorState) -> str:
 
 
 def ground_captions(state: EditorState) -> tuple[str, str | None]:
-    """What the drawn ground lines are: the force metrics' ground, and (level attitude with
-    ``[geometry]``) the other one the geometry rows are measured on (None when there is none)."""
+    """What the drawn ground lines are: the force metrics' ground, and the geometry's where it differs.
+
+    The second caption is None unless the attitude is ``level`` and the bike
+    has ``[geometry]``: then the geometry rows stand on another ground (the
+    pitch attitude at the fork's compression).
+    """
     geometry = state.pose.geometry_ground is not None
     fork = state.pose.values.get("fork_compression")
     at = f", fork at {fork:.0f} mm" if geometry and fork is not None and np.isfinite(fork) else ""
