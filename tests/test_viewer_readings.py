@@ -258,7 +258,7 @@ def test_the_drawn_grounds_are_the_readouts_grounds_and_are_labelled(viewer):
     line = infinite_line(pose.geometry_ground.rear_contact, pose.geometry_ground.along)
     for end in scene_segments(app.scene.geometry_ground).reshape(-1, 2):
         assert Point(end).distance(line) < 0.01
-    assert app.scene.ground_label.text == "ground: level through the rear contact patch: anti-squat and anti-rise"
+    assert app.scene.ground_label.text == "ground: level through the rear contact patch: anti-squat, anti-rise"
     assert app.scene.geometry_ground_label.text.startswith("geometry ground: both tyres touch it (pitch, fork at 30")
     assert "*Geometry (amber line):*" in app.readout.content
     app.attitude_dropdown.value = "pitch"  # now one ground for forces and geometry: drawn once

@@ -199,10 +199,10 @@ def ground_captions(state: EditorState) -> tuple[str, str | None]:
     if state.attitude == "pitch":
         what = "anti-squat, anti-rise and geometry" if geometry else "anti-squat and anti-rise"
         return f"both tyres touch it (pitch{at}): {what}", None
-    caption = "level through the rear contact patch: anti-squat and anti-rise"
+    caption = "level through the rear contact patch: anti-squat, anti-rise"
     if not geometry:
         return caption, None
-    return caption, f"both tyres touch it (pitch{at}): head angle, BB height and every geometry row"
+    return caption, f"both tyres touch it (pitch{at}): the geometry rows"
 
 
 #: Geometry read-out rows: curve, label, digits.
