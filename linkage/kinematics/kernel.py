@@ -408,6 +408,59 @@ def _instant_centre(x, y, vx, vy, w):
 
 
 # ---------------------------------------------------------------------------
+# Everything at once, for the solver's checks and the rotation-driven scan
+
+def _evaluate(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
+    """Evaluate every point and body of ``plan`` at driver values ``q`` (NaN where a dyad cannot close).
+
+    Parameters
+    ----------
+    ref : ndarray, shape (n, 2) or (G, n, 2)
+        Drawn coordinates (one set per geometry).
+    e2e : float or ndarray, shape (G,)
+        Eye-to-eye length at top-out.
+    q : ndarray, shape (N,) or (G, N)
+        Driver values: shock stroke (mm) for a shock-driven plan, else the
+        driver body's rotation from its drawn angle (rad).
+
+    Returns
+    -------
+    px, py, vx, vy : list of ndarray, each broadcastable to q's shape, per point; v = d/dq
+    omega : list of ndarray, per body; d(angle)/dq
+    checks : list of (ndarray relative half-chord squared, Dyad, ndarray drawn off the toggle), per dyad
+    """
+    ref = np.asarray(ref, dtype=float)
+    q = np.asarray(q, dtype=float)
+    single = ref.ndim == 2  # then q is (N,)
+    ref3 = ref[None] if single else ref
+    G, n = ref3.shape[:2]
+    everything = tuple(range(n))
+    prog = program(plan, n, everything, everything, tuple(range(len(plan.body_names))))
+    const = constants(prog, ref3)
+    q2 = q[None] if single else q
+    e = np.broadcast_to(np.asarray(e2e, dtype=float), (G,))[:, None]
+    full = np.broadcast_shapes((G, 1), q2.shape)
+    zeros = np.zeros(full)
+
+    def shaped(a):
+        a = zeros if a is None else np.broadcast_to(a, full)
+        return a[0] if single else a
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        blk = run(prog, const[:, :, None], ref3[..., 0].T[:, :, None], ref3[..., 1].T[:, :, None], e, q2)
+        dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+        signs = const[prog.table[prog.table[:, 0] == DYAD, 5] + 2]  # (n_dyads, G)
+        checks = [(shaped(h2 / (rmin * rmin)), st, np.abs(sg[0] if single else sg[:, None]) > 0)
+                  for (h2, rmin), st, sg in zip(blk.checks, dyads, signs)]
+    px = [shaped(blk.px[i]) for i in range(n)]
+    py = [shaped(blk.py[i]) for i in range(n)]
+    vx = [shaped(blk.vx[i]) for i in range(n)]
+    vy = [shaped(blk.vy[i]) for i in range(n)]
+    omega = [shaped(blk.omega.get(b)) for b in range(len(plan.body_names))]
+    return px, py, vx, vy, omega, checks
+
+
+# ---------------------------------------------------------------------------
 # Choice of kernel
 
 _BACKENDS = ("numpy", "numba")
