@@ -2,12 +2,19 @@
 
 When no dyad can be driven by the shock length directly (a floating shock, a
 Stephenson six-bar), the plan is driven by the rotation of a body pinned to
-the frame.  :func:`_rotation_angles` scans that angle around the drawn
-configuration, cuts the scan to the segment where the mechanism assembles
-and the stroke runs monotonically, refines the segment's ends to the true
-assembly limits (:func:`_refine_limits`) and solves each requested stroke
-for its angle by safeguarded Newton iteration; :func:`_raise_rotation` turns
-a failed geometry into its :class:`~linkage.errors.AssemblyError`.
+the frame.  :func:`_rotation_angles` scans that angle outwards from the drawn
+configuration on the fixed samples :data:`_SCAN`, cuts the scan to the
+segment where the mechanism assembles and the stroke runs monotonically,
+refines the segment's ends to the true assembly limits
+(:func:`_refine_limits`) and solves each requested stroke for its angle by
+safeguarded Newton iteration; :func:`_raise_rotation` turns a failed
+geometry into its :class:`~linkage.errors.AssemblyError`.
+
+Only the shock eyes (positions and velocities) and every dyad's assembly
+check are evaluated (:class:`_Eyes`, a pruned program), and the scan is
+windowed: each side of the drawn angle is evaluated only as far as it takes
+to reach the end of the stroke or the first failing sample, which gives the
+same result as evaluating every sample of :data:`_SCAN`.
 """
 
 from __future__ import annotations
@@ -15,24 +22,142 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
-from .kernel import TOGGLE_TOLERANCE, _evaluate
+from .kernel import TOGGLE_TOLERANCE, constants, program, run
+from .topology import Dyad
+
+#: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
+_SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
+#: Scan samples a side of the drawn angle.
+_HALF = _SCAN.size // 2
+#: Scan samples a geometry typically needs (for sizing blocks of geometries).
+_SCAN_SAMPLES = 256
+#: Marks a scan sample that was not evaluated (beyond the first event of its side).
+_UNSEEN = -2
 
 
 def _shock_length(px, py, vx, vy, eyes):
+    """Eye-to-eye length and its derivative ``d length / dq`` (``vx``/``vy`` None for a fixed point)."""
     e1, e2 = eyes
     dx = px[e1] - px[e2]
     dy = py[e1] - py[e2]
     with np.errstate(invalid="ignore", divide="ignore"):  # NaN where a dyad does not close: masked by callers
         length = np.sqrt(dx * dx + dy * dy)
-        dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
+        dlen = (dx * (_v(vx[e1]) - _v(vx[e2])) + dy * (_v(vy[e1]) - _v(vy[e2]))) / length
     return length, dlen
 
 
-#: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
-_SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
+def _v(v):
+    return 0.0 if v is None else v
 
 
-def _rotation_angles(plan, ref, e2e, s, full):
+class _Eyes:
+    """The shock stroke, its derivative and the dyad checks of G geometries at driver angles.
+
+    Evaluates the plan pruned to the shock eyes (:func:`~linkage.kinematics.kernel.program`),
+    with numpy or, when ``compiled``, with the numba kernel.
+    """
+
+    def __init__(self, plan, ref, e2e, *, compiled=False):
+        self.n = ref.shape[1]
+        self.prog = program(plan, self.n, plan.eyes, plan.eyes)
+        self.const = constants(self.prog, ref)
+        self.ref, self.e2e, self.eyes = ref, e2e, plan.eyes
+        self.rx, self.ry = ref[..., 0].T, ref[..., 1].T
+        self.dyads = [st for st in plan.steps if isinstance(st, Dyad)]
+        self.compiled = compiled
+
+    def __call__(self, rows, q):
+        """``(stroke, d stroke / dq, blame)`` at driver angles ``q`` (g, N) or (1, N) of geometries ``rows``.
+
+        ``blame`` (g, N) is the index of the first dyad that fails its
+        assembly check at a sample (half-chord at or below the toggle
+        tolerance, or no closure), -1 where every dyad closes.
+        """
+        e2e = self.e2e[rows]
+        g = e2e.shape[0]
+        shape = (g, q.shape[1])
+        if self.compiled:
+            from . import _numba
+
+            P = np.empty((2, 2) + shape)
+            V = np.empty((2, 2) + shape)
+            blame = np.empty(shape, dtype=np.int64)
+            _numba.solve(self.prog, self.const[:, rows], self.ref[rows], e2e, q, P, V, None, None,
+                         np.ones(g, dtype=bool), blame)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
+                length = np.sqrt(dx * dx + dy * dy)
+                dlen = (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length
+            return e2e[:, None] - length, -dlen, blame
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            blk = run(self.prog, self.const[:, rows, None], self.rx[:, rows, None], self.ry[:, rows, None],
+                      e2e[:, None], q)
+            length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, self.eyes)
+            blame = np.full(shape, -1)
+            ok = np.ones(shape, dtype=bool)
+            for k, (h2, rmin) in enumerate(blk.checks):
+                bad = ~(np.broadcast_to(h2 / (rmin * rmin), shape) > TOGGLE_TOLERANCE ** 2)
+                blame[bad & ok] = k
+                ok &= ~bad
+        return np.broadcast_to(e2e[:, None] - length, shape), np.broadcast_to(-dlen, shape), blame
+
+
+def _scan_side(ev, d, sc0, blame0, hi, full, width):
+    """Stroke and blame on one side (``d`` = +1 or -1) of the drawn angle, as far as needed.
+
+    Column ``j`` is the scan sample ``_HALF + d j`` (column 0 the drawn angle).
+    Each geometry's side is evaluated outwards until it holds its first
+    event: a sample that fails, a step where the stroke stops running the
+    side's way (up on the side where it rises, ``hi``), or a sample at the
+    end of that way (the full stroke, or 0); or until the end of the scan.
+    Samples a geometry did not need hold NaN and :data:`_UNSEEN`.
+
+    Returns
+    -------
+    sc : ndarray, shape (G, W + 1)
+    blame : ndarray of int, shape (G, W + 1)
+    """
+    G = sc0.shape[0]
+    sc = sc0[:, None].copy()
+    blame = blame0[:, None].copy()
+    todo = blame0 < 0
+    W = 0
+    while np.any(todo) and W < _HALF:
+        new = min(_HALF, W + _more(sc[todo], W, hi[todo], full) if W else max(width, 1))
+        rows = np.flatnonzero(todo)
+        q = _SCAN[_HALF + d * np.arange(W + 1, new + 1)][None, :]
+        sc = np.concatenate([sc, np.full((G, new - W), np.nan)], axis=1)
+        blame = np.concatenate([blame, np.full((G, new - W), _UNSEEN)], axis=1)
+        s_new, _, b_new = ev(rows, q)
+        sc[rows, W + 1:] = s_new
+        blame[rows, W + 1:] = b_new
+        W = new
+        x = sc[rows]
+        with np.errstate(invalid="ignore"):
+            step = np.where(hi[rows, None], np.diff(x, axis=1), -np.diff(x, axis=1))
+            end = np.where(hi[rows, None], x >= full, x <= 0.0)
+        event = np.any(blame[rows, 1:] >= 0, axis=1) | np.any(~(step > 0.0), axis=1) | np.any(end, axis=1)
+        todo[rows[event]] = False
+    return sc, blame
+
+
+def _width(sc0, rate0, hi, full):
+    """Scan samples to evaluate first on a side: to the end of the stroke at the drawn rate, and some."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        need = np.abs(np.where(hi, full - sc0, sc0) / rate0) / (_SCAN[1] - _SCAN[0])
+    need = need[np.isfinite(need)]
+    return int(min(_HALF, 0.7 * np.percentile(need, 50) + 4)) if need.size else 8
+
+
+def _more(x, W, hi, full):
+    """Further samples for the geometries still on their way: at their mean rate so far, and some."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rem = np.where(hi, full - x[:, W], x[:, W]) / (np.abs(x[:, W] - x[:, 0]) / W)
+    rem = rem[np.isfinite(rem)]
+    return int(min(_HALF, max(1.1 * np.max(rem) + 4, 8))) if rem.size else max(W // 2, 8)
+
+
+def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     """Stroke -> driver angle for G geometries at once (rotation-driven plans).
 
     Each geometry's angle scan is cut to the segment around the drawn angle
@@ -45,6 +170,11 @@ def _rotation_angles(plan, ref, e2e, s, full):
     ref : ndarray, shape (G, n, 2)
     e2e : ndarray, shape (G,)
     s : ndarray, shape (N,)
+    compiled : bool
+        Evaluate with the numba kernel.
+    width : int, optional
+        Scan samples first evaluated on each side (default: from the stroke
+        rate at the drawn angle); :data:`_HALF` evaluates the whole scan.
 
     Returns
     -------
@@ -58,25 +188,36 @@ def _rotation_angles(plan, ref, e2e, s, full):
         "reach", stroke, bodies)``.
     """
     G = ref.shape[0]
-    T = _SCAN.size
     driver = plan.body_names[plan.steps[0].body]
-    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, np.broadcast_to(_SCAN, (G, T)))
-    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-    ok = np.ones((G, T), dtype=bool)
-    blame = np.full((G, T), -1)
-    for k, (rel, _, _) in enumerate(checks):
-        bad = ~(np.broadcast_to(rel, (G, T)) > TOGGLE_TOLERANCE ** 2)
-        blame[bad & ok] = k
-        ok &= ~bad
-    sc = np.broadcast_to(e2e[:, None] - length, (G, T))
-    i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
-    rising = -dlen[:, i0] >= 0.0  # ds/dtheta at the drawn angle
+    ev = _Eyes(plan, ref, e2e, compiled=compiled)
+    checks = ev.dyads
+    everyone = np.arange(G)
+    sc0, rate0, blame0 = ev(everyone, np.zeros((1, 1)))
+    sc0, rate0, blame0 = sc0[:, 0], rate0[:, 0], blame0[:, 0]
+    rising = rate0 >= 0.0  # ds/dtheta at the drawn angle
+    sides = {}
+    for d in (1, -1):
+        hi = rising == (d > 0)
+        sides[d] = _scan_side(ev, d, sc0, blame0, hi, full, _width(sc0, rate0, hi, full) if width is None else width)
+    L = max(sides[1][0].shape[1], sides[-1][0].shape[1]) - 1
+    T = 2 * L + 1  # local scan: the normalised scan's samples _HALF - L .. _HALF + L
+    i0 = L
+
+    def padded(a, fill):
+        return np.pad(a, ((0, 0), (0, L + 1 - a.shape[1])), constant_values=fill)
+
+    sp, bp = padded(sides[1][0], np.nan), padded(sides[1][1], _UNSEEN)
+    sm, bm = padded(sides[-1][0], np.nan), padded(sides[-1][1], _UNSEEN)
     # normalise each row so that the stroke rises with the index around i0
-    order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
-    rows = np.arange(G)[:, None]
-    sc_n, ok_n, blame_n = sc[rows, order], ok[rows, order], blame[rows, order]
-    theta_n = _SCAN[order]
+    r = rising[:, None]
+    sc_n = np.where(r, np.concatenate([sm[:, :0:-1], sp], axis=1), np.concatenate([sp[:, :0:-1], sm], axis=1))
+    blame_n = np.where(r, np.concatenate([bm[:, :0:-1], bp], axis=1), np.concatenate([bp[:, :0:-1], bm], axis=1))
+    ok_n = blame_n == -1
+    j = np.arange(-L, L + 1)[None, :]
+    theta_n = _SCAN[_HALF + np.where(r, j, -j)]
     idx = np.arange(T)[None, :]
+    # the last sample of the local scan is the scan's own end only when L is
+    # _HALF; otherwise every geometry met its first event before it
     step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
     # upwards from i0: first index that fails, and first that reaches the full stroke
     bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
@@ -89,10 +230,8 @@ def _rotation_angles(plan, ref, e2e, s, full):
     lo_ok = (reach_lo > bad_lo) & (reach_lo >= 0)
     # A side whose scan fails between two samples is refined to its true limit
     # (where the closure stops or the stroke turns back) by bisection.
-    limits = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~hi_ok & (bad_hi < T), bad_hi, -1,
-                            ok_n, blame_n, checks)
-    limits_lo = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~lo_ok & (bad_lo >= 0), bad_lo, +1,
-                               ok_n, blame_n, checks)
+    limits = _refine_limits(ev, theta_n, ok_n[:, i0] & ~hi_ok & (bad_hi < T), bad_hi, -1)
+    limits_lo = _refine_limits(ev, theta_n, ok_n[:, i0] & ~lo_ok & (bad_lo >= 0), bad_lo, +1)
     ext_hi = {g: lim for g, lim in limits.items() if lim[1] >= full}
     ext_lo = {g: lim for g, lim in limits_lo.items() if lim[1] <= 0.0}
     hi_ok |= np.isin(np.arange(G), list(ext_hi))
@@ -110,7 +249,7 @@ def _rotation_angles(plan, ref, e2e, s, full):
         if refined is not None:
             failure[g] = (refined[2], float(refined[1]), refined[3] or (driver, "shock"))
         elif 0 <= k < T and not ok_n[g, k]:
-            step = checks[blame_n[g, k]][1]
+            step = checks[blame_n[g, k]]
             failure[g] = ("assemble", float(sc_n[g, last]), step.bodies)
         elif 0 <= k < T:
             failure[g] = ("toggle", float(sc_n[g, last]), (driver, "shock"))
@@ -141,9 +280,8 @@ def _rotation_angles(plan, ref, e2e, s, full):
     b_lo = np.broadcast_to(t_lo, t.shape).copy()
     b_hi = np.broadcast_to(t_hi, t.shape).copy()
     for _ in range(200):
-        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
-        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        resid = (e2e[:, None] - length) - s[None, :]
+        stroke, rate, _ = ev(everyone, t)
+        resid = stroke - s[None, :]
         # converged, or the bracket is down to the angle's rounding (at a square-root edge)
         done = (np.abs(resid) < 1e-11 * max(1.0, full)) | (b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t)))
         if not np.any(valid) or np.all(done[valid]):
@@ -152,17 +290,17 @@ def _rotation_angles(plan, ref, e2e, s, full):
         b_hi = np.where(high, t, b_hi)
         b_lo = np.where(high, b_lo, t)
         with np.errstate(invalid="ignore", divide="ignore"):
-            step = t - resid / (-dlen)
+            step = t - resid / rate
         inside = (step > b_lo) & (step < b_hi)
         # each sample stops on its own residual, so that its result does not
         # depend on the other samples or geometries solved with it
         t = np.where(valid[:, None], np.where(done, t, np.where(inside, step, 0.5 * (b_lo + b_hi))), 0.0)
     else:  # pragma: no cover - a bracketed iteration on a monotone segment converges
         raise GeometryError("stroke iteration did not converge")
-    return t, np.broadcast_to(-dlen, t.shape), valid, failure
+    return t, rate, valid, failure
 
 
-def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_n, checks, rounds=50):
+def _refine_limits(ev, theta_n, todo, bad, toward_good, rounds=50):
     """True stroke limits of rotation-driven geometries whose angle scan fails between two samples.
 
     For each geometry ``g`` in ``todo`` the last good scan sample is
@@ -170,6 +308,8 @@ def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_
     between them is bisected on the exact closure (every dyad closes with its
     half-chord above the toggle tolerance, and the stroke still runs the
     scan's way), ``rounds`` times: about 1e-18 rad from a 0.1 degree bracket.
+    ``ev`` is the geometries' :class:`_Eyes`, ``theta_n`` (G, T) the scan's
+    angles in the order of ``bad``'s indices.
 
     Returns
     -------
@@ -184,19 +324,12 @@ def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_
     good_t = theta_n[gs, k + toward_good]
     bad_t = theta_n[gs, k]
     way = np.sign(bad_t - good_t) * (1.0 if toward_good < 0 else -1.0)  # sign of ds/dtheta on the good side
-    sub_ref, sub_e2e = ref[gs], e2e[gs]
 
     def state(th):
-        px, py, vx, vy, _, chk = _evaluate(plan, sub_ref, sub_e2e, th[:, None])
-        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        closes = np.ones(gs.size, dtype=bool)
-        blame = np.full(gs.size, -1)
-        for j, (rel, _, _) in enumerate(chk):
-            fail = ~(np.broadcast_to(rel, (gs.size, 1))[:, 0] > TOGGLE_TOLERANCE ** 2)
-            blame[fail & closes] = j
-            closes &= ~fail
-        runs = (-np.broadcast_to(dlen, (gs.size, 1))[:, 0]) * way > 0.0
-        stroke = sub_e2e - np.broadcast_to(length, (gs.size, 1))[:, 0]
+        stroke, rate, blame = ev(gs, th[:, None])
+        stroke, rate, blame = stroke[:, 0], rate[:, 0], blame[:, 0]
+        closes = blame < 0
+        runs = rate * way > 0.0
         return closes & runs, closes, blame, stroke
 
     for _ in range(rounds):
@@ -211,7 +344,7 @@ def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_
         if closes[i]:
             out[int(g)] = (float(good_t[i]), float(stroke[i]), "toggle", None)
         else:
-            out[int(g)] = (float(good_t[i]), float(stroke[i]), "assemble", checks[blame[i]][1].bodies)
+            out[int(g)] = (float(good_t[i]), float(stroke[i]), "assemble", ev.dyads[blame[i]].bodies)
     return out
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
 from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
-from .rotation import _SCAN, _raise_rotation, _rotation_angles
+from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles
 from .topology import Dyad, Plan, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "check_strokes", "TOGGLE_TOLERANCE",
@@ -340,13 +340,19 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        rrows = max(1, chunk // _SCAN.size)
+        # (the compiled kernel is parallel itself: its blocks run one after another)
+        compiled = backend() == "numba"
+        rrows = max(1, chunk // (_SCAN_SAMPLES + N)) * (8 if compiled else 1)
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
-            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full)
+            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=compiled)
 
-        _map_chunks(angles, range(0, G, rrows))
+        if compiled:
+            for g0 in range(0, G, rrows):
+                angles(g0)
+        else:
+            _map_chunks(angles, range(0, G, rrows))
         valid &= ok
         q = t
     const = constants(prog, ref)
