@@ -58,48 +58,55 @@ class _Eyes:
     """
 
     def __init__(self, plan, ref, e2e, *, compiled=False):
-        self.n = ref.shape[1]
-        self.prog = program(plan, self.n, plan.eyes, plan.eyes)
-        self.const = constants(self.prog, ref)
+        n = ref.shape[1]
+        # with the eyes' velocities (Newton, bisection), and positions only (the scan)
+        self.progs = {True: program(plan, n, plan.eyes, plan.eyes), False: program(plan, n, plan.eyes)}
+        self.consts = {rate: constants(prog, ref) for rate, prog in self.progs.items()}
         self.ref, self.e2e, self.eyes = ref, e2e, plan.eyes
         self.rx, self.ry = ref[..., 0].T, ref[..., 1].T
         self.dyads = [st for st in plan.steps if isinstance(st, Dyad)]
         self.compiled = compiled
 
-    def __call__(self, rows, q):
+    def __call__(self, rows, q, *, rate=True):
         """``(stroke, d stroke / dq, blame)`` at driver angles ``q`` (g, N) or (1, N) of geometries ``rows``.
 
         ``blame`` (g, N) is the index of the first dyad that fails its
         assembly check at a sample (half-chord at or below the toggle
-        tolerance, or no closure), -1 where every dyad closes.
+        tolerance, or no closure), -1 where every dyad closes.  The rate is
+        None unless ``rate``.
         """
         e2e = self.e2e[rows]
         g = e2e.shape[0]
         shape = (g, q.shape[1])
+        prog, const = self.progs[rate], self.consts[rate]
         if self.compiled:
             from . import _numba
 
             P = np.empty((2, 2) + shape)
-            V = np.empty((2, 2) + shape)
+            V = np.empty((2, 2) + shape) if rate else None
             blame = np.empty(shape, dtype=np.int64)
-            _numba.solve(self.prog, self.const[:, rows], self.ref[rows], e2e, q, P, V, None, None,
-                         np.ones(g, dtype=bool), blame)
+            _numba.solve(prog, const[:, rows], self.ref[rows], e2e, q, P, V, None, None, np.ones(g, dtype=bool),
+                         blame)
             with np.errstate(invalid="ignore", divide="ignore"):
                 dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
                 length = np.sqrt(dx * dx + dy * dy)
-                dlen = (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length
-            return e2e[:, None] - length, -dlen, blame
+                dlen = (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length if rate else None
+            return e2e[:, None] - length, None if dlen is None else -dlen, blame
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            blk = run(self.prog, self.const[:, rows, None], self.rx[:, rows, None], self.ry[:, rows, None],
-                      e2e[:, None], q)
-            length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, self.eyes)
+            blk = run(prog, const[:, rows, None], self.rx[:, rows, None], self.ry[:, rows, None], e2e[:, None], q)
+            if rate:
+                length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, self.eyes)
+            else:
+                e1, e2 = self.eyes
+                dx, dy = blk.px[e1] - blk.px[e2], blk.py[e1] - blk.py[e2]
+                length = np.sqrt(dx * dx + dy * dy)
             blame = np.full(shape, -1)
-            ok = np.ones(shape, dtype=bool)
-            for k, (h2, rmin) in enumerate(blk.checks):
-                bad = ~(np.broadcast_to(h2 / (rmin * rmin), shape) > TOGGLE_TOLERANCE ** 2)
-                blame[bad & ok] = k
-                ok &= ~bad
-        return np.broadcast_to(e2e[:, None] - length, shape), np.broadcast_to(-dlen, shape), blame
+            for k in range(len(blk.checks) - 1, -1, -1):  # the first failing dyad is written last
+                h2, rmin = blk.checks[k]
+                bad = h2 / (rmin * rmin) > TOGGLE_TOLERANCE ** 2
+                np.putmask(blame, ~np.broadcast_to(bad, shape), k)
+        stroke = np.broadcast_to(e2e[:, None] - length, shape)
+        return stroke, np.broadcast_to(-dlen, shape) if rate else None, blame
 
 
 def _scan_side(ev, d, sc0, blame0, hi, full, width):
@@ -128,15 +135,18 @@ def _scan_side(ev, d, sc0, blame0, hi, full, width):
         q = _SCAN[_HALF + d * np.arange(W + 1, new + 1)][None, :]
         sc = np.concatenate([sc, np.full((G, new - W), np.nan)], axis=1)
         blame = np.concatenate([blame, np.full((G, new - W), _UNSEEN)], axis=1)
-        s_new, _, b_new = ev(rows, q)
+        s_new, _, b_new = ev(rows, q, rate=False)
         sc[rows, W + 1:] = s_new
         blame[rows, W + 1:] = b_new
+        # the event among the new samples (and the step into them)
+        x = sc[rows, W:]
+        h = hi[rows, None]
         W = new
-        x = sc[rows]
         with np.errstate(invalid="ignore"):
-            step = np.where(hi[rows, None], np.diff(x, axis=1), -np.diff(x, axis=1))
-            end = np.where(hi[rows, None], x >= full, x <= 0.0)
-        event = np.any(blame[rows, 1:] >= 0, axis=1) | np.any(~(step > 0.0), axis=1) | np.any(end, axis=1)
+            dx = np.diff(x, axis=1)
+            runs = np.where(h, dx > 0.0, dx < 0.0)
+            end = np.where(h, x >= full, x <= 0.0)
+        event = np.any(b_new >= 0, axis=1) | ~np.all(runs, axis=1) | np.any(end, axis=1)
         todo[rows[event]] = False
     return sc, blame
 
@@ -260,21 +270,30 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     t_lo = np.zeros((G, 1))
     t_hi = np.zeros((G, 1))
     up = np.ones((G, 1))
-    for g in np.flatnonzero(valid):
-        a, b = int(reach_lo[g]), int(reach_hi[g])
-        seg_s, seg_t = sc_n[g], theta_n[g]
-        if g in ext_lo:
-            a = int(bad_lo[g]) + 1
-        if g in ext_hi:
-            b = int(bad_hi[g]) - 1
-        seg_s, seg_t = seg_s[a:b + 1], seg_t[a:b + 1]
+    # the segment of each valid geometry: scan samples a..b, and the refined limits beyond them
+    rows = np.flatnonzero(valid)
+    a = reach_lo[rows].copy()
+    b = reach_hi[rows].copy()
+    lo_x, hi_x = np.isin(rows, list(ext_lo)), np.isin(rows, list(ext_hi))
+    a[lo_x] = bad_lo[rows[lo_x]] + 1
+    b[hi_x] = bad_hi[rows[hi_x]] - 1
+    first_s, first_t = sc_n[rows, a], theta_n[rows, a]
+    last_s, last_t = sc_n[rows, b], theta_n[rows, b]
+    for i in np.flatnonzero(lo_x | hi_x):
+        g = int(rows[i])
+        seg_s, seg_t = sc_n[g, a[i]:b[i] + 1], theta_n[g, a[i]:b[i] + 1]
         if g in ext_lo:
             seg_s, seg_t = np.r_[ext_lo[g][1], seg_s], np.r_[ext_lo[g][0], seg_t]
         if g in ext_hi:
             seg_s, seg_t = np.r_[seg_s, ext_hi[g][1]], np.r_[seg_t, ext_hi[g][0]]
         t[g] = np.interp(s, seg_s, seg_t)
-        t_lo[g], t_hi[g] = sorted((seg_t[0], seg_t[-1]))
-        up[g] = 1.0 if (seg_s[-1] - seg_s[0]) * (seg_t[-1] - seg_t[0]) > 0 else -1.0
+        first_s[i], first_t[i], last_s[i], last_t[i] = seg_s[0], seg_t[0], seg_s[-1], seg_t[-1]
+    for i in np.flatnonzero(~(lo_x | hi_x)):
+        g, ai, bi = int(rows[i]), int(a[i]), int(b[i]) + 1
+        t[g] = np.interp(s, sc_n[g, ai:bi], theta_n[g, ai:bi])
+    t_lo[rows, 0] = np.minimum(first_t, last_t)
+    t_hi[rows, 0] = np.maximum(first_t, last_t)
+    up[rows, 0] = np.where((last_s - first_s) * (last_t - first_t) > 0, 1.0, -1.0)
     # Newton, safeguarded by a bracket per sample (bisection where a step leaves
     # it: near a refined limit the stroke has a square-root edge in the angle)
     b_lo = np.broadcast_to(t_lo, t.shape).copy()
