@@ -127,10 +127,10 @@ def test_the_scan_evaluates_a_fraction_of_its_samples(name, monkeypatch):
     seen = []
     call = rotation._Eyes.__call__
 
-    def counting(self, rows, q):
+    def counting(self, rows, q, **options):
         if q.shape[0] == 1:  # the scan (Newton and bisection pass one angle per row)
             seen.append(len(rows) * q.shape[1])
-        return call(self, rows, q)
+        return call(self, rows, q, **options)
 
     monkeypatch.setattr(rotation._Eyes, "__call__", counting)
     s = np.linspace(0.0, bike.shock.stroke, 5)
@@ -147,6 +147,7 @@ def test_eyes_stroke_and_rate_match_finite_differences(name):
     q = np.linspace(-0.05, 0.05, 11)[None, :]
     stroke, rate, blame = ev(np.arange(4), q)
     assert (blame == -1).all()
+    np.testing.assert_array_equal(ev(np.arange(4), q, rate=False)[0], stroke)
     from linkage.kinematics.kernel import _evaluate
 
     px, py, *_ = _evaluate(plan, ref, e2e, np.broadcast_to(q, (4, q.shape[1])))
