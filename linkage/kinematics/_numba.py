@@ -23,7 +23,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXED, OMEGA, PLACE, PLACE_R, POS,
                      RIGID, ROTATE, TOGGLE_TOLERANCE, VEL, Program)
 
-__all__ = ["solve"]
+__all__ = ["solve", "solve_serial"]
 
 def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).
@@ -48,6 +48,20 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None
                        none4 if P is None else P, none4 if V is None else V,
                        np.empty((0, 1, 1)) if W is None else W, np.empty((2, 1, 1)) if C is None else C, ok,
                        np.empty((0, 1), dtype=np.int64) if blame is None else blame)
+
+
+def solve_serial(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
+    """:func:`solve` compiled without numba's own threads.
+
+    For callers that run several blocks at once on threads of their own (the
+    kernel releases the GIL); the same operations, the same numbers.
+    """
+    none4 = np.empty((2, 0, 1, 1))
+    _specialised(prog, parallel=False)(
+        np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T), np.ascontiguousarray(ref[..., 1].T),
+        np.ascontiguousarray(e2e), np.ascontiguousarray(q), none4 if P is None else P, none4 if V is None else V,
+        np.empty((0, 1, 1)) if W is None else W, np.empty((2, 1, 1)) if C is None else C, ok,
+        np.empty((0, 1), dtype=np.int64) if blame is None else blame)
 
 
 # ---------------------------------------------------------------------------
@@ -211,8 +225,8 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
 _SPECIALISED: dict = {}
 
 
-def _specialised(prog: Program):
-    """The compiled kernel of ``prog``.
+def _specialised(prog: Program, parallel: bool = True):
+    """The compiled kernel of ``prog`` (parallel over the batch unless ``parallel`` is False).
 
     Its source is written once into the cache folder, where numba keeps the
     machine code (``cache=True``); without a writable folder it is compiled
@@ -224,10 +238,13 @@ def _specialised(prog: Program):
     import sys
     from pathlib import Path
 
-    key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed)).encode()
+    key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed,
+                                       parallel)).encode()
     if key in _SPECIALISED:
         return _SPECIALISED[key]
     source = _source(prog)
+    if not parallel:
+        source = source.replace("parallel=True", "parallel=False")
     digest = hashlib.sha1((source + numba.__version__).encode()).hexdigest()[:16]
     root = Path(os.environ.get("LINKAGE_CACHE") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
                 / "linkage") / "kernels"

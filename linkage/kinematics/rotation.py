@@ -19,6 +19,8 @@ same result as evaluating every sample of :data:`_SCAN`.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
@@ -31,6 +33,7 @@ _SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
 _HALF = _SCAN.size // 2
 #: Scan samples a geometry typically needs (for sizing blocks of geometries).
 _SCAN_SAMPLES = 256
+_COMPILING = threading.Lock()
 #: Marks a scan sample that was not evaluated (beyond the first event of its side).
 _UNSEEN = -2
 
@@ -66,6 +69,12 @@ class _Eyes:
         self.rx, self.ry = ref[..., 0].T, ref[..., 1].T
         self.dyads = [st for st in plan.steps if isinstance(st, Dyad)]
         self.compiled = compiled
+        if compiled:  # compiled (or loaded from the disk cache) once, whichever thread comes first
+            from . import _numba
+
+            with _COMPILING:
+                for prog in self.progs.values():
+                    _numba._specialised(prog, parallel=False)
 
     def __call__(self, rows, q, *, rate=True):
         """``(stroke, d stroke / dq, blame)`` at driver angles ``q`` (g, N) or (1, N) of geometries ``rows``.
@@ -85,8 +94,8 @@ class _Eyes:
             P = np.empty((2, 2) + shape)
             V = np.empty((2, 2) + shape) if rate else None
             blame = np.empty(shape, dtype=np.int64)
-            _numba.solve(prog, const[:, rows], self.ref[rows], e2e, q, P, V, None, None, np.ones(g, dtype=bool),
-                         blame)
+            _numba.solve_serial(prog, const[:, rows], self.ref[rows], e2e, q, P, V, None, None,
+                                np.ones(g, dtype=bool), blame)
             with np.errstate(invalid="ignore", divide="ignore"):
                 dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
                 length = np.sqrt(dx * dx + dy * dy)

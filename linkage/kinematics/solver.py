@@ -340,19 +340,14 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        # (the compiled kernel is parallel itself: its blocks run one after another)
         compiled = backend() == "numba"
-        rrows = max(1, chunk // (_SCAN_SAMPLES + N)) * (8 if compiled else 1)
+        rrows = max(1, chunk // (_SCAN_SAMPLES + N))
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
             t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=compiled)
 
-        if compiled:
-            for g0 in range(0, G, rrows):
-                angles(g0)
-        else:
-            _map_chunks(angles, range(0, G, rrows))
+        _map_chunks(angles, range(0, G, rrows))
         valid &= ok
         q = t
     const = constants(prog, ref)
