@@ -4,8 +4,11 @@
 * a 100 x 100 sensitivity map of its Horst pivot (+-40 mm), every candidate
   re-solved over 101 stroke steps (target: under 2 s);
 * sensitivity maps of the rotation-driven layouts (floating shock, Stephenson
-  six-bar), per candidate, next to the dyad-driven Horst (on the numpy kernel,
-  and on the compiled one when numba is installed);
+  six-bar), per candidate, next to the dyad-driven Horst measured in the same
+  run (on the numpy kernel, and on the compiled one when numba is installed).
+  Target: at most 0.06 ms per candidate on the numpy kernel (they cost 0.6 ms
+  when the target was set: every driver-angle sample of +-108 degrees was
+  evaluated with every point), less on the compiled one;
 * ``linkage pivots --grid ... 1000 1000 --out`` as a process: time and peak RSS.
 
 Prints the best of a few warm runs, and where the time goes in the
@@ -65,6 +68,8 @@ def main() -> None:
     print(f"  of which solve_batch (chunks of {chunk}):         {t * 1000:7.1f} ms")
 
     kernels = available_kernels()
+    numpy_per = {}
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for kernel in kernels:
         os.environ["LINKAGE_KERNEL"] = kernel
         for name, point in (("horst", "horst_pivot"), ("floating_shock", "main_pivot"),
@@ -74,8 +79,17 @@ def main() -> None:
             g = make_grid(x - 20, x + 20, y - 20, y + 20, 40, 40)
             t, m = best_of(lambda b=b, point=point, g=g: sensitivity_map(b, point, g, "anti_squat", steps=101,
                                                                          progress=False), 3)
-            print(f"sensitivity map 40 x 40, {name:<19} {kernel:<5}: {t / g.points[..., 0].size * 1e3:7.3f} ms "
-                  f"per candidate ({m.failed} masked)")
+            per = t / g.points[..., 0].size * 1e3
+            if name == "horst":
+                horst = per
+                note = "dyad-driven, for comparison"
+            else:
+                note = (f"target <= 0.06 ms, was 0.6 ms; {per / horst:.1f}x Horst"
+                        + ("" if kernel == "numpy" else f", {numpy_per[name] / per:.1f}x faster than numpy"))
+                if kernel == "numpy":
+                    numpy_per[name] = per
+            print(f"sensitivity map 40 x 40, {name:<19} {kernel:<5}: {per:7.3f} ms per candidate "
+                  f"({m.failed} masked; {note})")
     os.environ.pop("LINKAGE_KERNEL", None)
 
     with tempfile.TemporaryDirectory() as tmp:
