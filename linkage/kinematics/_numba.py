@@ -23,7 +23,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXED, OMEGA, PLACE, PLACE_R, POS,
                      RIGID, ROTATE, TOGGLE_TOLERANCE, VEL, Program)
 
-__all__ = ["solve", "solve_serial"]
+__all__ = ["solve", "shock_stroke"]
 
 def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).
@@ -50,18 +50,56 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None
                        np.empty((0, 1), dtype=np.int64) if blame is None else blame)
 
 
-def solve_serial(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
-    """:func:`solve` compiled without numba's own threads.
+def shock_stroke(prog: Program, const, ref, e2e, q, stroke, rate, blame) -> None:
+    """Shock stroke, its rate and the failing dyad of every geometry x driver value (rotation-driven plans).
 
-    For callers that run several blocks at once on threads of their own (the
-    kernel releases the GIL); the same operations, the same numbers.
+    ``prog`` places the two shock eyes (``prog.points``; with their
+    velocities when ``rate`` is wanted).  Compiled without numba's own
+    threads, for callers that run blocks on threads of their own (the kernel
+    releases the GIL); the same operations as the numpy evaluation.
+
+    Parameters
+    ----------
+    stroke : ndarray, shape (G, N)
+        Set to ``e2e - |eye 1 - eye 2|``.
+    rate : ndarray, shape (G, N), or None
+        Set to ``d stroke / dq``.
+    blame : ndarray of int, shape (G, N)
+        Set to the index of the first dyad that fails at each sample, else -1.
     """
-    none4 = np.empty((2, 0, 1, 1))
-    _specialised(prog, parallel=False)(
+    G, N = stroke.shape
+    _specialised(prog, parallel=False, eyes=True)(
         np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T), np.ascontiguousarray(ref[..., 1].T),
-        np.ascontiguousarray(e2e), np.ascontiguousarray(q), none4 if P is None else P, none4 if V is None else V,
-        np.empty((0, 1, 1)) if W is None else W, np.empty((2, 1, 1)) if C is None else C, ok,
-        np.empty((0, 1), dtype=np.int64) if blame is None else blame)
+        np.ascontiguousarray(e2e), np.ascontiguousarray(q), stroke.reshape(1, 1, G, N),
+        np.empty((1, 0, 1, 1)) if rate is None else rate.reshape(1, 1, G, N), np.empty((0, 1, 1)),
+        np.empty((2, 1, 1)), np.ones(G, dtype=bool), blame)
+
+
+def _eyes_source(prog: Program) -> str:
+    """:func:`_source` of ``prog`` writing the shock stroke (``P``) and its rate (``V``) instead of the eyes."""
+    lines = _source(prog).split("\n")
+
+    def output(ln):
+        return ln.lstrip().startswith(("P[", "V["))
+
+    e1, e2 = prog.points
+    rhs = {ln.split("=")[0].strip(): ln.split("=")[1].strip() for ln in lines if ln.lstrip().startswith("V[")}
+    body = [f"dxe = px{e1} - px{e2}", f"dye = py{e1} - py{e2}", "length = np.sqrt(dxe * dxe + dye * dye)",
+            "P[0, 0, g, k] = e2e[g] - length"]
+    if prog.velocities:
+        vx = [rhs[f"V[0, {m}, g, k]"] for m in (0, 1)]
+        vy = [rhs[f"V[1, {m}, g, k]"] for m in (0, 1)]
+        body += ["if V.shape[1] > 0:",
+                 f"    V[0, 0, g, k] = -((dxe * ({vx[0]} - {vx[1]}) + dye * ({vy[0]} - {vy[1]})) / length)"]
+    out = []
+    for k, ln in enumerate(lines):  # each run of output lines (one per loop of the kernel) becomes ``body``
+        if output(ln):
+            if not output(lines[k - 1]):
+                indent = ln[:len(ln) - len(ln.lstrip())]
+                out += [indent + b for b in body]
+        else:
+            out.append(ln)
+    return "\n".join(out)
 
 
 # ---------------------------------------------------------------------------
@@ -241,8 +279,10 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
 _SPECIALISED: dict = {}
 
 
-def _specialised(prog: Program, parallel: bool = True):
+def _specialised(prog: Program, parallel: bool = True, eyes: bool = False):
     """The compiled kernel of ``prog`` (parallel over the batch unless ``parallel`` is False).
+
+    ``eyes``: the kernel of :func:`shock_stroke` (:func:`_eyes_source`).
 
     Its source is written once into the cache folder, where numba keeps the
     machine code (``cache=True``); without a writable folder it is compiled
@@ -255,10 +295,10 @@ def _specialised(prog: Program, parallel: bool = True):
     from pathlib import Path
 
     key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed,
-                                       parallel)).encode()
+                                       parallel, eyes)).encode()
     if key in _SPECIALISED:
         return _SPECIALISED[key]
-    source = _source(prog)
+    source = _eyes_source(prog) if eyes else _source(prog)
     if not parallel:
         source = source.replace("parallel=True", "parallel=False")
     digest = hashlib.sha1((source + numba.__version__).encode()).hexdigest()[:16]

@@ -74,7 +74,7 @@ class _Eyes:
 
             with _COMPILING:
                 for prog in self.progs.values():
-                    _numba._specialised(prog, parallel=False)
+                    _numba._specialised(prog, parallel=False, eyes=True)
 
     def __call__(self, rows, q, *, rate=True):
         """``(stroke, d stroke / dq, blame)`` at driver angles ``q`` (g, N) or (1, N) of geometries ``rows``.
@@ -91,16 +91,11 @@ class _Eyes:
         if self.compiled:
             from . import _numba
 
-            P = np.empty((2, 2) + shape)
-            V = np.empty((2, 2) + shape) if rate else None
+            stroke = np.empty(shape)
+            speed = np.empty(shape) if rate else None
             blame = np.empty(shape, dtype=np.int64)
-            _numba.solve_serial(prog, const[:, rows], self.ref[rows], e2e, q, P, V, None, None,
-                                np.ones(g, dtype=bool), blame)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                dx, dy = P[0, 0] - P[0, 1], P[1, 0] - P[1, 1]
-                length = np.sqrt(dx * dx + dy * dy)
-                dlen = (dx * (V[0, 0] - V[0, 1]) + dy * (V[1, 0] - V[1, 1])) / length if rate else None
-            return e2e[:, None] - length, None if dlen is None else -dlen, blame
+            _numba.shock_stroke(prog, const[:, rows], self.ref[rows], e2e, q, stroke, speed, blame)
+            return stroke, speed, blame
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             blk = run(prog, const[:, rows, None], self.rx[:, rows, None], self.ry[:, rows, None], e2e[:, None], q)
             if rate:
@@ -132,11 +127,21 @@ def _scan_side(ev, d, sc0, blame0, hi, full, width):
     -------
     sc : ndarray, shape (G, W + 1)
     blame : ndarray of int, shape (G, W + 1)
+    bad : ndarray of int, shape (G,)
+        Column of the first sample that fails or does not run the side's
+        way (``j >= 1``), -1 if there is none before the end of the stroke
+        (or of the scan).
+    end : ndarray of int, shape (G,)
+        Column of the first sample at the end of the stroke's way (``j >=
+        0``), -1 if there is none before the first failing one (or the end
+        of the scan).
     """
     G = sc0.shape[0]
     sc = sc0[:, None].copy()
     blame = blame0[:, None].copy()
     todo = blame0 < 0
+    first_bad = np.full(G, -1)
+    first_end = np.full(G, -1)
     W = 0
     while np.any(todo) and W < _HALF:
         new = min(_HALF, W + _more(sc[todo], W, hi[todo], full) if W else max(width, 1))
@@ -150,14 +155,17 @@ def _scan_side(ev, d, sc0, blame0, hi, full, width):
         # the event among the new samples (and the step into them)
         x = sc[rows, W:]
         h = hi[rows, None]
-        W = new
+        W0, W = W, new
         with np.errstate(invalid="ignore"):
             dx = np.diff(x, axis=1)
             runs = np.where(h, dx > 0.0, dx < 0.0)
             end = np.where(h, x >= full, x <= 0.0)
-        event = np.any(b_new >= 0, axis=1) | ~np.all(runs, axis=1) | np.any(end, axis=1)
-        todo[rows[event]] = False
-    return sc, blame
+        bad = (b_new >= 0) | ~runs
+        found_bad, found_end = bad.any(axis=1), end.any(axis=1)
+        first_bad[rows[found_bad]] = W0 + 1 + np.argmax(bad[found_bad], axis=1)
+        first_end[rows[found_end]] = W0 + np.argmax(end[found_end], axis=1)
+        todo[rows[found_bad | found_end]] = False
+    return sc, blame, first_bad, first_end
 
 
 def _width(sc0, rate0, hi, full):
@@ -234,17 +242,16 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     ok_n = blame_n == -1
     j = np.arange(-L, L + 1)[None, :]
     theta_n = _SCAN[_HALF + np.where(r, j, -j)]
-    idx = np.arange(T)[None, :]
-    # the last sample of the local scan is the scan's own end only when L is
-    # _HALF; otherwise every geometry met its first event before it
-    step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
-    # upwards from i0: first index that fails, and first that reaches the full stroke
-    bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
-                      idx, T).min(axis=1)
-    reach_hi = np.where((idx >= i0) & (sc_n >= full), idx, T).min(axis=1)
-    bad_lo = np.where((idx < i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
-                      idx, -1).max(axis=1)
-    reach_lo = np.where((idx <= i0) & (sc_n <= 0.0), idx, -1).max(axis=1)
+    # upwards from i0: first index that fails, and first that reaches the full
+    # stroke (T if none); downwards: the same, -1 if none.  The local scan
+    # ends short of the scan's own end only where every geometry met its
+    # first event before.
+    hi_bad, hi_end = (np.where(rising, sides[1][k], sides[-1][k]) for k in (2, 3))
+    lo_bad, lo_end = (np.where(rising, sides[-1][k], sides[1][k]) for k in (2, 3))
+    bad_hi = np.where(hi_bad >= 0, i0 + hi_bad, T)
+    reach_hi = np.where(hi_end >= 0, i0 + hi_end, T)
+    bad_lo = np.where(lo_bad >= 0, i0 - lo_bad, -1)
+    reach_lo = np.where(lo_end >= 0, i0 - lo_end, -1)
     hi_ok = (reach_hi < bad_hi) & (reach_hi < T)
     lo_ok = (reach_lo > bad_lo) & (reach_lo >= 0)
     # A side whose scan fails between two samples is refined to its true limit
