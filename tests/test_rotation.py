@@ -139,11 +139,12 @@ def test_the_scan_evaluates_a_fraction_of_its_samples(name, monkeypatch):
     assert sum(seen) < 0.25 * rotation._SCAN.size * len(ref)
 
 
+@KERNELS
 @pytest.mark.parametrize("name", LAYOUTS)
-def test_eyes_stroke_and_rate_match_finite_differences(name):
+def test_eyes_stroke_and_rate_match_finite_differences(name, compiled):
     """The pruned evaluation's stroke is the eye distance of the full evaluation; its rate is d stroke / d angle."""
     bike, plan, ref, e2e = _random(name, 4, 1.0, seed=9)
-    ev = rotation._Eyes(plan, ref, e2e)
+    ev = rotation._Eyes(plan, ref, e2e, compiled=compiled)
     q = np.linspace(-0.05, 0.05, 11)[None, :]
     stroke, rate, blame = ev(np.arange(4), q)
     assert (blame == -1).all()

@@ -31,8 +31,8 @@ from .topology import Dyad
 _SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
 #: Scan samples a side of the drawn angle.
 _HALF = _SCAN.size // 2
-#: Scan samples a geometry typically needs (for sizing blocks of geometries).
-_SCAN_SAMPLES = 256
+#: Scan samples counted per geometry, with its requested strokes, when sizing blocks of geometries.
+_SCAN_SAMPLES = 128
 _COMPILING = threading.Lock()
 #: Marks a scan sample that was not evaluated (beyond the first event of its side).
 _UNSEEN = -2
