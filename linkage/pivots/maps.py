@@ -51,6 +51,7 @@ class MapOutputs:
     state: Any
     point: str
     metric: str
+    metrics: dict
     stroke: float
 
     @property
@@ -75,7 +76,7 @@ class MapOutputs:
     def to_json_dict(self, *, choice=None) -> dict:
         """The JSON document of ``linkage pivots`` (NaN as None).
 
-        ``choice`` (a :class:`~linkage.pivots.regions.Choice`) adds ``best``.
+        ``choice`` (a :class:`~linkage.pivots.candidates.Choice`) adds ``best``.
         """
         from .output import json_dict
 
