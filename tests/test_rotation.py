@@ -83,6 +83,21 @@ def test_windowed_scan_equals_the_full_scan(name, factor, compiled):
 
 @KERNELS
 @pytest.mark.parametrize("name", LAYOUTS)
+def test_mirror_images_in_the_same_batch(name, compiled):
+    """Mirrored geometries turn the driver the other way for the same stroke: both kinds in one batch."""
+    bike, plan, ref, e2e = _random(name, 40, 8.0, seed=13)
+    ref[1::2, :, 0] *= -1.0
+    rate = rotation._Eyes(plan, ref, e2e)(np.arange(40), np.zeros((1, 1)))[1][:, 0]
+    assert (rate[::2] < 0).all() and (rate[1::2] > 0).all() or (rate[::2] > 0).all() and (rate[1::2] < 0).all()
+    for factor in (0.5, 1.0, 2.0):
+        full = bike.shock.stroke * factor
+        s = np.linspace(0.0, full, 9)
+        _same(reference.rotation_angles(plan, ref, e2e, s, full),
+              rotation._rotation_angles(plan, ref, e2e, s, full, compiled=compiled))
+
+
+@KERNELS
+@pytest.mark.parametrize("name", LAYOUTS)
 def test_failures_at_the_edge_of_a_narrow_scan(name, compiled, monkeypatch):
     """With a +-15 degree scan the full stroke is reached close to its edge, or just beyond it."""
     bike, plan, ref, e2e = _random(name, 150, 6.0, seed=11)

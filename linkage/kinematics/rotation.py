@@ -104,11 +104,17 @@ class _Eyes:
                 e1, e2 = self.eyes
                 dx, dy = blk.px[e1] - blk.px[e2], blk.py[e1] - blk.py[e2]
                 length = np.sqrt(dx * dx + dy * dy)
+            closes = [np.broadcast_to(h2 / (rmin * rmin) > TOGGLE_TOLERANCE ** 2, shape) for h2, rmin in blk.checks]
             blame = np.full(shape, -1)
-            for k in range(len(blk.checks) - 1, -1, -1):  # the first failing dyad is written last
-                h2, rmin = blk.checks[k]
-                bad = h2 / (rmin * rmin) > TOGGLE_TOLERANCE ** 2
-                np.putmask(blame, ~np.broadcast_to(bad, shape), k)
+            every = np.ones(shape, dtype=bool)
+            for c in closes:
+                every &= c
+            if not every.all():  # name the first dyad that fails where one does
+                where = np.nonzero(~every)
+                first = np.full(where[0].size, -1)
+                for k in range(len(closes) - 1, -1, -1):
+                    first[~closes[k][where]] = k
+                blame[where] = first
         stroke = np.broadcast_to(e2e[:, None] - length, shape)
         return stroke, np.broadcast_to(-dlen, shape) if rate else None, blame
 
@@ -237,11 +243,18 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     sm, bm = padded(sides[-1][0], np.nan), padded(sides[-1][1], _UNSEEN)
     # normalise each row so that the stroke rises with the index around i0
     r = rising[:, None]
-    sc_n = np.where(r, np.concatenate([sm[:, :0:-1], sp], axis=1), np.concatenate([sp[:, :0:-1], sm], axis=1))
-    blame_n = np.where(r, np.concatenate([bm[:, :0:-1], bp], axis=1), np.concatenate([bp[:, :0:-1], bm], axis=1))
+
+    def normalised(plus, minus):
+        up = np.concatenate([minus[:, :0:-1], plus], axis=1)
+        if rising.all():
+            return up
+        down = np.concatenate([plus[:, :0:-1], minus], axis=1)
+        return down if not rising.any() else np.where(r, up, down)
+
+    sc_n, blame_n = normalised(sp, sm), normalised(bp, bm)
     ok_n = blame_n == -1
     j = np.arange(-L, L + 1)[None, :]
-    theta_n = _SCAN[_HALF + np.where(r, j, -j)]
+    theta_n = np.broadcast_to(_SCAN[_HALF + j] if rising.all() else _SCAN[_HALF + np.where(r, j, -j)], (G, T))
     # upwards from i0: first index that fails, and first that reaches the full
     # stroke (T if none); downwards: the same, -1 if none.  The local scan
     # ends short of the scan's own end only where every geometry met its
