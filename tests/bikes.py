@@ -427,6 +427,12 @@ def bike(name: str, drop=(), **overrides) -> Bike:
     return Bike.from_dict(data(name, drop, **overrides))
 
 
+def redrawn(name: str, base: Bike, coords, eye_to_eye: float) -> Bike:
+    """Fixture ``name`` drawn at ``coords`` (``base.point_names`` order) with top-out ``eye_to_eye``."""
+    points = {n: list(map(float, xy)) for n, xy in zip(base.point_names, coords)}
+    return Bike.from_dict(data(name, points=points, shock={"eye_to_eye": float(eye_to_eye)}))
+
+
 # ------------------------------------------------------------------ writing
 def _toml_value(v) -> str:
     if isinstance(v, bool):

@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 import bikes
-from linkage.bike import Bike
 from linkage.errors import AssemblyError, BikeFileError
 from linkage.kinematics import kernel
 from linkage.kinematics.solver import CHECK_STEPS, check_strokes, solve, solve_batch
@@ -32,12 +31,6 @@ def _batch(name, count, scale, seed):
     e1, e2 = (base.index(e) for e in base.shock.eyes)
     e2e = np.hypot(*(coords[:, e1] - coords[:, e2]).T)  # each geometry drawn at top-out
     return base, coords, e2e
-
-
-def _single(name, base, coords, e2e):
-    data = bikes.data(name, points={n: list(map(float, xy)) for n, xy in zip(base.point_names, coords)},
-                      shock={"eye_to_eye": float(e2e)})
-    return Bike.from_dict(data)
 
 
 def test_a_failure_between_sparse_strokes_is_the_same_verdict_in_both():
@@ -60,7 +53,7 @@ def test_solve_and_solve_batch_give_the_same_verdict_and_numbers(name, count, st
     batch = solve_batch(base, coords, s, eye_to_eye=e2e)
     for g in range(count):
         try:
-            bike = _single(name, base, coords[g], e2e[g])
+            bike = bikes.redrawn(name, base, coords[g], e2e[g])
             sol = solve(bike, s)
         except (AssemblyError, BikeFileError):
             assert not batch.valid[g], f"geometry {g}: solve refuses what solve_batch accepts"
@@ -103,7 +96,7 @@ def test_fused_instant_centre_and_pruned_points_match_the_full_solve(name):
     np.testing.assert_allclose(small.points[ok][..., 0, :], full[axle][ok], rtol=0, atol=1e-12)
     # the positions are the brute-force closure's
     g = int(np.flatnonzero(ok)[-1])
-    ref = bikes.brute_force(_single(name, base, coords[g], e2e[g]), s)
+    ref = bikes.brute_force(bikes.redrawn(name, base, coords[g], e2e[g]), s)
     np.testing.assert_allclose(full.points[g], ref, atol=1e-7)
 
 

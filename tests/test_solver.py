@@ -251,12 +251,6 @@ def _perturbed(name, count, spread, seed):
     return base, coords, e2e
 
 
-def _single(name, base, coords, e2e):
-    data = bikes.data(name, points={n: list(map(float, xy)) for n, xy in zip(base.point_names, coords)},
-                      shock={"eye_to_eye": float(e2e)})
-    return Bike.from_dict(data)
-
-
 @pytest.mark.parametrize("name, count", [("horst", 40), ("single_pivot", 30), ("floating_shock", 8)])
 def test_solve_batch_agrees_with_solve_and_masks_invalid(name, count, monkeypatch):
     # the batch masks what cannot assemble; physical plausibility is solve's own later check
@@ -269,14 +263,14 @@ def test_solve_batch_agrees_with_solve_and_masks_invalid(name, count, monkeypatc
     assert batch.valid[0]
     for g in range(count):
         if batch.valid[g]:
-            sol = solve(_single(name, base, coords[g], e2e[g]), s)
+            sol = solve(bikes.redrawn(name, base, coords[g], e2e[g]), s)
             np.testing.assert_allclose(batch.points[g], sol.points, rtol=0, atol=1e-9)
             np.testing.assert_allclose(batch.velocities[g], sol.velocities, rtol=0, atol=1e-9)
             np.testing.assert_allclose(batch.omega[g], sol.omega, rtol=0, atol=1e-12)
         else:
             assert np.all(np.isnan(batch.points[g])) and np.all(np.isnan(batch.velocities[g]))
             with pytest.raises((AssemblyError, BikeFileError)):
-                solve(_single(name, base, coords[g], e2e[g]), s)
+                solve(bikes.redrawn(name, base, coords[g], e2e[g]), s)
     if name == "horst":  # the perturbation must exercise both outcomes
         assert 0 < batch.valid.sum() < count
 
