@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import LinkageError, UsageError
 from .panels import PANEL_WIDTH, Panels
-from .readout import PLOTS, plot_data, plot_scales, readout_markdown
+from .readout import PLOTS, plot_axes, plot_data, plot_scales, readout_markdown
 from .scene import SCALE, BikeScene, camera_for
 from .state import EditorState
 from .tracing import PhotoTracing
@@ -311,10 +311,7 @@ class ViewerApp(Panels, PhotoTracing):
                 self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks())):
-                    scales = plot_scales(data, keep=handle.scales)
-                    if scales != handle.scales:
-                        handle.scales = scales
-                    handle.data = data
+                    self.show_plot(handle, data)
             _put(self.readout, "content", readout_markdown(st))
             self._syncing = True
             try:
@@ -338,6 +335,15 @@ class ViewerApp(Panels, PhotoTracing):
                      else "Drag a pivot, shock eye or axle gizmo.")
             #: What the scene handles now show: (stroke, revision) of the last push.
             self.shown = (st.pose.stroke, st.revision)
+
+    @staticmethod
+    def show_plot(handle, data) -> None:
+        """Send one plot its data, and its scales and axes when they change (each change redraws it)."""
+        scales = plot_scales(data, keep=handle.scales)
+        if scales != handle.scales:
+            handle.scales = scales
+            handle.axes = plot_axes(scales)
+        handle.data = data
 
     def push_torque_map(self):
         """Recompute and draw the pivot-torque heatmap when it is switched on; returns it (or None)."""

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from .readout import PLOTS, plot_data, plot_scales
+from .readout import PLOT_CURSOR, PLOT_PADDING, PLOTS, plot_axes, plot_data, plot_scales
 from .state import EditorState
 
 if TYPE_CHECKING:
@@ -156,10 +156,10 @@ class Panels:
                          "points": {"show": True, "size": 10 if mark == "shown" else 8, "width": 2,
                                     "fill": colour if mark == "shown" else "#ffffff", "stroke": colour}}
                         for mark in ("shown", "sag") for _, label, colour in series]
+                scales = plot_scales(data)
                 self.plots.append(gui.add_uplot(
                     data, tuple(cfg), title=title, height=PLOT_HEIGHT, legend={"show": False},
-                    scales=plot_scales(data),
-                    axes=({"label": "wheel travel (mm)", "size": 36, "labelSize": 18}, {"size": 62})))
+                    scales=scales, axes=plot_axes(scales), padding=PLOT_PADDING, cursor=PLOT_CURSOR))
         self.curves_panel.dock_left()
         self.curves_panel.set_width(CURVES_WIDTH)
 

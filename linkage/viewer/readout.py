@@ -1,4 +1,4 @@
-"""What the viewer's panels show: the curve plots' data and scales, and the values read-out.
+"""What the viewer's panels show: the curve plots' data, scales and axes, and the values read-out.
 
 Pure functions of an :class:`~linkage.viewer.state.EditorState` (no viser):
 :class:`~linkage.viewer.app.ViewerApp` pushes their results to the handles.
@@ -6,11 +6,16 @@ Pure functions of an :class:`~linkage.viewer.state.EditorState` (no viser):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .state import EditorState
 
-__all__ = ["PLOTS", "plot_data", "plot_scales", "readout_markdown"]
+if TYPE_CHECKING:
+    from viser import uplot
+
+__all__ = ["PLOTS", "plot_data", "plot_scales", "plot_axes", "y_ticks", "label_width", "readout_markdown"]
 
 #: The plots: title, then (curve name, label, colour) per series, all against wheel travel.
 PLOTS = (
@@ -84,6 +89,60 @@ def plot_scales(data, keep=None) -> dict:
     nice = 10.0 ** np.floor(np.log10(pad))
     lo, hi = np.floor((lo - pad) / nice) * nice, np.ceil((hi + pad) / nice) * nice
     return {"x": {"time": False, "auto": True}, "y": {"auto": False, "range": [float(lo), float(hi)]}}
+
+
+#: uPlot's axis geometry (CSS px): tick length and the gap between tick and value, its value
+#: font size, and the least y-axis width (so the plots' left edges line up for usual values).
+TICK_PX, GAP_PX, FONT_PX, Y_AXIS_MIN = 10, 5, 12, 62
+#: Plot padding (top, right, bottom, left; CSS px): room for half a value label above the top
+#: tick and beyond the last travel value.
+PLOT_PADDING = (8, 24, 0, 0)
+#: The plots' cursor: hovering one plot shows the same wheel travel on all of them (in the
+#: browser only: viser's uPlot sends no cursor events back, so the shown stroke moves with
+#: the stroke slider, and each plot marks it with a dot).
+PLOT_CURSOR: "uplot.Cursor" = {"sync": {"key": "linkage-wheel-travel"}}
+#: Advance widths (em) of the characters of a tick value in DejaVu Sans, the widest of the
+#: fonts uPlot's axis font list falls back to (Segoe UI, Roboto, Arial, Noto Sans are narrower).
+_ADVANCE_EM = {**dict.fromkeys("0123456789", 0.637), ",": 0.318, ".": 0.318, "\u2212": 0.838}
+#: Most y ticks on a plot of :data:`~linkage.viewer.panels.PLOT_HEIGHT` (uPlot's default spacing is 30 px).
+Y_TICKS = 4
+
+
+def y_ticks(lo: float, hi: float, *, most: int = Y_TICKS) -> tuple[list[float], list[str]]:
+    """Tick values in ``[lo, hi]`` at a 1-2-5 step (at most ``most`` of them, at least one) and their labels.
+
+    Labels use a thousands comma, as many decimals as the step needs and the
+    minus sign U+2212.
+    """
+    span = max(hi - lo, 1e-12)
+    step = 10.0 ** np.floor(np.log10(span / most))
+    for m in (1.0, 2.0, 5.0, 10.0, 20.0):
+        if np.floor(hi / (m * step) + 1e-9) - np.ceil(lo / (m * step) - 1e-9) + 1 <= most:
+            step *= m
+            break
+    first, last = int(np.ceil(lo / step - 1e-9)), int(np.floor(hi / step + 1e-9))
+    values = [k * step for k in range(first, last + 1)] or [0.5 * (lo + hi)]
+    digits = max(0, -int(np.floor(np.log10(step) + 1e-9)))
+    labels = [f"{v:,.{digits}f}".replace("-", "\u2212") for v in values]
+    return [float(v) for v in values], labels
+
+
+def label_width(text: str, *, font_px: float = FONT_PX) -> float:
+    """Width (CSS px) of a tick label at ``font_px``: an upper bound over the fonts uPlot may use."""
+    return font_px * sum(_ADVANCE_EM.get(ch, 1.0) for ch in text)
+
+
+def plot_axes(scales: dict) -> tuple["uplot.Axis", "uplot.Axis"]:
+    """uPlot axes for a plot with y scale ``scales``: the ticks set here, and a y axis wide enough for them.
+
+    The y axis is ``max(Y_AXIS_MIN, tick + gap + widest label)`` px wide, so
+    no value label is clipped (uPlot does not size axes to their labels).
+    """
+    ticks, labels = y_ticks(*scales["y"]["range"])
+    need = TICK_PX + GAP_PX + max(label_width(t) for t in labels)
+    size = float(max(Y_AXIS_MIN, int(np.ceil(need)) + 2))
+    return ({"label": "wheel travel (mm)", "size": 36, "labelSize": 18},
+            {"size": size, "splits": tuple(ticks), "values": tuple(labels)})
 
 
 def readout_markdown(state: EditorState) -> str:
