@@ -31,7 +31,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 from linkage.bike import Bike
-from linkage.errors import AssemblyError
+from linkage.errors import AssemblyError, ImplausibleError
 
 CASSETTE = [10, 12, 14, 16, 18, 21, 24, 28, 33, 39, 45, 51]
 
@@ -565,7 +565,8 @@ def brute_force(bike: Bike, strokes, *, step: float = 2.0) -> np.ndarray:
 def _largest_stroke(data: dict, wanted: float) -> float:
     """A stroke up to ``wanted`` with margin.
 
-    The bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke.
+    The bike must assemble over ``wanted / 0.7``, else 0.7 x its failure stroke;
+    0 (the draw is rejected) where it assembles but is not a plausible suspension.
     """
     from linkage.kinematics.solver import solve
 
@@ -576,6 +577,8 @@ def _largest_stroke(data: dict, wanted: float) -> float:
         if exc.stroke is None:
             return 0.0
         return min(wanted, 0.7 * exc.stroke)
+    except ImplausibleError:  # assembles, but is not a suspension over that stroke (e.g. a near-toggle leverage)
+        return 0.0
 
 
 @st.composite

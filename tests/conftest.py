@@ -3,6 +3,11 @@
 The option sets ``LINKAGE_KERNEL`` for the test process and its children
 (the CLI tests); without it the environment's value (default ``numpy``) is
 used.  ``--kernel numba`` needs the ``fast`` extra.
+
+Property tests (hypothesis) draw the same examples on every run (profile
+``repeatable``), so that a run of the suite is repeatable; set
+``HYPOTHESIS_PROFILE=explore`` to draw new examples each run, and keep any
+failure it finds as a test.
 """
 
 from __future__ import annotations
@@ -11,6 +16,11 @@ import os
 import shutil
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("repeatable", derandomize=True, database=None)
+settings.register_profile("explore")
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 def pytest_addoption(parser):
