@@ -14,7 +14,8 @@ from . import examples
 from .analysis import CURVE_NAMES, Analysis, Curves, analyze
 from .bike import Bike, Body, Drivetrain, Shock, Wheels, load_bike
 from .errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
-from .kinematics.solver import BatchSolution, Solution, solve, solve_batch
+from .kinematics.solution import BatchSolution, Solution
+from .kinematics.solver import solve, solve_batch
 
 #: Names served lazily, so ``import linkage`` stays light (scipy.optimize is imported on first use).
 _LAZY = {"optimize": "synthesis", "sweep": "synthesis"}

@@ -22,7 +22,8 @@ from .errors import UsageError
 from .fileio import json_safe
 from .geometry import fork_mode
 from .ground import ATTITUDES
-from .kinematics.solver import Solution, solve, stroke_grid
+from .kinematics.solution import Solution
+from .kinematics.solver import solve, stroke_grid
 
 if TYPE_CHECKING:
     from .bike import Bike
