@@ -22,7 +22,9 @@ import numpy as np
 
 from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
-from .kernel import DYAD, TOGGLE_TOLERANCE, backend, constants, program, run
+from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
+from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles
+from .solution import BatchSolution, Solution
 from .topology import Dyad, Plan, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "check_strokes", "TOGGLE_TOLERANCE",
@@ -32,137 +34,11 @@ __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "
 CHECK_STEPS = 1001
 
 
-@dataclass(frozen=True)
-class Solution:
-    """Positions and velocities of every point over the stroke.
-
-    Attributes
-    ----------
-    stroke : ndarray, shape (N,)
-        Shock stroke ``s`` (mm) of each sample.
-    points : ndarray, shape (N, n, 2)
-        Point positions (mm), in ``point_names`` order.
-    velocities : ndarray, shape (N, n, 2)
-        ``d(point)/ds`` (mm/mm), exact.
-    omega : ndarray, shape (N, m)
-        ``d(body angle)/ds`` (rad/mm), counter-clockwise positive, for the
-        ``m`` bodies in ``body_names`` order (frame first, always 0).
-    point_names : tuple of str, length n
-    body_names : tuple of str, length m
-    """
-
-    stroke: np.ndarray
-    points: np.ndarray
-    velocities: np.ndarray
-    omega: np.ndarray
-    point_names: tuple[str, ...]
-    body_names: tuple[str, ...]
-
-    def __repr__(self) -> str:
-        return (f"{type(self).__name__}(points shape {self.points.shape}, "
-                f"stroke {float(np.min(self.stroke)):g}..{float(np.max(self.stroke)):g} mm)")
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        """Positions of point ``name``, shape (N, 2)."""
-        return self.points[..., self.point_names.index(name), :]
-
-    def velocity(self, name: str) -> np.ndarray:
-        """``d(point)/ds`` of point ``name``, shape (N, 2)."""
-        return self.velocities[..., self.point_names.index(name), :]
-
-    def body_omega(self, name: str) -> np.ndarray:
-        """``d(angle)/ds`` of body ``name`` (rad/mm), shape (N,)."""
-        return self.omega[..., self.body_names.index(name)]
-
-
-@dataclass(frozen=True)
-class BatchSolution(Solution):
-    """A :class:`Solution` for G geometries at once.
-
-    ``points`` and ``velocities`` have shape (G, N, n, 2), ``omega`` (G, N, m).
-
-    Attributes
-    ----------
-    valid : ndarray of bool, shape (G,)
-        Geometries that assemble without a toggle over the whole stroke; the
-        others hold NaN and are counted by the caller, never silently used.
-    ic : ndarray, shape (G, N, 2), or None
-        Instant centre of the axle-carrying body when asked for
-        (``instant_centre=True``); NaN where it is at infinity.
-    """
-
-    valid: np.ndarray = None  # type: ignore[assignment]  # always given by solve_batch
-    ic: np.ndarray | None = None
-
-
 def stroke_grid(bike, steps: int) -> np.ndarray:
     """``steps`` shock strokes uniformly from 0 to the full stroke (mm), shape (steps,)."""
     if int(steps) != steps or steps < 2:
         raise GeometryError(f"steps must be an integer of at least 2, not {steps}")
     return np.linspace(0.0, bike.shock.stroke, int(steps))
-
-
-# ---------------------------------------------------------------------------
-# The numeric kernel: evaluate a plan for driver values q.
-
-def _evaluate(plan: Plan, ref: np.ndarray, e2e, q: np.ndarray):
-    """Evaluate every point and body of ``plan`` at driver values ``q`` (NaN where a dyad cannot close).
-
-    Parameters
-    ----------
-    ref : ndarray, shape (n, 2) or (G, n, 2)
-        Drawn coordinates (one set per geometry).
-    e2e : float or ndarray, shape (G,)
-        Eye-to-eye length at top-out.
-    q : ndarray, shape (N,) or (G, N)
-        Driver values: shock stroke (mm) for a shock-driven plan, else the
-        driver body's rotation from its drawn angle (rad).
-
-    Returns
-    -------
-    px, py, vx, vy : list of ndarray, each broadcastable to q's shape, per point; v = d/dq
-    omega : list of ndarray, per body; d(angle)/dq
-    checks : list of (ndarray relative half-chord squared, Dyad, ndarray drawn off the toggle), per dyad
-    """
-    ref = np.asarray(ref, dtype=float)
-    q = np.asarray(q, dtype=float)
-    single = ref.ndim == 2  # then q is (N,)
-    ref3 = ref[None] if single else ref
-    G, n = ref3.shape[:2]
-    everything = tuple(range(n))
-    prog = program(plan, n, everything, everything, tuple(range(len(plan.body_names))))
-    const = constants(prog, ref3)
-    q2 = q[None] if single else q
-    e = np.broadcast_to(np.asarray(e2e, dtype=float), (G,))[:, None]
-    full = np.broadcast_shapes((G, 1), q2.shape)
-    zeros = np.zeros(full)
-
-    def shaped(a):
-        a = zeros if a is None else np.broadcast_to(a, full)
-        return a[0] if single else a
-
-    with np.errstate(invalid="ignore", divide="ignore"):
-        blk = run(prog, const[:, :, None], ref3[..., 0].T[:, :, None], ref3[..., 1].T[:, :, None], e, q2)
-        dyads = [st for st in plan.steps if isinstance(st, Dyad)]
-        signs = const[prog.table[prog.table[:, 0] == DYAD, 5] + 2]  # (n_dyads, G)
-        checks = [(shaped(h2 / (rmin * rmin)), st, np.abs(sg[0] if single else sg[:, None]) > 0)
-                  for (h2, rmin), st, sg in zip(blk.checks, dyads, signs)]
-    px = [shaped(blk.px[i]) for i in range(n)]
-    py = [shaped(blk.py[i]) for i in range(n)]
-    vx = [shaped(blk.vx[i]) for i in range(n)]
-    vy = [shaped(blk.vy[i]) for i in range(n)]
-    omega = [shaped(blk.omega.get(b)) for b in range(len(plan.body_names))]
-    return px, py, vx, vy, omega, checks
-
-
-def _shock_length(px, py, vx, vy, eyes):
-    e1, e2 = eyes
-    dx = px[e1] - px[e2]
-    dy = py[e1] - py[e2]
-    with np.errstate(invalid="ignore", divide="ignore"):  # NaN where a dyad does not close: masked by callers
-        length = np.sqrt(dx * dx + dy * dy)
-        dlen = (dx * (vx[e1] - vx[e2]) + dy * (vy[e1] - vy[e2])) / length
-    return length, dlen
 
 
 def _first_bad(checks, s):
@@ -338,207 +214,6 @@ def _check_drawn(plan, ref, where):
                                 bodies=step.bodies)
 
 
-#: Driver-angle scan of rotation-driven plans: +-108 degrees in 0.1 degree steps.
-_SCAN = np.linspace(-0.6 * np.pi, 0.6 * np.pi, 2161)
-
-
-def _rotation_angles(plan, ref, e2e, s, full):
-    """Stroke -> driver angle for G geometries at once (rotation-driven plans).
-
-    Each geometry's angle scan is cut to the segment around the drawn angle
-    (0) where the mechanism assembles and the stroke changes monotonically;
-    the requested strokes are bracketed on it and refined by Newton
-    iteration on the exact derivative of the shock length.
-
-    Parameters
-    ----------
-    ref : ndarray, shape (G, n, 2)
-    e2e : ndarray, shape (G,)
-    s : ndarray, shape (N,)
-
-    Returns
-    -------
-    t : ndarray, shape (G, N)
-        Driver angles (rad), 0 where invalid.
-    dsdq : ndarray, shape (G, N)
-        ``d stroke / d angle`` there.
-    valid : ndarray of bool, shape (G,)
-    failure : list of (str, float, tuple) or None, per geometry
-        Why and at what stroke a geometry failed: ``("assemble" | "toggle" |
-        "reach", stroke, bodies)``.
-    """
-    G = ref.shape[0]
-    T = _SCAN.size
-    driver = plan.body_names[plan.steps[0].body]
-    px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, np.broadcast_to(_SCAN, (G, T)))
-    length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-    ok = np.ones((G, T), dtype=bool)
-    blame = np.full((G, T), -1)
-    for k, (rel, _, _) in enumerate(checks):
-        bad = ~(np.broadcast_to(rel, (G, T)) > TOGGLE_TOLERANCE ** 2)
-        blame[bad & ok] = k
-        ok &= ~bad
-    sc = np.broadcast_to(e2e[:, None] - length, (G, T))
-    i0 = T // 2  # the scan is symmetric: _SCAN[i0] == 0, the drawn angle
-    rising = -dlen[:, i0] >= 0.0  # ds/dtheta at the drawn angle
-    # normalise each row so that the stroke rises with the index around i0
-    order = np.where(rising[:, None], np.arange(T)[None, :], np.arange(T)[::-1][None, :])
-    rows = np.arange(G)[:, None]
-    sc_n, ok_n, blame_n = sc[rows, order], ok[rows, order], blame[rows, order]
-    theta_n = _SCAN[order]
-    idx = np.arange(T)[None, :]
-    step_up = np.diff(sc_n, axis=1) > 0.0  # (G, T-1): sc[k+1] > sc[k]
-    # upwards from i0: first index that fails, and first that reaches the full stroke
-    bad_hi = np.where((idx > i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (1, 0)), constant_values=True)),
-                      idx, T).min(axis=1)
-    reach_hi = np.where((idx >= i0) & (sc_n >= full), idx, T).min(axis=1)
-    bad_lo = np.where((idx < i0) & (~ok_n | ~np.pad(step_up, ((0, 0), (0, 1)), constant_values=True)),
-                      idx, -1).max(axis=1)
-    reach_lo = np.where((idx <= i0) & (sc_n <= 0.0), idx, -1).max(axis=1)
-    hi_ok = (reach_hi < bad_hi) & (reach_hi < T)
-    lo_ok = (reach_lo > bad_lo) & (reach_lo >= 0)
-    # A side whose scan fails between two samples is refined to its true limit
-    # (where the closure stops or the stroke turns back) by bisection.
-    limits = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~hi_ok & (bad_hi < T), bad_hi, -1,
-                            ok_n, blame_n, checks)
-    limits_lo = _refine_limits(plan, ref, e2e, theta_n, ok_n[:, i0] & ~lo_ok & (bad_lo >= 0), bad_lo, +1,
-                               ok_n, blame_n, checks)
-    ext_hi = {g: lim for g, lim in limits.items() if lim[1] >= full}
-    ext_lo = {g: lim for g, lim in limits_lo.items() if lim[1] <= 0.0}
-    hi_ok |= np.isin(np.arange(G), list(ext_hi))
-    lo_ok |= np.isin(np.arange(G), list(ext_lo))
-    valid = ok_n[:, i0] & hi_ok & lo_ok
-    failure = [None] * G
-    for g in np.flatnonzero(~valid):
-        if not ok_n[g, i0]:
-            failure[g] = ("assemble", float("nan"), (driver, "shock"))
-            continue
-        if not hi_ok[g]:
-            k, last, refined = int(bad_hi[g]), int(min(bad_hi[g], T) - 1), limits.get(g)
-        else:
-            k, last, refined = int(bad_lo[g]), int(bad_lo[g]) + 1, limits_lo.get(g)
-        if refined is not None:
-            failure[g] = (refined[2], float(refined[1]), refined[3] or (driver, "shock"))
-        elif 0 <= k < T and not ok_n[g, k]:
-            step = checks[blame_n[g, k]][1]
-            failure[g] = ("assemble", float(sc_n[g, last]), step.bodies)
-        elif 0 <= k < T:
-            failure[g] = ("toggle", float(sc_n[g, last]), (driver, "shock"))
-        else:
-            failure[g] = ("reach", float(sc_n[g, last]), (driver, "shock"))
-    N = s.size
-    t = np.zeros((G, N))
-    t_lo = np.zeros((G, 1))
-    t_hi = np.zeros((G, 1))
-    up = np.ones((G, 1))
-    for g in np.flatnonzero(valid):
-        a, b = int(reach_lo[g]), int(reach_hi[g])
-        seg_s, seg_t = sc_n[g], theta_n[g]
-        if g in ext_lo:
-            a = int(bad_lo[g]) + 1
-        if g in ext_hi:
-            b = int(bad_hi[g]) - 1
-        seg_s, seg_t = seg_s[a:b + 1], seg_t[a:b + 1]
-        if g in ext_lo:
-            seg_s, seg_t = np.r_[ext_lo[g][1], seg_s], np.r_[ext_lo[g][0], seg_t]
-        if g in ext_hi:
-            seg_s, seg_t = np.r_[seg_s, ext_hi[g][1]], np.r_[seg_t, ext_hi[g][0]]
-        t[g] = np.interp(s, seg_s, seg_t)
-        t_lo[g], t_hi[g] = sorted((seg_t[0], seg_t[-1]))
-        up[g] = 1.0 if (seg_s[-1] - seg_s[0]) * (seg_t[-1] - seg_t[0]) > 0 else -1.0
-    # Newton, safeguarded by a bracket per sample (bisection where a step leaves
-    # it: near a refined limit the stroke has a square-root edge in the angle)
-    b_lo = np.broadcast_to(t_lo, t.shape).copy()
-    b_hi = np.broadcast_to(t_hi, t.shape).copy()
-    for _ in range(200):
-        px, py, vx, vy, omega, checks = _evaluate(plan, ref, e2e, t)
-        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        resid = (e2e[:, None] - length) - s[None, :]
-        # converged, or the bracket is down to the angle's rounding (at a square-root edge)
-        done = (np.abs(resid) < 1e-11 * max(1.0, full)) | (b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t)))
-        if not np.any(valid) or np.all(done[valid]):
-            break
-        high = resid * up > 0.0  # the angle is past the wanted stroke
-        b_hi = np.where(high, t, b_hi)
-        b_lo = np.where(high, b_lo, t)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            step = t - resid / (-dlen)
-        inside = (step > b_lo) & (step < b_hi)
-        # each sample stops on its own residual, so that its result does not
-        # depend on the other samples or geometries solved with it
-        t = np.where(valid[:, None], np.where(done, t, np.where(inside, step, 0.5 * (b_lo + b_hi))), 0.0)
-    else:  # pragma: no cover - a bracketed iteration on a monotone segment converges
-        raise GeometryError("stroke iteration did not converge")
-    return t, np.broadcast_to(-dlen, t.shape), valid, failure
-
-
-def _refine_limits(plan, ref, e2e, theta_n, todo, bad, toward_good, ok_n, blame_n, checks, rounds=50):
-    """True stroke limits of rotation-driven geometries whose angle scan fails between two samples.
-
-    For each geometry ``g`` in ``todo`` the last good scan sample is
-    ``bad[g] + toward_good`` and the first bad one ``bad[g]``; the driver angle
-    between them is bisected on the exact closure (every dyad closes with its
-    half-chord above the toggle tolerance, and the stroke still runs the
-    scan's way), ``rounds`` times: about 1e-18 rad from a 0.1 degree bracket.
-
-    Returns
-    -------
-    dict
-        ``g -> (angle, stroke, "assemble" | "toggle", bodies or None)`` at
-        the refined limit.
-    """
-    gs = np.flatnonzero(todo)
-    if gs.size == 0:
-        return {}
-    k = bad[gs]
-    good_t = theta_n[gs, k + toward_good]
-    bad_t = theta_n[gs, k]
-    way = np.sign(bad_t - good_t) * (1.0 if toward_good < 0 else -1.0)  # sign of ds/dtheta on the good side
-    sub_ref, sub_e2e = ref[gs], e2e[gs]
-
-    def state(th):
-        px, py, vx, vy, _, chk = _evaluate(plan, sub_ref, sub_e2e, th[:, None])
-        length, dlen = _shock_length(px, py, vx, vy, plan.eyes)
-        closes = np.ones(gs.size, dtype=bool)
-        blame = np.full(gs.size, -1)
-        for j, (rel, _, _) in enumerate(chk):
-            fail = ~(np.broadcast_to(rel, (gs.size, 1))[:, 0] > TOGGLE_TOLERANCE ** 2)
-            blame[fail & closes] = j
-            closes &= ~fail
-        runs = (-np.broadcast_to(dlen, (gs.size, 1))[:, 0]) * way > 0.0
-        stroke = sub_e2e - np.broadcast_to(length, (gs.size, 1))[:, 0]
-        return closes & runs, closes, blame, stroke
-
-    for _ in range(rounds):
-        mid = 0.5 * (good_t + bad_t)
-        good, *_ = state(mid)
-        good_t = np.where(good, mid, good_t)
-        bad_t = np.where(good, bad_t, mid)
-    _, _, _, stroke = state(good_t)
-    _, closes, blame, _ = state(bad_t)
-    out = {}
-    for i, g in enumerate(gs):
-        if closes[i]:
-            out[int(g)] = (float(good_t[i]), float(stroke[i]), "toggle", None)
-        else:
-            out[int(g)] = (float(good_t[i]), float(stroke[i]), "assemble", checks[blame[i]][1].bodies)
-    return out
-
-
-def _raise_rotation(plan, failure, full, where):
-    what, sk, bodies = failure
-    driver = plan.body_names[plan.steps[0].body]
-    if what == "assemble" and not np.isfinite(sk):
-        msg = f"{where}the mechanism does not assemble as drawn"
-    elif what == "assemble":
-        msg = f"{where}bodies {bodies[0]!r} and {bodies[1]!r} cannot assemble beyond stroke {sk:.3f} mm"
-    elif what == "toggle":
-        msg = f"{where}the shock passes a toggle (dead-centre) position of {driver!r} at stroke {sk:.3f} mm"
-    else:
-        msg = f"{where}the shock cannot reach stroke 0..{full:g} mm by turning {driver!r}"
-    raise AssemblyError(msg, bodies=bodies, stroke=None if not np.isfinite(sk) else sk)
-
-
 def _threads() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -604,11 +279,12 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        rrows = max(1, chunk // _SCAN.size)
+        compiled = backend() == "numba"
+        rrows = max(1, chunk // (_SCAN_SAMPLES + N))
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
-            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full)
+            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=compiled)
 
         _map_chunks(angles, range(0, G, rrows))
         valid &= ok
