@@ -136,9 +136,9 @@ def _source(prog: Program) -> str:
             emit("along = ((ra2 - rc * rc) + dd) * inv * 0.5")
             emit("h2 = ra2 - along * along")
             emit("rmin = ra if ra < rc else rc")
-            emit("fails = not (h2 > tol2 * (rmin * rmin))")  # branch-free, so that the loop vectorises
-            emit(f"first = {d} if fails and first < 0 else first")
-            emit("good = good and not fails")
+            emit("closes = h2 > tol2 * (rmin * rmin)")  # False for NaN; branch-free, so that the loop vectorises
+            emit(f"first = {d} if (first < 0) & (not closes) else first")
+            emit("good &= closes")
             if flags & POS:
                 emit(f"sh = np.sqrt(max(h2, 0.0)) * const[{c + 2}, g]")
                 emit("u1x = along * ux - sh * uy")
@@ -243,6 +243,7 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
     per_row = q.shape[0] > 1
     tol2 = {TOGGLE_TOLERANCE ** 2!r}
     inf2 = {AT_INFINITY ** 2!r}
+    want_blame = blame.shape[0] > 0
     if G >= 64:  # parallel over geometries, no index arithmetic per sample
         for g in numba.prange(G):
             qrow = q[g] if per_row else q[0]
@@ -255,7 +256,7 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
 {fixed2}
 {lines2}
                 all_good &= good
-                if blame.shape[0] > 0:
+                if want_blame:
                     blame[g, k] = first
             if not all_good:
                 ok[g] = False
@@ -271,7 +272,7 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
 {lines}
             if not good:
                 ok[g] = False
-            if blame.shape[0] > 0:
+            if want_blame:
                 blame[g, k] = first
 '''
 
