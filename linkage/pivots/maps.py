@@ -34,6 +34,7 @@ def sensitivity_metrics(bike) -> dict[str, str]:
 
     return {**METRICS, **{name: UNITS[name] for name in GEOMETRY_NAMES}}
 
+
 #: Units of the fields of a torque map.
 TORQUE_FIELDS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm",
                  "kickback_end": "deg"}
