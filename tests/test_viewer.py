@@ -92,13 +92,6 @@ def horst_file(tmp_path):
     return path
 
 
-@pytest.fixture
-def app(horst_file):
-    viewer = ViewerApp(load_bike(horst_file), port=0)
-    yield viewer
-    viewer.stop()
-
-
 def assert_shows(app, bike, *, gear=None, attitude="level"):
     """Scene handles and plot data hold the library's values for ``bike``."""
     ref = analyze(bike, gear=gear, attitude=attitude)
