@@ -113,17 +113,22 @@ def main() -> None:
     rng = np.random.default_rng(1)
     G, N = 1000, 1000
     coords = bike.coords[None] + rng.normal(0.0, 1.0, (G,) + bike.coords.shape)
+    # each geometry drawn at top-out (eye-to-eye = its drawn shock length), so all 10^6 configurations are
+    # solved ones, not NaN-filled refusals
+    e1, e2 = (bike.index(e) for e in bike.shock.eyes)
+    e2e = np.hypot(*(coords[:, e1] - coords[:, e2]).T)
     s = np.linspace(0.0, bike.shock.stroke, N)
     axle = bike.wheels.rear_axle
 
     def batch():
-        sol = linkage.solve_batch(bike, coords, s, points=[axle], bodies=(), instant_centre=True)
+        sol = linkage.solve_batch(bike, coords, s, eye_to_eye=e2e, points=[axle], bodies=(), instant_centre=True)
         return sol.points, sol.ic, sol.velocities[..., 0, 1]  # positions, IC, leverage ratio (views)
 
     per = {}
     kernels = available_kernels()
     for kernel in kernels:
         os.environ["LINKAGE_KERNEL"] = kernel
+        assert linkage.solve_batch(bike, coords, s, eye_to_eye=e2e, points=[axle]).valid.all()
         batch()
         b, m = best_of(batch, 5)
         per[kernel] = b / (G * N)

@@ -160,6 +160,72 @@ def toggle(drop=(), **overrides) -> dict:
     return merge(base, overrides, drop)
 
 
+def straightens_between_samples(drop=(), **overrides) -> dict:
+    """A Horst four-bar whose chainstay and seatstay straighten only between two of 1001 uniform strokes.
+
+    The chainstay's frame pivot is moved ahead of and below the rocker pivot,
+    so the distance from it to the rocker's seatstay pivot peaks inside the
+    stroke (where the rocker points straight away from it); the Horst pivot
+    is redrawn so that chainstay + seatstay is a hair shorter than that peak,
+    with the window where they cannot reach centred between two samples of
+    the uniform grid.  Computed here from the rocker's rotation alone; see
+    :func:`straightening_stroke`.
+    """
+    data = horst(bike={"name": "test straightens between samples"})
+    pts = {k: np.array(v, dtype=float) for k, v in data["points"].items()}
+    O, S0 = pts["rocker_pivot"], pts["rocker_stay"]
+    C = O + 350.0 * np.array([math.cos(math.radians(-60.0)), math.sin(math.radians(-60.0))])
+    s_star, d_max, curvature = straightening_stroke(data, C)
+    full = data["shock"]["stroke"]
+    spacing = full / 1000
+    gap = spacing * (0.5 - abs((s_star / spacing) % 1.0 - 0.5))  # to the nearest grid sample
+    eps = 0.5 * curvature * (0.4 * gap) ** 2  # the window is 0.8 x the gap wide
+    # the Horst pivot on the ellipse |H - C| + |H - S0| = d_max - eps, towards the drawn one
+    centre = 0.5 * (C + S0)
+    ray = (pts["horst_pivot"] - centre) / np.linalg.norm(pts["horst_pivot"] - centre)
+    lo, hi = 0.0, d_max
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        H = centre + mid * ray
+        lo, hi = (mid, hi) if np.linalg.norm(H - C) + np.linalg.norm(H - S0) < d_max - eps else (lo, mid)
+    H = centre + lo * ray
+    points = {"main_pivot": C.tolist(), "horst_pivot": H.tolist()}
+    return merge(data, merge({"points": points}, overrides), drop)
+
+
+def straightening_stroke(data: dict, C) -> tuple[float, float, float]:
+    """Stroke (mm) where the rocker's seatstay pivot is farthest from ``C``, that distance, and its curvature.
+
+    From the rocker's rotation alone (the shock dyad by the law of cosines),
+    maximised by golden-section search on a dense scan.
+    """
+    pts = {k: np.array(v, dtype=float) for k, v in data["points"].items()}
+    O, S0, X0, E = pts["rocker_pivot"], pts["rocker_stay"], pts["shock_rocker"], pts["shock_frame"]
+    e2e = float(np.linalg.norm(X0 - E))
+    r, d = np.linalg.norm(X0 - O), np.linalg.norm(E - O)
+
+    def dist(s):
+        phi0 = math.acos((d * d + r * r - e2e ** 2) / (2 * d * r))
+        phi = math.acos((d * d + r * r - (e2e - s) ** 2) / (2 * d * r))
+        turn = (phi - phi0) * np.sign(np.cross(E - O, X0 - O))
+        c, s_ = math.cos(turn), math.sin(turn)
+        S = O + np.array([[c, -s_], [s_, c]]) @ (S0 - O)
+        return float(np.linalg.norm(S - C))
+
+    full = data["shock"]["stroke"]
+    grid = np.linspace(0.0, full, 2001)
+    k = int(np.argmax([dist(s) for s in grid]))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    g = (math.sqrt(5) - 1) / 2
+    for _ in range(100):
+        x1, x2 = b - g * (b - a), a + g * (b - a)
+        a, b = (x1, b) if dist(x1) < dist(x2) else (a, x2)
+    s_star = 0.5 * (a + b)
+    h = 1e-2
+    curvature = -(dist(s_star + h) - 2 * dist(s_star) + dist(s_star - h)) / (h * h)
+    return s_star, dist(s_star), curvature
+
+
 def two_dof(drop=(), **overrides) -> dict:
     """A single pivot whose swingarm is two links pinned together: 2 degrees of freedom."""
     base = single_pivot(points={"arm_joint": [-200.0, 90.0]}, bike={"name": "test two dof"},

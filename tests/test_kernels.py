@@ -20,7 +20,8 @@ import pytest
 import bikes
 from linkage.errors import AssemblyError, BikeFileError
 from linkage.kinematics import kernel
-from linkage.kinematics.solver import CHECK_STEPS, check_strokes, solve, solve_batch
+from linkage.kinematics.assembly import CHECK_STEPS, grid_strokes
+from linkage.kinematics.solver import solve, solve_batch
 
 
 def _batch(name, count, scale, seed):
@@ -67,10 +68,10 @@ def test_solve_and_solve_batch_give_the_same_verdict_and_numbers(name, count, st
 
 
 def test_the_check_grid_is_dropped_only_for_a_dense_request():
-    assert check_strokes(60.0, np.linspace(0.0, 60.0, 11)).size == CHECK_STEPS
-    assert check_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS - 1)).size == CHECK_STEPS
-    assert check_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS)).size == 0
-    assert check_strokes(60.0, np.linspace(1.0, 60.0, 5000)).size == CHECK_STEPS  # misses top-out
+    assert grid_strokes(60.0, np.linspace(0.0, 60.0, 11)).size == CHECK_STEPS
+    assert grid_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS - 1)).size == CHECK_STEPS
+    assert grid_strokes(60.0, np.linspace(0.0, 60.0, CHECK_STEPS)).size == 0
+    assert grid_strokes(60.0, np.linspace(1.0, 60.0, 5000)).size == CHECK_STEPS  # misses top-out
 
 
 @pytest.mark.parametrize("name", bikes.GOOD)

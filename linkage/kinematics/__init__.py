@@ -4,6 +4,8 @@
 which closed-form dyads place every point; :mod:`linkage.kinematics.solver`
 solves positions and exact velocities over the stroke (one geometry or a
 batch) into the results of :mod:`linkage.kinematics.solution`;
+:mod:`linkage.kinematics.assembly` gives the strokes that decide whether
+a mechanism assembles over the whole stroke;
 :mod:`linkage.kinematics.rotation` turns a shock stroke into a driver angle
 for rotation-driven plans; :mod:`linkage.kinematics.axle` and
 :mod:`linkage.kinematics.instant_centre` turn them into wheel travel,

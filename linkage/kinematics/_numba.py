@@ -11,6 +11,8 @@ from a bike file.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 try:
@@ -212,7 +214,7 @@ def _source(prog: Program) -> str:
             emit(f"speed2 = vx{i} * vx{i} + vy{i} * vy{i}")
             emit(f"lim = om{j} * om{j} * inf2")
             emit(f"winv = 1.0 / om{j}")
-            emit("far = speed2 >= lim or np.isnan(lim)")
+            emit("far = (speed2 >= lim) | np.isnan(lim)")
             emit(f"icx = np.nan if far else px{i} - vy{i} * winv")
             emit(f"icy = np.nan if far else vx{i} * winv + py{i}")
     for m, p in enumerate(prog.points):
@@ -277,6 +279,37 @@ def kernel(const, refx, refy, e2e, q, P, V, W, C, ok, blame):
 '''
 
 
+def _hoisted(source: str) -> str:
+    """``source`` with every per-geometry read and output row taken out of the loop over driver values.
+
+    In the loop over geometries, the constants, the fixed points, ``e2e`` and
+    the output rows are read once per geometry, so the inner loop touches
+    only ``q`` and contiguous output rows and LLVM vectorises it.
+    """
+    head, sep, rest = source.partition("            for k in range(N):\n")
+    loop, sep2, tail = rest.partition("    else:  # few geometries")
+    if not sep or not sep2:  # pragma: no cover - the generator always writes both loops
+        return source
+    inner = "    " * 4
+    hoist = [f"{inner[4:]}e2eg = e2e[g]"]
+    body = []
+    for ln in loop.split("\n"):
+        m = re.fullmatch(r"\s*(p[xy]\d+ = ref[xy]\[\d+, g\])", ln)
+        if m:
+            hoist.append(inner[4:] + m.group(1))
+        else:
+            body.append(ln)
+    text = "\n".join(body).replace("e2e[g]", "e2eg")
+    for c in sorted(set(re.findall(r"const\[(\d+), g\]", text)), key=int):
+        text = text.replace(f"const[{c}, g]", f"c{c}")
+        hoist.append(f"{inner[4:]}c{c} = const[{c}, g]")
+    for arr, idx in sorted(set(re.findall(r"\b([PVWC])\[((?:\d+, )*)g, k\]", text))):
+        row = arr + "_" + idx.replace(", ", "_")
+        text = text.replace(f"{arr}[{idx}g, k]", f"{row}[k]")
+        hoist.append(f"{inner[4:]}{row} = {arr}[{idx}g]")
+    return head + "\n".join(hoist) + "\n" + sep + text + sep2 + tail
+
+
 _SPECIALISED: dict = {}
 
 
@@ -299,7 +332,7 @@ def _specialised(prog: Program, parallel: bool = True, eyes: bool = False):
                                        parallel, eyes)).encode()
     if key in _SPECIALISED:
         return _SPECIALISED[key]
-    source = _eyes_source(prog) if eyes else _source(prog)
+    source = _hoisted(_eyes_source(prog) if eyes else _source(prog))
     if not parallel:
         source = source.replace("parallel=True", "parallel=False")
     digest = hashlib.sha1((source + numba.__version__).encode()).hexdigest()[:16]

@@ -230,7 +230,7 @@ class Block:
 
 
 def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2e: np.ndarray,
-        q: np.ndarray) -> Block:
+        q: np.ndarray, *, check: bool = True, out: dict | None = None) -> Block:
     """Evaluate ``prog`` with numpy on one block.
 
     Parameters
@@ -243,7 +243,15 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
         Eye-to-eye lengths at top-out.
     q : ndarray, shape (g, N) or (1, N)
         Driver values.
+    check : bool
+        Compute the dyads' assembly checks (``Block.checks``); without them a
+        dyad that cannot close gives NaN, not a clamped position.
+    out : dict, optional
+        Arrays of shape (g, N) that receive outputs directly, keyed
+        ``("px" | "py" | "vx" | "vy", point)``, ``("w", body)`` and ``("ic",
+        0 | 1)``; the returned :class:`Block` then holds these arrays.
     """
+    dest = {} if out is None else out
     px: dict[int, Any] = {}
     py: dict[int, Any] = {}
     vx: dict[int, Any] = {}
@@ -285,17 +293,18 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
             along *= 0.5
             h2 = along * along
             np.subtract(ra2, h2, out=h2)
-            checks.append((h2, np.minimum(ra, rc)))
+            if check:
+                checks.append((h2, np.minimum(ra, rc)))
             if flags & POS:
-                sh = np.maximum(h2, 0.0)
+                sh = np.maximum(h2, 0.0) if check else h2
                 np.sqrt(sh, out=sh)
                 sh *= const[c + 2]
                 u1x = along * ux
                 u1x -= sh * uy
                 u1y = along * uy
                 u1y += sh * ux
-                px[i] = px[j] + u1x
-                py[i] = py[j] + u1y
+                px[i] = np.add(px[j], u1x, out=dest.get(("px", i)))
+                py[i] = np.add(py[j], u1y, out=dest.get(("py", i)))
             if flags & VEL:
                 u2x = px[i] - px[k]
                 u2y = py[i] - py[k]
@@ -328,9 +337,8 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
                     vxi -= b2 * u1y
                     vyi = u1x * b2
                     vyi -= u2x * b1
-                vxi *= det
-                vyi *= det
-                vx[i], vy[i] = vxi, vyi
+                vx[i] = np.multiply(vxi, det, out=dest.get(("vx", i), vxi))
+                vy[i] = np.multiply(vyi, det, out=dest.get(("vy", i), vyi))
             else:
                 vx[i] = vy[i] = None
         elif op == RIGID:
@@ -346,7 +354,7 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
                     dvx, dvy = vx[k] - vx[j], vy[k] - vy[j]
                 w = dx * dvy
                 w -= dy * dvx
-                w *= const[c]
+                w = np.multiply(w, const[c], out=dest.get(("w", i), w))
                 omega[i] = w
         elif op == PLACE:
             A, B = const[c], const[c + 1]
@@ -354,15 +362,18 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
             ex += B * dy
             ey = A * dy
             ey -= B * dx
-            px[i] = px[rj] + ex
-            py[i] = py[rj] + ey
+            px[i] = np.add(px[rj], ex, out=dest.get(("px", i)))
+            py[i] = np.add(py[rj], ey, out=dest.get(("py", i)))
             if flags & VEL:
-                vxi = w * ey
-                np.negative(vxi, out=vxi)
-                vyi = w * ex
-                if vx[rj] is not None:
-                    vxi += vx[rj]
-                    vyi += vy[rj]
+                if vx[rj] is None:
+                    vxi = np.multiply(w, ey, out=dest.get(("vx", i)))
+                    np.negative(vxi, out=vxi)
+                    vyi = np.multiply(w, ex, out=dest.get(("vy", i)))
+                else:
+                    vxi = w * ey
+                    vxi = np.subtract(vx[rj], vxi, out=dest.get(("vx", i), vxi))
+                    vyi = w * ex
+                    vyi = np.add(vyi, vy[rj], out=dest.get(("vy", i), vyi))
                 vx[i], vy[i] = vxi, vyi
             else:
                 vx[i] = vy[i] = None
@@ -385,25 +396,23 @@ def run(prog: Program, const: np.ndarray, refx: np.ndarray, refy: np.ndarray, e2
             else:
                 vx[i] = vy[i] = None
         else:  # IC of body j at point i
-            ic = _instant_centre(px[i], py[i], vx[i], vy[i], omega[j])
+            ic = _instant_centre(px[i], py[i], vx[i], vy[i], omega[j], dest.get(("ic", 0)), dest.get(("ic", 1)))
     return Block(px, py, vx, vy, omega, ic, checks)
 
 
-def _instant_centre(x, y, vx, vy, w):
-    """``(x, y) + z x v / w``; NaN where ``|v| >= |w| AT_INFINITY`` (at infinity)."""
+def _instant_centre(x, y, vx, vy, w, outx=None, outy=None):
+    """``(x, y) + z x v / w``; NaN where ``|v| >= |w| AT_INFINITY`` (at infinity) or not finite."""
     speed2 = vx * vx
     speed2 += vy * vy
     lim = w * w
     lim *= AT_INFINITY * AT_INFINITY
-    far = speed2 >= lim
-    far |= np.isnan(lim)
-    inv = np.divide(1.0, w)
+    near = speed2 < lim
+    inv = np.full(np.broadcast_shapes(np.shape(w), near.shape), np.nan)
+    np.divide(1.0, w, out=inv, where=near)
     icx = vy * inv
-    np.subtract(x, icx, out=icx)
+    icx = np.subtract(x, icx, out=icx if outx is None else outx)
     icy = vx * inv
-    icy += y
-    icx[far] = np.nan
-    icy[far] = np.nan
+    icy = np.add(icy, y, out=icy if outy is None else outy)
     return icx, icy
 
 

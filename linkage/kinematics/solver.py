@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
+from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
 from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
 from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles
 from .solution import BatchSolution, Solution
@@ -29,10 +30,6 @@ from .topology import Dyad, Plan, plan_for
 
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "check_strokes", "TOGGLE_TOLERANCE",
            "CHECK_STEPS"]
-
-#: Stroke samples used to check assembly between the requested samples.
-CHECK_STEPS = 1001
-
 
 def stroke_grid(bike, steps: int) -> np.ndarray:
     """``steps`` shock strokes uniformly from 0 to the full stroke (mm), shape (steps,)."""
@@ -79,20 +76,24 @@ def _first_failure(plan, ref, e2e, checks, s, *, where=""):
                         bodies=step.bodies, stroke=float(hi))
 
 
-def check_strokes(full: float, stroke: np.ndarray) -> np.ndarray:
-    """The strokes (mm) at which assembly is checked besides the requested ones, shape (M,).
+def check_strokes(plan: Plan, ref: np.ndarray, e2e, full: float, stroke: np.ndarray) -> np.ndarray:
+    """The strokes (mm) at which assembly is checked besides the requested ones, shape (G or 1, M).
 
     The one validity rule of :func:`solve` and :func:`solve_batch` for a
     shock-driven plan: every dyad must close with a relative half-chord above
-    :data:`TOGGLE_TOLERANCE` at each requested stroke, at the drawn stroke and
-    on :data:`CHECK_STEPS` uniform strokes over ``[0, full]`` -- the last
-    unless the requested strokes already cover ``[0, full]`` at least that
-    finely.  This returns that uniform grid, or an empty array.
+    :data:`TOGGLE_TOLERANCE` at every stroke in ``[0, full]`` and at the
+    drawn stroke.  Where the plan allows (see
+    :mod:`linkage.kinematics.assembly`) this is decided exactly at each
+    geometry's closed-form extreme strokes, shape (G, M); otherwise on
+    :data:`CHECK_STEPS` uniform strokes shared by every geometry, shape
+    (1, M) (M = 0 when the request already covers ``[0, full]`` that finely).
+    The drawn stroke is not included.
     """
-    ordered = np.sort(stroke)
-    dense = (stroke.size >= CHECK_STEPS and ordered[0] <= 0.0 and ordered[-1] >= full
-             and np.max(np.diff(ordered)) <= full / (CHECK_STEPS - 1) * (1 + 1e-9))
-    return np.empty(0) if dense else np.linspace(0.0, full, CHECK_STEPS)
+    rule = exact_rule(plan)
+    if rule is None:
+        return grid_strokes(full, stroke)[None, :]
+    e2e = np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1])
+    return exact_strokes(rule, ref, e2e, full)
 
 
 def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
@@ -141,15 +142,17 @@ def solve(bike, stroke=None, *, steps: int = 201) -> Solution:
         raise GeometryError(f"{where}stroke samples must lie in 0..{full:g} mm")
     e2e = bike.shock.eye_to_eye
     n, m = ref.shape[0], len(plan.body_names)
-    # the strokes of the validity rule: requested, the uniform check grid, the drawn stroke
-    grid = check_strokes(full, s)
+    # the requested strokes and the uniform grid (the axle's motion is checked
+    # on it); _solve_many adds the validity rule's own strokes
+    grid = grid_strokes(full, s)
     q = s if grid.size == 0 else np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
     out = _solve_many(plan, ref[None], np.array([e2e]), q, full, points=tuple(range(n)), bodies=tuple(range(m)),
                       chunk=1 << 15)
     if not out.valid[0]:
         if plan.shock_driven:
             # locate and name the failure on the union of the checked strokes
-            qf = np.union1d(grid, np.append(s, np.clip(prep.drawn_stroke, 0.0, full)))
+            rule = check_strokes(plan, ref[None], e2e, full, q)[0]
+            qf = np.union1d(grid, np.concatenate([s, [np.clip(prep.drawn_stroke, 0.0, full)], rule]))
             *_, checks = _evaluate(plan, ref, e2e, qf)
             _first_failure(plan, ref, e2e, checks, qf, where=where)
             raise AssemblyError(f"{where}the mechanism does not assemble as drawn")  # pragma: no cover
@@ -268,13 +271,20 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                   & ~_drawn_at_toggle(plan, ref))
         q = s[None, :]
         dsdq = None
-        # the extra strokes of the validity rule: the uniform check grid (if
-        # the request is sparse) and each geometry's drawn stroke
-        grid = check_strokes(full, s)
-        # (shared by every geometry: (1, M); each geometry's own: (G, 1))
-        extra = [q_ for q_ in (grid[None, :], np.clip(drawn_s, 0.0, full)[:, None]) if q_.size]
+        # the extra strokes of the validity rule: the closed-form extremes
+        # (G, M) or the uniform grid (1, M), and each geometry's drawn stroke (G, 1)
+        exact = exact_rule(plan) is not None
+        rule = check_strokes(plan, ref, e2e, full, s)
+        drawn = np.clip(np.nan_to_num(drawn_s), 0.0, full)[:, None]
+        if exact:
+            extra = [np.concatenate([np.nan_to_num(rule), drawn], axis=1)]
+        else:
+            extra = [q_ for q_ in (rule, drawn) if q_.size]
         checker = program(plan, n)
+        # the exact rule decides every stroke in [0, full]: the pass itself checks nothing
+        in_pass = not (exact and s.size and s.min() >= 0.0 and s.max() <= full)
     else:
+        in_pass = True
         # the angle scan and the Newton iteration in blocks of geometries (in cache, on every core)
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
@@ -314,25 +324,30 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             g0, k0 = block
             g, k = slice(g0, min(G, g0 + rows)), slice(k0, min(N, k0 + cols))
             qb = q[:, k] if q.shape[0] == 1 else q[g, k]
+            # outputs are written straight into their rows of P, V, W and C
+            # where the program computes them; the rest are copied
+            rows_out = ([(("px", p), P[0, i, g, k]) for i, p in enumerate(points)]
+                        + [(("py", p), P[1, i, g, k]) for i, p in enumerate(points)]
+                        + [(("vx", p), V[0, i, g, k]) for i, p in enumerate(vel)]
+                        + [(("vy", p), V[1, i, g, k]) for i, p in enumerate(vel)]
+                        + [(("w", b), W[i, g, k]) for i, b in enumerate(bodies)]
+                        + ([(("ic", 0), C[0, g, k]), (("ic", 1), C[1, g, k])] if ic else []))
+            out: dict = {}
+            for key, view in rows_out:
+                out.setdefault(key, view)
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb)
-                good = ok_blocks[g, k0 // cols]
-                tol2 = TOGGLE_TOLERANCE ** 2
-                for h2, rmin in blk.checks:
-                    good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
-                for i, p in enumerate(points):
-                    P[0, i, g, k] = blk.px[p]
-                    P[1, i, g, k] = blk.py[p]
-                for i, p in enumerate(vel):
-                    if blk.vx[p] is None:
-                        V[:, i, g, k] = 0.0
-                    else:
-                        V[0, i, g, k] = blk.vx[p]
-                        V[1, i, g, k] = blk.vy[p]
-                for i, b in enumerate(bodies):
-                    W[i, g, k] = blk.omega.get(b, 0.0)
-                if ic:
-                    C[0, g, k], C[1, g, k] = blk.ic
+                blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb,
+                          check=in_pass, out=out)
+                if in_pass:
+                    good = ok_blocks[g, k0 // cols]
+                    tol2 = TOGGLE_TOLERANCE ** 2
+                    for h2, rmin in blk.checks:
+                        good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
+                for (kind, at), view in rows_out:
+                    value = (blk.ic[at] if kind == "ic" else blk.omega.get(at) if kind == "w"
+                             else getattr(blk, kind)[at])
+                    if value is not view:
+                        view[...] = 0.0 if value is None else value
                 if dsdq is not None:
                     _rescale(P, V, W, C, dsdq[g, k], g, k)
 
@@ -349,7 +364,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         if plan.shock_driven:
             cc = constants(checker, ref)
             okc = np.ones(G, dtype=bool)
-            crow = max(1, chunk // (grid.size + 1))
+            crow = max(1, chunk // sum(q_.shape[1] for q_ in extra))
             _map_chunks(check, range(0, G, crow))
             valid &= okc
     valid &= ok_blocks.all(axis=1)

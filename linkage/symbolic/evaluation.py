@@ -67,9 +67,13 @@ def _ic(out, topo, coords):
 
 def _toggle_check(bike, topo, params, full, where):
     """AssemblyError (bodies, stroke) if the closure fails or toggles anywhere in 0..full."""
-    from ..kinematics.solver import CHECK_STEPS, TOGGLE_TOLERANCE
+    from ..kinematics.solver import CHECK_STEPS, TOGGLE_TOLERANCE, check_strokes
+    from ..kinematics.topology import plan_for
 
+    # the uniform grid and the validity rule's own strokes (the closed-form extremes)
     grid = np.linspace(0.0, full, CHECK_STEPS)
+    rule = check_strokes(plan_for(bike), bike.coords[None], bike.shock.eye_to_eye, full, grid)
+    grid = np.union1d(grid, rule[0])
     disc = call(f"{topo.kind}_assembly", grid, params)
     pairs = [("disc_1", (topo.bodies["driven"], "shock"), params["r_AE"])]
     if topo.kind == "four_bar":
