@@ -31,7 +31,9 @@ MIN_SAMPLE_RATE, MAX_SAMPLE_RATE = 250.0, 100_000.0
 MIN_SPEED, MAX_SPEED = 0.1, 100.0
 
 # measured costs (s)
-_SHOCK_DRIVEN_SAMPLE = 1.2e-6  # one candidate at one stroke, shock-driven plan
+_SHOCK_DRIVEN_CANDIDATE = 1e-5  # one candidate of a sensitivity map, shock-driven plan: its check strokes
+_SHOCK_DRIVEN_SAMPLE = 1e-7  # ... and each of its strokes (solve and metric)
+_SEARCH_SAMPLE = 1.2e-6  # one design of a search at one stroke, shock-driven plan
 _ROTATION_SAMPLE = 8e-7  # one candidate at one driver angle (scan of 2161 + ~10 Newton rounds per stroke)
 _TORQUE_NODE = 1.2e-5  # one torque-map node (single pivot there over the travel)
 _ANALYSIS_STEP = 3e-6
@@ -67,7 +69,8 @@ class Estimate:
 def sensitivity_map(nx: int, ny: int, steps: int, *, shock_driven: bool) -> Estimate:
     """A sensitivity map of ``nx`` x ``ny`` candidates solved at ``steps`` strokes each."""
     g = float(nx) * float(ny)
-    per = _SHOCK_DRIVEN_SAMPLE * steps if shock_driven else _ROTATION_SAMPLE * (2161 + 10 * steps)
+    per = (_SHOCK_DRIVEN_CANDIDATE + _SHOCK_DRIVEN_SAMPLE * steps if shock_driven
+           else _ROTATION_SAMPLE * (2161 + 10 * steps))
     return Estimate(f"a {nx} x {ny} sensitivity map at {steps} steps", g * per)
 
 
@@ -90,7 +93,7 @@ def ride(duration: float, sample_rate: float, *, nonlinear: bool) -> Estimate:
 
 def optimize(candidates: int, steps: int, *, shock_driven: bool) -> Estimate:
     """A search or sweep over ``candidates`` designs (at most: a search may stop early), ``steps`` strokes each."""
-    per = (_SHOCK_DRIVEN_SAMPLE * 3.0 * steps if shock_driven
+    per = (_SEARCH_SAMPLE * 3.0 * steps if shock_driven
            else _ROTATION_SAMPLE * 1.5 * (2161 + 10 * steps))
     return Estimate(f"a search over up to {candidates} designs at {steps} steps", float(candidates) * per)
 

@@ -304,6 +304,8 @@ def _hoisted(source: str) -> str:
         text = text.replace(f"const[{c}, g]", f"c{c}")
         hoist.append(f"{inner[4:]}c{c} = const[{c}, g]")
     for arr, idx in sorted(set(re.findall(r"\b([PVWC])\[((?:\d+, )*)g, k\]", text))):
+        if re.search(rf"^{inner}\s+.*\b{arr}\[{idx}g, k\]", text, flags=re.M):
+            continue  # written under a condition (an optional output): its row may not exist
         row = arr + "_" + idx.replace(", ", "_")
         text = text.replace(f"{arr}[{idx}g, k]", f"{row}[k]")
         hoist.append(f"{inner[4:]}{row} = {arr}[{idx}g]")
