@@ -94,7 +94,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "map.json")
-        cmd = [sys.executable, "-m", "linkage", "pivots", "linkage/examples/horst.toml", "--grid", "-600", "200",
+        cmd = [sys.executable, "-m", "linkage", "pivots", str(examples.path("horst")), "--grid", "-600", "200",
                "-200", "600", "1000", "1000", "--out", out]
         t = time.perf_counter()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
