@@ -296,7 +296,11 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             g = slice(g0, min(G, g0 + rrows))
             t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=compiled)
 
-        _map_chunks(angles, range(0, G, rrows))
+        if compiled:  # the compiled scan releases the GIL: blocks on every core
+            _map_chunks(angles, range(0, G, rrows))
+        else:  # numpy's scan is many small steps that contend for the GIL: one thread is faster
+            for g0 in range(0, G, rrows):
+                angles(g0)
         valid &= ok
         q = t
     const = constants(prog, ref)
