@@ -285,7 +285,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         in_pass = not (exact and s.size and s.min() >= 0.0 and s.max() <= full)
     else:
         in_pass = True
-        # the angle scan and the Newton iteration in blocks of geometries (in cache, on every core)
+        # the angle scan and the Newton iteration in blocks of geometries (sized to stay in cache)
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
