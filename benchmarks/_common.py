@@ -9,12 +9,21 @@ import numpy as np
 
 def best_of(fn, repeat):
     """Best and median wall time (s) of ``repeat`` calls of ``fn``."""
+    best, median, _ = timed(fn, repeat)
+    return best, median
+
+
+def timed(fn, repeat, *, warm=False):
+    """Best and median wall time (s) of ``repeat`` calls of ``fn`` (after one more if ``warm``), and its result."""
+    if warm:
+        fn()
     times = []
+    out = None
     for _ in range(repeat):
         t = time.perf_counter()
-        fn()
+        out = fn()
         times.append(time.perf_counter() - t)
-    return min(times), float(np.median(times))
+    return min(times), float(np.median(times)), out
 
 
 def kernels() -> list[str]:

@@ -26,20 +26,16 @@ import time
 
 import numpy as np
 
-from _common import kernels as available_kernels
+from _common import kernels as available_kernels, timed
 from linkage import examples
 from linkage.pivots import sensitivity_map, torque_map
 from linkage.pivots.regions import make_grid
 
 
 def best_of(fn, repeat):
-    fn()  # warm
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
+    """Best wall time (s) of ``repeat`` warm calls of ``fn``, and its result."""
+    best, _, out = timed(fn, repeat, warm=True)
+    return best, out
 
 
 def main() -> None:
