@@ -207,7 +207,8 @@ def straightening_stroke(data: dict, C) -> tuple[float, float, float]:
     def dist(s):
         phi0 = math.acos((d * d + r * r - e2e ** 2) / (2 * d * r))
         phi = math.acos((d * d + r * r - (e2e - s) ** 2) / (2 * d * r))
-        turn = (phi - phi0) * np.sign(np.cross(E - O, X0 - O))
+        side = (E - O)[0] * (X0 - O)[1] - (E - O)[1] * (X0 - O)[0]  # the rocker eye's side of pivot -> eye
+        turn = (phi - phi0) * np.sign(side)
         c, s_ = math.cos(turn), math.sin(turn)
         S = O + np.array([[c, -s_], [s_, c]]) @ (S0 - O)
         return float(np.linalg.norm(S - C))
