@@ -203,6 +203,7 @@ def test_analyze_imports_neither_sympy_nor_matplotlib():
             "heavy = [m for m in ('sympy', 'matplotlib', 'scipy', 'shapely', 'viser', 'dask', 'distributed', 'numba') "
             "if m in sys.modules]; "
             "print(heavy, file=sys.stderr); sys.exit(status)")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    env = {k: v for k, v in os.environ.items() if k != "LINKAGE_KERNEL"}  # the default kernel's command
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
     assert run.returncode == 0, run.stderr
     assert run.stderr.strip() == "[]"
