@@ -173,3 +173,23 @@ def test_eyes_stroke_and_rate_match_finite_differences(name, compiled):
     up, _, _ = ev(np.arange(4), q + h)
     down, _, _ = ev(np.arange(4), q - h)
     np.testing.assert_allclose(rate, (up - down) / (2 * h), rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_the_main_pass_as_the_last_newton_evaluation_changes_nothing(name, monkeypatch):
+    """On numpy the batch's own program makes the Newton iteration's last evaluation: same angles, same numbers."""
+    from linkage.kinematics.kernel import _evaluate
+    from linkage.kinematics.solver import solve_batch
+
+    monkeypatch.setenv("LINKAGE_KERNEL", "numpy")
+    bike, plan, ref, e2e = _random(name, 60, 8.0, seed=5)
+    s = np.linspace(0.0, bike.shock.stroke, 23)
+    t, dsdq, valid, _ = rotation._rotation_angles(plan, ref, e2e, s, bike.shock.stroke)
+    batch = solve_batch(bike, ref, s, eye_to_eye=e2e)
+    np.testing.assert_array_equal(batch.valid, valid)
+    assert 0 < valid.sum() < valid.size
+    px, py, vx, vy, _, _ = _evaluate(plan, ref, e2e, t)
+    inv = 1.0 / dsdq
+    np.testing.assert_array_equal(batch.points[valid], np.stack([px, py], axis=-1).transpose(1, 2, 0, 3)[valid])
+    np.testing.assert_array_equal(batch.velocities[valid],
+                                  (np.stack([vx, vy], axis=-1) * inv[None, :, :, None]).transpose(1, 2, 0, 3)[valid])

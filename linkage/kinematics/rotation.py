@@ -190,7 +190,7 @@ def _more(x, W, hi, full):
     return int(min(_HALF, max(1.1 * np.max(rem) + 4, 8))) if rem.size else max(W // 2, 8)
 
 
-def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
+def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, final=None):
     """Stroke -> driver angle for G geometries at once (rotation-driven plans).
 
     Each geometry's angle scan is cut to the segment around the drawn angle
@@ -208,6 +208,11 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     width : int, optional
         Scan samples first evaluated on each side (default: from the stroke
         rate at the drawn angle); :data:`_HALF` evaluates the whole scan.
+    final : callable, optional
+        ``final(t) -> (stroke, d stroke / d angle)`` at angles ``t`` (G, N),
+        the same numbers as the eyes' own evaluation: used for every Newton
+        evaluation after the first, so that the caller's program (which also
+        computes its outputs there) evaluates the angles the iteration ends on.
 
     Returns
     -------
@@ -327,8 +332,11 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None):
     # it: near a refined limit the stroke has a square-root edge in the angle)
     b_lo = np.broadcast_to(t_lo, t.shape).copy()
     b_hi = np.broadcast_to(t_hi, t.shape).copy()
-    for _ in range(200):
-        stroke, rate, _ = ev(everyone, t)
+    for it in range(200):
+        if final is not None and it:
+            stroke, rate = final(t)
+        else:
+            stroke, rate, _ = ev(everyone, t)
         resid = stroke - s[None, :]
         # converged, or the bracket is down to the angle's rounding (at a square-root edge)
         done = (np.abs(resid) < 1e-11 * max(1.0, full)) | (b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t)))

@@ -24,7 +24,7 @@ from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
 from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
 from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
-from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles
+from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles, _shock_length
 from .solution import BatchSolution, Solution
 from .topology import Dyad, Plan, plan_for
 
@@ -256,13 +256,53 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     kp = len(points)
     vel = tuple(points) if velocities else ()
     icspec = (axle[0], axle[1]) if ic else ()
-    prog = program(plan, n, points, vel, bodies, icspec)
+    kernel = backend()
+    merged = kernel == "numpy" and not plan.shock_driven
+    # (numpy, rotation-driven: the main pass is the Newton iteration's last
+    # evaluation, so it also places the shock eyes with their velocities)
+    prog = program(plan, n, points, vel + tuple(e for e in plan.eyes if merged and e not in vel), bodies, icspec)
     P = np.empty((2, kp, G, N))
     V = np.empty((2, len(vel), G, N))
     W = np.empty((len(bodies), G, N))
     C = np.empty((2, G, N)) if ic else None
     valid = np.all(np.isfinite(ref), axis=(1, 2))
     failure = None
+    const = constants(prog, ref)
+    rx, ry = ref[..., 0].T, ref[..., 1].T  # (n, G)
+    rows = max(1, chunk // max(N, 1))
+    cols = N if rows > 1 or merged else min(N, chunk)
+    nb = (N + cols - 1) // cols
+    ok_blocks = np.ones((G, nb), dtype=bool)
+    in_pass = True
+
+    def evaluate(g, k, qb):
+        """The program on geometries ``g`` x strokes ``k`` at driver values ``qb``, into P, V, W, C."""
+        # outputs are written straight into their rows of P, V, W and C
+        # where the program computes them; the rest are copied
+        rows_out = ([(("px", p), P[0, i, g, k]) for i, p in enumerate(points)]
+                    + [(("py", p), P[1, i, g, k]) for i, p in enumerate(points)]
+                    + [(("vx", p), V[0, i, g, k]) for i, p in enumerate(vel)]
+                    + [(("vy", p), V[1, i, g, k]) for i, p in enumerate(vel)]
+                    + [(("w", b), W[i, g, k]) for i, b in enumerate(bodies)]
+                    + ([(("ic", 0), C[0, g, k]), (("ic", 1), C[1, g, k])] if ic else []))
+        out: dict = {}
+        for key, view in rows_out:
+            out.setdefault(key, view)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb,
+                      check=in_pass, out=out)
+            if in_pass:
+                good = ok_blocks[g, (k.start or 0) // cols]
+                tol2 = TOGGLE_TOLERANCE ** 2
+                for h2, rmin in blk.checks:
+                    good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
+            for (kind, at), view in rows_out:
+                value = (blk.ic[at] if kind == "ic" else blk.omega.get(at) if kind == "w"
+                         else getattr(blk, kind)[at])
+                if value is not view:
+                    view[...] = 0.0 if value is None else value
+        return blk
+
     if plan.shock_driven:
         drawn_s = e2e - np.hypot(*(ref[:, plan.eyes[0]] - ref[:, plan.eyes[1]]).T)
         from ..bike import TOPOUT_TOLERANCE  # the bike file's own tolerance on the drawn stroke
@@ -284,33 +324,39 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         # the exact rule decides every stroke in [0, full]: the pass itself checks nothing
         in_pass = not (exact and s.size and s.min() >= 0.0 and s.max() <= full)
     else:
-        in_pass = True
         # the angle scan and the Newton iteration in blocks of geometries (sized to stay in cache)
         t, dsdq = np.zeros((G, N)), np.zeros((G, N))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        compiled = backend() == "numba"
         rrows = max(1, chunk // (_SCAN_SAMPLES + N))
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
-            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=compiled)
+            if not merged:
+                t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=True)
+                return
+            seen: list = []
 
-        if compiled:  # the compiled scan releases the GIL: blocks on every core
-            _map_chunks(angles, range(0, G, rrows))
-        else:  # numpy's scan is many small steps that contend for the GIL: one thread is faster
+            def final(tq):
+                """Stroke and its rate at angles ``tq``, by the main program (which fills the outputs)."""
+                ok_blocks[g, 0] = True  # the outputs' own checks: at the angles the iteration ends on
+                blk = evaluate(g, slice(None), tq)
+                length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, plan.eyes)
+                seen[:] = [tq]
+                return np.broadcast_to(e2e[g, None] - length, tq.shape), np.broadcast_to(-dlen, tq.shape)
+
+            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, final=final)
+            if not (seen and np.array_equal(seen[0], t[g])):  # the iteration ended on its first evaluation
+                final(t[g])
+            _rescale(P, V, W, C, dsdq[g], g, slice(None))
+
+        if merged:  # numpy's scan is many small steps that contend for the GIL: one thread is faster
             for g0 in range(0, G, rrows):
                 angles(g0)
+        else:  # the compiled scan releases the GIL: blocks on every core
+            _map_chunks(angles, range(0, G, rrows))
         valid &= ok
         q = t
-    const = constants(prog, ref)
-    rx, ry = ref[..., 0].T, ref[..., 1].T  # (n, G)
-    kernel = backend()
-    rows = max(1, chunk // max(N, 1))
-    cols = N if rows > 1 else min(N, chunk)
-    blocks = [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)]
-    nb = (N + cols - 1) // cols
-    ok_blocks = np.ones((G, nb), dtype=bool)
     if kernel == "numba":
         from . import _numba
 
@@ -323,37 +369,11 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             for qc in extra:
                 _numba.solve(checker, cc, ref, e2e, qc, None, None, None, None, okc)
             valid &= okc
-    else:
+    elif plan.shock_driven:
         def work(block):
             g0, k0 = block
             g, k = slice(g0, min(G, g0 + rows)), slice(k0, min(N, k0 + cols))
-            qb = q[:, k] if q.shape[0] == 1 else q[g, k]
-            # outputs are written straight into their rows of P, V, W and C
-            # where the program computes them; the rest are copied
-            rows_out = ([(("px", p), P[0, i, g, k]) for i, p in enumerate(points)]
-                        + [(("py", p), P[1, i, g, k]) for i, p in enumerate(points)]
-                        + [(("vx", p), V[0, i, g, k]) for i, p in enumerate(vel)]
-                        + [(("vy", p), V[1, i, g, k]) for i, p in enumerate(vel)]
-                        + [(("w", b), W[i, g, k]) for i, b in enumerate(bodies)]
-                        + ([(("ic", 0), C[0, g, k]), (("ic", 1), C[1, g, k])] if ic else []))
-            out: dict = {}
-            for key, view in rows_out:
-                out.setdefault(key, view)
-            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb,
-                          check=in_pass, out=out)
-                if in_pass:
-                    good = ok_blocks[g, k0 // cols]
-                    tol2 = TOGGLE_TOLERANCE ** 2
-                    for h2, rmin in blk.checks:
-                        good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
-                for (kind, at), view in rows_out:
-                    value = (blk.ic[at] if kind == "ic" else blk.omega.get(at) if kind == "w"
-                             else getattr(blk, kind)[at])
-                    if value is not view:
-                        view[...] = 0.0 if value is None else value
-                if dsdq is not None:
-                    _rescale(P, V, W, C, dsdq[g, k], g, k)
+            evaluate(g, k, q[:, k])
 
         def check(g0):
             g = slice(g0, min(G, g0 + crow))
@@ -364,13 +384,12 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                     for h2, rmin in blk.checks:
                         okc[g] &= np.all(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), axis=-1)
 
-        _map_chunks(work, blocks)
-        if plan.shock_driven:
-            cc = constants(checker, ref)
-            okc = np.ones(G, dtype=bool)
-            crow = max(1, chunk // sum(q_.shape[1] for q_ in extra))
-            _map_chunks(check, range(0, G, crow))
-            valid &= okc
+        _map_chunks(work, [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)])
+        cc = constants(checker, ref)
+        okc = np.ones(G, dtype=bool)
+        crow = max(1, chunk // sum(q_.shape[1] for q_ in extra))
+        _map_chunks(check, range(0, G, crow))
+        valid &= okc
     valid &= ok_blocks.all(axis=1)
     if not plan.shock_driven:
         # passing every dyad check implies finite values for shock-driven
