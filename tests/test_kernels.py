@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import bikes
-from linkage.errors import AssemblyError, BikeFileError
+from linkage.errors import AssemblyError, BikeFileError, GeometryError
 from linkage.kinematics import kernel
 from linkage.kinematics.assembly import CHECK_STEPS, grid_strokes
 from linkage.kinematics.solver import solve, solve_batch
@@ -145,3 +145,11 @@ def test_a_bike_drawn_a_hair_beyond_top_out_is_valid_in_both():
     batch = solve_batch(bike, bike.coords[None], s)
     assert batch.valid[0]
     np.testing.assert_array_equal(batch.points[0], sol.points)
+
+
+@pytest.mark.parametrize("name", ["horst", "floating_shock"])
+@pytest.mark.parametrize("stroke", [[], [0.0, float("nan")], [[0.0, 1.0]]])
+def test_solve_batch_refuses_stroke_samples_it_cannot_solve(name, stroke):
+    base = bikes.bike(name)
+    with pytest.raises(GeometryError, match="stroke samples must be a finite, non-empty 1-d array"):
+        solve_batch(base, base.coords[None], stroke)

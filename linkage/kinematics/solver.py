@@ -270,7 +270,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     const = constants(prog, ref)
     rx, ry = ref[..., 0].T, ref[..., 1].T  # (n, G)
     rows = max(1, chunk // max(N, 1))
-    cols = N if rows > 1 or merged else min(N, chunk)
+    cols = max(1, N if rows > 1 or merged else min(N, chunk))
     nb = (N + cols - 1) // cols
     ok_blocks = np.ones((G, nb), dtype=bool)
     in_pass = True
@@ -469,6 +469,8 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     if ref.ndim != 3 or ref.shape[1:] != bike.coords.shape:
         raise GeometryError(f"coords must have shape (G, {bike.coords.shape[0]}, 2), not {ref.shape}")
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
+    if s.ndim != 1 or s.size == 0 or not np.all(np.isfinite(s)):
+        raise GeometryError(f"stroke samples must be a finite, non-empty 1-d array, not shape {s.shape}")
     e2e = bike.shock.eye_to_eye if eye_to_eye is None else np.asarray(eye_to_eye, dtype=float)
     e2e = np.ascontiguousarray(np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1]))
     names = tuple(bike.point_names) if points is None else tuple(points)
