@@ -113,8 +113,8 @@ def test_the_batch_verdict_is_a_dense_scans(name):
     batch = solve_batch(bike, coords, np.linspace(0.0, bike.shock.stroke, 5), eye_to_eye=e2e)
     dense = np.linspace(0.0, bike.shock.stroke, 20001)
     with np.errstate(invalid="ignore", divide="ignore"):
-        *_, checks = _evaluate(plan_for(bike), coords, e2e, np.broadcast_to(dense, (coords.shape[0], dense.size)))
-    closes = np.all([np.all(rel > TOGGLE_TOLERANCE ** 2, axis=1) for rel, _, _ in checks], axis=0)
+        _, closes = _anchor_distances(plan_for(bike), coords, e2e,
+                                      np.broadcast_to(dense, (coords.shape[0], dense.size)))
     np.testing.assert_array_equal(batch.valid, closes)
     if name not in ("single_pivot", "level_axles"):  # (a single dyad that closes for every draw)
         assert 0 < batch.valid.sum() < coords.shape[0]  # both verdicts are exercised

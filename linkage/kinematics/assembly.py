@@ -148,7 +148,6 @@ def exact_strokes(rule: ExactRule, ref: np.ndarray, e2e: np.ndarray, full: float
     O, E, X0 = ref[:, rule.pivot], ref[:, rule.eye], ref[:, rule.joint]
     G = ref.shape[0]
     out = np.zeros((G, 3 + 2 * len(rule.arcs)))
-    out[:, 1] = full
     with np.errstate(invalid="ignore", divide="ignore"):
         oe, ox = E - O, X0 - O
         d2, r2 = np.sum(oe * oe, axis=-1), np.sum(ox * ox, axis=-1)
@@ -164,7 +163,7 @@ def exact_strokes(rule: ExactRule, ref: np.ndarray, e2e: np.ndarray, full: float
                 length = np.sqrt(np.maximum(d2 + r2 - dr * np.cos(rel), 0.0))
                 out[:, 3 + 2 * m + k] = np.where(reach, e2e - length, 0.0)
     out[~((out > 0.0) & (out < full))] = 0.0
-    out[:, 1] = full
+    out[:, 1] = full  # (the far end of the stroke; column 0 is top-out)
     return out
 
 
