@@ -40,7 +40,8 @@ from .ground import ATTITUDES, Ground, ground
 from .kinematics.axle import leverage_ratio, rearward_travel, wheel_travel
 from .kinematics.instant_centre import instant_centre
 
-__all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "state_points", "rear_state", "rear_curves", "gear_radii"]
+__all__ = ["CURVE_NAMES", "UNITS", "RearState", "Curves", "state_points", "state_bodies", "rear_state", "rear_curves",
+           "gear_radii"]
 
 #: Every curve of :func:`rear_curves`, in output order.
 CURVE_NAMES = ("shock_stroke", "wheel_travel", "axle_x", "axle_y", "leverage_ratio", "ic_x", "ic_y",
@@ -186,6 +187,11 @@ def state_points(bike) -> tuple[str, ...]:
     d = bike.drivetrain
     names = (bike.wheels.rear_axle, *(i.point for i in d.idlers), *((d.output,) if d.output else ()))
     return tuple(dict.fromkeys(names))
+
+
+def state_bodies(bike) -> tuple[str, ...]:
+    """Body names :func:`rear_state` reads from a solution: the axle-carrying body and the brake link."""
+    return tuple(dict.fromkeys((bike.axle_body.name, bike.brake_link)))
 
 
 def rear_state(bike, sol, *, topout=None, index=slice(None), front=None, fork=None, travel=None,

@@ -153,3 +153,47 @@ def test_solve_batch_refuses_stroke_samples_it_cannot_solve(name, stroke):
     base = bikes.bike(name)
     with pytest.raises(GeometryError, match="stroke samples must be a finite, non-empty 1-d array"):
         solve_batch(base, base.coords[None], stroke)
+
+
+_FAULTS = """
+import hashlib, resource
+import numpy as np
+from linkage import examples
+from linkage.kinematics import heap
+from linkage.kinematics.solver import solve_batch
+b = examples.load("stephenson_six_bar")
+coords = b.coords[None] + np.random.default_rng(0).normal(0.0, 0.5, (400,) + b.coords.shape)
+solve_batch(b, coords, steps=101)
+r0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(3):
+    solve_batch(b, coords, steps=101)
+faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - r0
+sol = solve_batch(b, coords, steps=101)
+digest = hashlib.sha256(np.ascontiguousarray(sol.points).tobytes() + sol.velocities.tobytes()).hexdigest()
+print(heap.keep_freed_memory(), faults, digest)
+"""
+
+
+def _faults(env):
+    out = subprocess.run([sys.executable, "-c", _FAULTS], capture_output=True, text=True, check=True,
+                         env={k: v for k, v in {**os.environ, **env}.items() if v is not None})
+    tuned, faults, digest = out.stdout.split()
+    return tuned == "True", int(faults), digest
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or not os.confstr("CS_GNU_LIBC_VERSION").startswith("glibc"),
+                    reason="the heap is tuned on glibc only")
+def test_batches_reuse_freed_memory_instead_of_faulting_it_in():
+    """With the heap tuned, repeated batches take (almost) no page faults, and the numbers do not change."""
+    tuned, faults, digest = _faults({"LINKAGE_MALLOC": None, "LINKAGE_KERNEL": "numpy"})
+    untuned, faults_default, digest_default = _faults({"LINKAGE_MALLOC": "default", "LINKAGE_KERNEL": "numpy"})
+    assert tuned and not untuned
+    assert faults < max(200, faults_default // 10), (faults, faults_default)
+    assert digest == digest_default
+
+
+def test_the_heap_is_tuned_once():
+    from linkage.kinematics import heap
+
+    first = heap.keep_freed_memory()
+    assert heap.keep_freed_memory() is first

@@ -23,6 +23,11 @@ import threading
 
 import numpy as np
 
+try:  # np.interp's own compiled kernel, without its argument checks (the same numbers)
+    from numpy._core.multiarray import interp as _interp
+except ImportError:  # pragma: no cover - numpy < 2
+    _interp = np.interp
+
 from ..errors import AssemblyError, GeometryError
 from .kernel import TOGGLE_TOLERANCE, constants, program, run
 from .topology import Dyad
@@ -36,6 +41,7 @@ _SCAN_SAMPLES = 128
 _COMPILING = threading.Lock()
 #: Marks a scan sample that was not evaluated (beyond the first event of its side).
 _UNSEEN = -2
+_TOL2 = TOGGLE_TOLERANCE ** 2
 
 
 def _shock_length(px, py, vx, vy, eyes):
@@ -100,20 +106,25 @@ class _Eyes:
             blk = run(prog, const[:, rows, None], self.rx[:, rows, None], self.ry[:, rows, None], e2e[:, None], q)
             if rate:
                 length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, self.eyes)
-            else:
+            else:  # the same numbers as _shock_length's, in place
                 e1, e2 = self.eyes
-                dx, dy = blk.px[e1] - blk.px[e2], blk.py[e1] - blk.py[e2]
-                length = np.sqrt(dx * dx + dy * dy)
-            closes = [np.broadcast_to(h2 / (rmin * rmin) > TOGGLE_TOLERANCE ** 2, shape) for h2, rmin in blk.checks]
-            blame = np.full(shape, -1)
-            every = np.ones(shape, dtype=bool)
-            for c in closes:
+                length = blk.px[e1] - blk.px[e2]
+                dy = blk.py[e1] - blk.py[e2]
+                length *= length
+                dy *= dy
+                length += dy
+                np.sqrt(length, out=length)
+            # each dyad's check, h2 / rmin^2 > tolerance^2 (h2 is this call's own array)
+            closes = [np.divide(h2, rmin * rmin, out=h2) > _TOL2 for h2, rmin in blk.checks]
+            every = np.broadcast_to(closes[0], shape).copy() if closes else np.ones(shape, dtype=bool)
+            for c in closes[1:]:
                 every &= c
+            blame = np.full(shape, -1, dtype=np.int8)
             if not every.all():  # name the first dyad that fails where one does
                 where = np.nonzero(~every)
-                first = np.full(where[0].size, -1)
+                first = np.full(where[0].size, -1, dtype=np.int8)
                 for k in range(len(closes) - 1, -1, -1):
-                    first[~closes[k][where]] = k
+                    first[~np.broadcast_to(closes[k], shape)[where]] = k
                 blame[where] = first
         stroke = np.broadcast_to(e2e[:, None] - length, shape)
         return stroke, np.broadcast_to(-dlen, shape) if rate else None, blame
@@ -154,7 +165,7 @@ def _scan_side(ev, d, sc0, blame0, hi, full, width):
         rows = np.flatnonzero(todo)
         q = _SCAN[_HALF + d * np.arange(W + 1, new + 1)][None, :]
         sc = np.concatenate([sc, np.full((G, new - W), np.nan)], axis=1)
-        blame = np.concatenate([blame, np.full((G, new - W), _UNSEEN)], axis=1)
+        blame = np.concatenate([blame, np.full((G, new - W), _UNSEEN, dtype=blame.dtype)], axis=1)
         s_new, _, b_new = ev(rows, q, rate=False)
         sc[rows, W + 1:] = s_new
         blame[rows, W + 1:] = b_new
@@ -179,7 +190,7 @@ def _width(sc0, rate0, hi, full):
     with np.errstate(invalid="ignore", divide="ignore"):
         need = np.abs(np.where(hi, full - sc0, sc0) / rate0) / (_SCAN[1] - _SCAN[0])
     need = need[np.isfinite(need)]
-    return int(min(_HALF, 0.7 * np.percentile(need, 50) + 4)) if need.size else 8
+    return int(min(_HALF, 0.7 * np.partition(need, need.size // 2)[need.size // 2] + 4)) if need.size else 8
 
 
 def _more(x, W, hi, full):
@@ -232,7 +243,9 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
     everyone = np.arange(G)
     sc0, rate0, blame0 = ev(everyone, np.zeros((1, 1)))
     sc0, rate0, blame0 = sc0[:, 0], rate0[:, 0], blame0[:, 0]
-    rising = rate0 >= 0.0  # ds/dtheta at the drawn angle
+    # ds/dtheta at the drawn angle (a geometry that does not assemble there is
+    # not scanned: it counts as rising, which keeps the common all-rising case)
+    rising = (rate0 >= 0.0) | (blame0 >= 0)
     sides = {}
     for d in (1, -1):
         hi = rising == (d > 0)
@@ -240,26 +253,30 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
     L = max(sides[1][0].shape[1], sides[-1][0].shape[1]) - 1
     T = 2 * L + 1  # local scan: the normalised scan's samples _HALF - L .. _HALF + L
     i0 = L
+    # each row normalised so that the stroke rises with the index around i0:
+    # a rising row holds the + side upwards from i0 and the - side downwards,
+    # a falling one the other way round; samples not evaluated hold NaN / _UNSEEN
+    sc_n = np.full((G, T), np.nan)
+    blame_n = np.full((G, T), _UNSEEN, dtype=blame0.dtype)
+    def rows_where(m):
+        return slice(None) if m.all() else np.flatnonzero(m) if m.any() else None
 
-    def padded(a, fill):
-        return np.pad(a, ((0, 0), (0, L + 1 - a.shape[1])), constant_values=fill)
-
-    sp, bp = padded(sides[1][0], np.nan), padded(sides[1][1], _UNSEEN)
-    sm, bm = padded(sides[-1][0], np.nan), padded(sides[-1][1], _UNSEEN)
-    # normalise each row so that the stroke rises with the index around i0
-    r = rising[:, None]
-
-    def normalised(plus, minus):
-        up = np.concatenate([minus[:, :0:-1], plus], axis=1)
-        if rising.all():
-            return up
-        down = np.concatenate([plus[:, :0:-1], minus], axis=1)
-        return down if not rising.any() else np.where(r, up, down)
-
-    sc_n, blame_n = normalised(sp, sm), normalised(bp, bm)
+    up_rows, down_rows = rows_where(rising), rows_where(~rising)
+    for rows_, d in ((up_rows, 1), (down_rows, -1)):
+        if rows_ is None:
+            continue
+        for side, sign in ((d, 1), (-d, -1)):
+            sc_side, bl_side = sides[side][0][rows_], sides[side][1][rows_]
+            w = sc_side.shape[1]
+            cols = slice(i0, i0 + w) if sign > 0 else slice(i0 - w + 1, i0 + 1)
+            sc_n[rows_, cols] = sc_side if sign > 0 else sc_side[:, ::-1]
+            blame_n[rows_, cols] = bl_side if sign > 0 else bl_side[:, ::-1]
     ok_n = blame_n == -1
-    j = np.arange(-L, L + 1)[None, :]
-    theta_n = np.broadcast_to(_SCAN[_HALF + j] if rising.all() else _SCAN[_HALF + np.where(r, j, -j)], (G, T))
+    j = np.arange(-L, L + 1)
+    if rising.all() or not rising.any():
+        theta_n = np.broadcast_to(_SCAN[_HALF + (j if rising.all() else -j)], (G, T))
+    else:
+        theta_n = _SCAN[_HALF + np.where(rising[:, None], j[None, :], -j[None, :])]
     # upwards from i0: first index that fails, and first that reaches the full
     # stroke (T if none); downwards: the same, -1 if none.  The local scan
     # ends short of the scan's own end only where every geometry met its
@@ -320,11 +337,11 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
             seg_s, seg_t = np.r_[ext_lo[g][1], seg_s], np.r_[ext_lo[g][0], seg_t]
         if g in ext_hi:
             seg_s, seg_t = np.r_[seg_s, ext_hi[g][1]], np.r_[seg_t, ext_hi[g][0]]
-        t[g] = np.interp(s, seg_s, seg_t)
+        t[g] = _interp(s, seg_s, seg_t)
         first_s[i], first_t[i], last_s[i], last_t[i] = seg_s[0], seg_t[0], seg_s[-1], seg_t[-1]
-    for i in np.flatnonzero(~(lo_x | hi_x)):
-        g, ai, bi = int(rows[i]), int(a[i]), int(b[i]) + 1
-        t[g] = np.interp(s, sc_n[g, ai:bi], theta_n[g, ai:bi])
+    plain = ~(lo_x | hi_x)
+    for g, ai, bi in zip(rows[plain].tolist(), a[plain].tolist(), (b[plain] + 1).tolist()):
+        t[g] = _interp(s, sc_n[g, ai:bi], theta_n[g, ai:bi])
     t_lo[rows, 0] = np.minimum(first_t, last_t)
     t_hi[rows, 0] = np.maximum(first_t, last_t)
     up[rows, 0] = np.where((last_s - first_s) * (last_t - first_t) > 0, 1.0, -1.0)
@@ -339,8 +356,11 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
             stroke, rate, _ = ev(everyone, t)
         resid = stroke - s[None, :]
         # converged, or the bracket is down to the angle's rounding (at a square-root edge)
-        done = (np.abs(resid) < 1e-11 * max(1.0, full)) | (b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t)))
+        done = np.abs(resid) < 1e-11 * max(1.0, full)
         if not np.any(valid) or np.all(done[valid]):
+            break
+        done |= b_hi - b_lo <= 4e-16 * (1.0 + np.abs(t))
+        if np.all(done[valid]):
             break
         high = resid * up > 0.0  # the angle is past the wanted stroke
         b_hi = np.where(high, t, b_hi)

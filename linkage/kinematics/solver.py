@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
 from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
+from .heap import keep_freed_memory
 from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
 from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles, _shock_length
 from .solution import BatchSolution, Solution
@@ -251,6 +252,7 @@ class _Many:
 def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None, velocities=True,
                 chunk=1 << 15) -> _Many:
     """Solve G geometries, checking each by the one validity rule; invalid ones hold NaN."""
+    keep_freed_memory()  # the blocks' temporaries are reused, not faulted in again (glibc)
     G, n = ref.shape[:2]
     N = s.size
     kp = len(points)

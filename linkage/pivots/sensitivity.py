@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..curves import rear_curves, rear_state, state_points
+from ..curves import rear_curves, rear_state, state_bodies, state_points
 from ..errors import UsageError
 from ..geometry import fork_mode
 from ..kinematics.solver import solve_batch, stroke_grid
@@ -242,6 +242,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     elif isinstance(chunk, bool) or int(chunk) != chunk or chunk < 1:
         raise UsageError(f"chunk must be a positive integer, not {chunk}")
     keep = state_points(bike)  # the rear axle, idlers and output sprocket: all the curves read
+    bodies = state_bodies(bike)  # ... and the axle body's and brake link's rotation
     out = {m: np.full(G + 1, np.nan) for m in names}
     g = bike.geometry
     geo = None if g is None else [bike.index(g.head_top), bike.index(g.head_bottom), bike.index(g.saddle)]
@@ -250,7 +251,7 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     try:
         for a in range(0, G + 1, int(chunk)):
             b = min(a + int(chunk), G + 1)
-            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep)
+            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep, bodies=bodies)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
             fronts = None if geo is None else coords[a:b][:, geo]

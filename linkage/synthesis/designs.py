@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..curves import state_points
+from ..curves import state_bodies, state_points
 from ..errors import UsageError
 from ..kinematics.solver import solve_batch, stroke_grid
 from .metrics import Metric, evaluate
@@ -202,7 +202,7 @@ def evaluate_designs(problem: Problem, xy) -> Evaluation:
         strokes = np.append(stroke_grid(bike, problem.steps), bike.shock.sag_stroke)
         w = bike.wheels
         sol = solve_batch(bike, coords[todo], strokes, eye_to_eye=problem.eye_to_eye(coords[todo]),
-                          points=state_points(bike))  # the axle first, then any idlers
+                          points=state_points(bike), bodies=state_bodies(bike))  # the axle first, then any idlers
         ok = sol.valid
         sub = np.zeros(todo.size, dtype=np.int8)
         sub[~ok] = 4
