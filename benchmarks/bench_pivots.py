@@ -2,7 +2,8 @@
 
 * a 200 x 200 torque map of the Horst example at sag (target: under 0.1 s warm);
 * a 100 x 100 sensitivity map of its Horst pivot (+-40 mm), every candidate
-  re-solved over 101 stroke steps (target: under 2 s);
+  checked at 101 stroke steps and solved where its metrics read it (target:
+  under 2 s);
 * sensitivity maps of the rotation-driven layouts (floating shock, Stephenson
   six-bar), per candidate, next to the dyad-driven Horst measured in the same
   run (on the numpy kernel, and on the compiled one when numba is installed).
@@ -56,10 +57,11 @@ def main() -> None:
 
     coords = np.broadcast_to(bike.coords, (sgrid.points.reshape(-1, 2).shape[0],) + bike.coords.shape).copy()
     coords[:, bike.index("horst_pivot")] = sgrid.points.reshape(-1, 2)
-    strokes = np.append(stroke_grid(bike, 101), bike.shock.sag_stroke)
+    strokes = np.array([0.0, bike.shock.stroke, bike.shock.sag_stroke])
+    checked = stroke_grid(bike, 101)[1:-1]
     from linkage.pivots import CHUNK as chunk
 
-    t, _ = best_of(lambda: [solve_batch(bike, coords[a:a + chunk], strokes, points=("rear_axle",))
+    t, _ = best_of(lambda: [solve_batch(bike, coords[a:a + chunk], strokes, points=("rear_axle",), checked=checked)
                             for a in range(0, len(coords), chunk)], 3)
     print(f"  of which solve_batch (chunks of {chunk}):         {t * 1000:7.1f} ms")
 

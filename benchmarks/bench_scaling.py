@@ -60,7 +60,7 @@ def child(case: str, size: int, repeat: int) -> None:
         if case == "torque_map":
             side = int(round(size ** 0.5))
             return torque_map(bike, make_grid(-600, 200, -200, 600, side, side)), side * side
-        # sensitivity maps: candidates x 102 strokes (101 steps and the state)
+        # sensitivity maps: candidates x 102 strokes (101 checked steps and the state)
         side = int(round((size / 102) ** 0.5))
         point = "rocker_pivot" if name == "horst" else "main_pivot"
         x, y = bike.point(point)

@@ -31,10 +31,12 @@ MIN_SAMPLE_RATE, MAX_SAMPLE_RATE = 250.0, 100_000.0
 MIN_SPEED, MAX_SPEED = 0.1, 100.0
 
 # measured costs (s)
-_SHOCK_DRIVEN_CANDIDATE = 1e-5  # one candidate of a sensitivity map, shock-driven plan: its check strokes
-_SHOCK_DRIVEN_SAMPLE = 1e-7  # ... and each of its strokes (solve and metric)
+_EXACT_CANDIDATE = 6e-6  # one candidate of a sensitivity map, shock-driven plan with an exact rule: any steps
+_SHOCK_DRIVEN_CANDIDATE = 1e-5  # one candidate, shock-driven plan checked on the grid ...
+_SHOCK_DRIVEN_SAMPLE = 7e-8  # ... and each stroke it checks (its steps, and the grid below CHECK_STEPS of them)
 _SEARCH_SAMPLE = 1.2e-6  # one design of a search at one stroke, shock-driven plan
-_ROTATION_SAMPLE = 8e-7  # one candidate at one driver angle (scan of 2161 + ~10 Newton rounds per stroke)
+_ROTATION_CANDIDATE = 3.5e-5  # one candidate, rotation-driven plan: its driver-angle scan ...
+_ROTATION_SAMPLE = 2.5e-7  # ... and each of its strokes (Newton iteration, checks, outputs)
 _TORQUE_NODE = 1.2e-5  # one torque-map node (single pivot there over the travel)
 _ANALYSIS_STEP = 3e-6
 _RIDE_SAMPLE = {True: 4.5e-5, False: 2.5e-5}  # nonlinear, linear
@@ -66,11 +68,22 @@ class Estimate:
         return f"about {s:.2g} s"
 
 
-def sensitivity_map(nx: int, ny: int, steps: int, *, shock_driven: bool) -> Estimate:
-    """A sensitivity map of ``nx`` x ``ny`` candidates solved at ``steps`` strokes each."""
+def sensitivity_map(nx: int, ny: int, steps: int, *, shock_driven: bool, exact: bool = False) -> Estimate:
+    """A sensitivity map of ``nx`` x ``ny`` candidates checked at ``steps`` strokes each.
+
+    ``exact``: the shock-driven plan's validity rule is exact (see
+    :func:`linkage.kinematics.assembly.exact_rule`), so the map's cost does
+    not depend on ``steps``.
+    """
+    from .kinematics.assembly import CHECK_STEPS
+
     g = float(nx) * float(ny)
-    per = (_SHOCK_DRIVEN_CANDIDATE + _SHOCK_DRIVEN_SAMPLE * steps if shock_driven
-           else _ROTATION_SAMPLE * (2161 + 10 * steps))
+    if shock_driven and exact:
+        per = _EXACT_CANDIDATE
+    elif shock_driven:
+        per = _SHOCK_DRIVEN_CANDIDATE + _SHOCK_DRIVEN_SAMPLE * (steps + (CHECK_STEPS if steps < CHECK_STEPS else 0))
+    else:
+        per = _ROTATION_CANDIDATE + _ROTATION_SAMPLE * steps
     return Estimate(f"a {nx} x {ny} sensitivity map at {steps} steps", g * per)
 
 
@@ -94,7 +107,7 @@ def ride(duration: float, sample_rate: float, *, nonlinear: bool) -> Estimate:
 def optimize(candidates: int, steps: int, *, shock_driven: bool) -> Estimate:
     """A search or sweep over ``candidates`` designs (at most: a search may stop early), ``steps`` strokes each."""
     per = (_SEARCH_SAMPLE * 3.0 * steps if shock_driven
-           else _ROTATION_SAMPLE * 1.5 * (2161 + 10 * steps))
+           else 1.5 * (_ROTATION_CANDIDATE + _ROTATION_SAMPLE * steps))
     return Estimate(f"a search over up to {candidates} designs at {steps} steps", float(candidates) * per)
 
 

@@ -197,3 +197,43 @@ def test_the_heap_is_tuned_once():
 
     first = heap.keep_freed_memory()
     assert heap.keep_freed_memory() is first
+
+
+@pytest.mark.parametrize("name", ["horst", "split_pivot", "floating_shock", "watt_six_bar", "stephenson_six_bar"])
+@pytest.mark.parametrize("which", ["numpy", "numba"])
+def test_checked_strokes_are_the_union_solved_and_cut(name, which, monkeypatch):
+    """``checked`` gives the verdicts and numbers of solving them with the requested strokes, then keeping those."""
+    if which == "numba":
+        pytest.importorskip("numba")
+    monkeypatch.setenv("LINKAGE_KERNEL", which)
+    from linkage import examples
+
+    base = bikes.bike(name) if name in bikes.FIXTURES else examples.load(name)
+    rng = np.random.default_rng(17)
+    coords = base.coords[None] + rng.normal(0.0, 12.0, (30,) + base.coords.shape)
+    coords[0] = base.coords
+    e1, e2 = (base.index(e) for e in base.shock.eyes)
+    e2e = np.hypot(*(coords[:, e1] - coords[:, e2]).T)
+    full = base.shock.stroke
+    s = np.array([0.0, full, 0.3 * full])
+    checked = np.linspace(0.0, full, 41)[1:-1]
+    union = solve_batch(base, coords, np.concatenate([s, checked]), eye_to_eye=e2e, instant_centre=True)
+    cut = solve_batch(base, coords, s, eye_to_eye=e2e, instant_centre=True, checked=checked)
+    np.testing.assert_array_equal(cut.valid, union.valid)
+    assert 0 < cut.valid.sum() < len(coords)  # both outcomes are exercised
+    for field in ("points", "velocities", "omega", "ic"):
+        np.testing.assert_array_equal(getattr(cut, field), getattr(union, field)[:, :3])
+
+
+def test_a_checked_stroke_beyond_the_exact_rule_is_checked_as_a_requested_one():
+    """The exact rule covers [0, full stroke]; a checked stroke beyond it that does not assemble refuses the bike."""
+    from linkage import examples
+
+    horst = examples.load("horst")
+    full = horst.shock.stroke
+    one = horst.coords[None]
+    beyond = next(full + x for x in np.arange(1.0, 400.0, 1.0) if not solve_batch(horst, one, [full + x]).valid[0])
+    assert solve_batch(horst, one, [0.0, full], checked=np.linspace(0.0, full, 11)).valid[0]
+    assert not solve_batch(horst, one, [0.0, full], checked=[beyond]).valid[0]
+    with pytest.raises(GeometryError, match="checked strokes must be a finite 1-d array"):
+        solve_batch(horst, one, [0.0, 1.0], checked=[np.nan])

@@ -72,14 +72,15 @@ def test_negative_numbers_in_scientific_notation_are_values():
     (["ride", "--speed", "1e400"], "must be a finite number, not '1e400'"),
     (["pivots", "--crank-torque", "inf"], "must be a finite number"),
     (["pivots", "--region", "__far__"], "lies beyond the coordinate bound"),
-    (["pivots", "--move", "horst_pivot", "--grid", "-500", "0", "-200", "300", "1000", "1000", "--steps", "100000"],
-     "would take about"),
+    (["pivots", "__stephenson__", "--move", "main_pivot", "--grid", "-500", "0", "-200", "300", "1000", "1000",
+      "--steps", "100000"], "would take about"),
     (["analyze", "--steps", "100000000"], "--steps must be an integer from 2 to 1000000"),
 ])
 def test_limits_are_one_line_errors(tmp_path, argv, fragment):
     import time
 
-    argv = [str(tmp_path / "far.json") if a == "__far__" else a for a in argv]
+    argv = [str(tmp_path / "far.json") if a == "__far__" else E["stephenson_six_bar"] if a == "__stephenson__" else a
+            for a in argv]
     (tmp_path / "far.json").write_text("[[1e200, 0], [1e200, 1e200], [0, 1e200]]")
     t0 = time.monotonic()
     status, out, err = run(*argv)
@@ -121,12 +122,20 @@ def test_estimates_grow_with_the_work_and_match_a_timed_run():
     from linkage.pivots import sensitivity_map
     from linkage.pivots.regions import make_grid
 
-    bike = examples.load("horst")
-    p = bike.point("horst_pivot")
-    grid = make_grid(p[0] - 20, p[0] + 20, p[1] - 20, p[1] + 20, 60, 60)
-    t0 = time.perf_counter()
-    sensitivity_map(bike, "horst_pivot", grid, "anti_squat", steps=301)
-    took = time.perf_counter() - t0
-    est = budget.sensitivity_map(60, 60, 301, shock_driven=True).seconds
-    assert est / 10 < took < est * 30, (est, took)
+    from linkage.kinematics.assembly import exact_rule
+    from linkage.kinematics.topology import plan_for
+
+    for name, point, steps in (("horst", "horst_pivot", 301), ("watt_six_bar", "main_pivot", 101),
+                               ("stephenson_six_bar", "main_pivot", 301)):
+        bike = examples.load(name)
+        p = bike.point(point)
+        grid = make_grid(p[0] - 10, p[0] + 10, p[1] - 10, p[1] + 10, 30, 30)
+        sensitivity_map(bike, point, grid, "anti_squat", steps=steps)  # warm
+        t0 = time.perf_counter()
+        sensitivity_map(bike, point, grid, "anti_squat", steps=steps)
+        took = time.perf_counter() - t0
+        plan = plan_for(bike)
+        est = budget.sensitivity_map(30, 30, steps, shock_driven=plan.shock_driven,
+                                     exact=exact_rule(plan) is not None).seconds
+        assert est / 10 < took < est * 30, (name, est, took)
 

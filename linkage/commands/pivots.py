@@ -210,10 +210,13 @@ def _run_move(args, bike):
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
     from .. import budget
+    from ..kinematics.assembly import exact_rule
     from ..kinematics.topology import plan_for
 
+    plan = plan_for(bike)
     budget.confirm(budget.sensitivity_map(grid.x.size, grid.y.size, budget.check_steps(args.steps),
-                                          shock_driven=plan_for(bike).shock_driven), yes=args.yes)
+                                          shock_driven=plan.shock_driven, exact=exact_rule(plan) is not None),
+                   yes=args.yes)
     res = sensitivity_map(bike, args.move, grid, metric, stroke=args.stroke, gear=args.gear,
                           attitude=args.attitude, steps=args.steps, gearbox_ratio=args.gearbox_ratio, fork=args.fork)
     fmt = _format(args)

@@ -201,7 +201,7 @@ def _more(x, W, hi, full):
     return int(min(_HALF, max(1.1 * np.max(rem) + 4, 8))) if rem.size else max(W // 2, 8)
 
 
-def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, final=None):
+def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, final=None, ev=None):
     """Stroke -> driver angle for G geometries at once (rotation-driven plans).
 
     Each geometry's angle scan is cut to the segment around the drawn angle
@@ -224,6 +224,8 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
         the same numbers as the eyes' own evaluation: used for every Newton
         evaluation after the first, so that the caller's program (which also
         computes its outputs there) evaluates the angles the iteration ends on.
+    ev : _Eyes, optional
+        The geometries' eye evaluation, if the caller has made it.
 
     Returns
     -------
@@ -238,7 +240,7 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
     """
     G = ref.shape[0]
     driver = plan.body_names[plan.steps[0].body]
-    ev = _Eyes(plan, ref, e2e, compiled=compiled)
+    ev = _Eyes(plan, ref, e2e, compiled=compiled) if ev is None else ev
     checks = ev.dyads
     everyone = np.arange(G)
     sc0, rate0, blame0 = ev(everyone, np.zeros((1, 1)))

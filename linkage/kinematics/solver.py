@@ -25,7 +25,7 @@ from ..sanity import check_motion
 from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
 from .heap import keep_freed_memory
 from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
-from .rotation import _SCAN_SAMPLES, _raise_rotation, _rotation_angles, _shock_length
+from .rotation import _SCAN_SAMPLES, _Eyes, _raise_rotation, _rotation_angles, _shock_length
 from .solution import BatchSolution, Solution
 from .topology import Dyad, Plan, plan_for
 
@@ -250,11 +250,17 @@ class _Many:
 
 
 def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None, velocities=True,
-                chunk=1 << 15) -> _Many:
-    """Solve G geometries, checking each by the one validity rule; invalid ones hold NaN."""
+                chunk=1 << 15, checked=None) -> _Many:
+    """Solve G geometries, checking each by the one validity rule; invalid ones hold NaN.
+
+    ``checked`` (M,) are further strokes at which each geometry is checked as
+    if they had been requested with ``s``, without being returned.
+    """
     keep_freed_memory()  # the blocks' temporaries are reused, not faulted in again (glibc)
     G, n = ref.shape[:2]
     N = s.size
+    checked = np.empty(0) if checked is None else checked
+    union = np.concatenate([s, checked]) if checked.size else s
     kp = len(points)
     vel = tuple(points) if velocities else ()
     icspec = (axle[0], axle[1]) if ic else ()
@@ -316,7 +322,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         # the extra strokes of the validity rule: the closed-form extremes
         # (G, M) or the uniform grid (1, M), and each geometry's drawn stroke (G, 1)
         exact = exact_rule(plan) is not None
-        rule = check_strokes(plan, ref, e2e, full, s)
+        rule = check_strokes(plan, ref, e2e, full, union)
         drawn = np.clip(np.nan_to_num(drawn_s), 0.0, full)[:, None]
         if exact:
             extra = [np.concatenate([np.nan_to_num(rule), drawn], axis=1)]
@@ -325,32 +331,47 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         checker = program(plan, n)
         # the exact rule decides every stroke in [0, full]: the pass itself checks nothing
         in_pass = not (exact and s.size and s.min() >= 0.0 and s.max() <= full)
+        if checked.size and not (exact and checked.min() >= 0.0 and checked.max() <= full):
+            extra.append(checked[None, :])  # checked as the pass would check them
     else:
         # the angle scan and the Newton iteration in blocks of geometries (sized to stay in cache)
-        t, dsdq = np.zeros((G, N)), np.zeros((G, N))
+        NM = union.size
+        t, dsdq = np.zeros((G, NM)), np.zeros((G, NM))
         ok = np.zeros(G, dtype=bool)
         failure = [None] * G
-        rrows = max(1, chunk // (_SCAN_SAMPLES + N))
+        rrows = max(1, chunk // (_SCAN_SAMPLES + NM))
 
         def angles(g0):
             g = slice(g0, min(G, g0 + rrows))
             if not merged:
-                t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, compiled=True)
+                t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], union, full, compiled=True)
                 return
             seen: list = []
+            eyes = _Eyes(plan, ref[g], e2e[g])
 
             def final(tq):
-                """Stroke and its rate at angles ``tq``, by the main program (which fills the outputs)."""
+                """Stroke and its rate at angles ``tq``, by the main program (which fills the outputs).
+
+                The checked columns (beyond the first N) are evaluated for the
+                shock eyes and the dyads' checks only.
+                """
                 ok_blocks[g, 0] = True  # the outputs' own checks: at the angles the iteration ends on
-                blk = evaluate(g, slice(None), tq)
+                blk = evaluate(g, slice(None), tq[:, :N])
                 length, dlen = _shock_length(blk.px, blk.py, blk.vx, blk.vy, plan.eyes)
                 seen[:] = [tq]
-                return np.broadcast_to(e2e[g, None] - length, tq.shape), np.broadcast_to(-dlen, tq.shape)
+                stroke = np.broadcast_to(e2e[g, None] - length, (tq.shape[0], N))
+                rate = np.broadcast_to(-dlen, stroke.shape)
+                if not checked.size:
+                    return stroke, rate
+                sc, rc, blame = eyes(np.arange(tq.shape[0]), tq[:, N:])
+                ok_blocks[g, 0] &= np.all(blame < 0, axis=1)
+                return np.concatenate([stroke, sc], axis=1), np.concatenate([rate, rc], axis=1)
 
-            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], s, full, final=final)
+            t[g], dsdq[g], ok[g], failure[g] = _rotation_angles(plan, ref[g], e2e[g], union, full, final=final,
+                                                                ev=eyes)
             if not (seen and np.array_equal(seen[0], t[g])):  # the iteration ended on its first evaluation
                 final(t[g])
-            _rescale(P, V, W, C, dsdq[g], g, slice(None))
+            _rescale(P, V, W, C, dsdq[g, :N], g, slice(None))
 
         if merged:  # numpy's scan is many small steps that contend for the GIL: one thread is faster
             for g0 in range(0, G, rrows):
@@ -358,11 +379,23 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         else:  # the compiled scan releases the GIL: blocks on every core
             _map_chunks(angles, range(0, G, rrows))
         valid &= ok
-        q = t
+        if checked.size:
+            # the checked columns: d stroke / d angle must not vanish there (as the
+            # outputs' velocities, divided by it, must stay finite where they are returned)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                valid &= np.all(np.isfinite(1.0 / dsdq[:, N:]), axis=1)
+        q, dsdq = t[:, :N], dsdq[:, :N]
+        if kernel == "numba" and checked.size:  # the dyads' checks at the checked columns' angles
+            from . import _numba
+
+            okc = np.ones(G, dtype=bool)
+            _numba.solve(program(plan, n), constants(program(plan, n), ref), ref, e2e, np.ascontiguousarray(t[:, N:]),
+                         None, None, None, None, okc)
+            valid &= okc
     if kernel == "numba":
         from . import _numba
 
-        _numba.solve(prog, const, ref, e2e, q, P, V, W, C, ok_blocks[:, 0])
+        _numba.solve(prog, const, ref, e2e, np.ascontiguousarray(q), P, V, W, C, ok_blocks[:, 0])
         if dsdq is not None:
             _rescale(P, V, W, C, dsdq, slice(None), slice(None))
         if plan.shock_driven:
@@ -416,7 +449,7 @@ def _rescale(P, V, W, C, dsdq, g, k):
 
 
 def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
-                bodies=None, instant_centre: bool = False, chunk: int = 1 << 15) -> BatchSolution:
+                bodies=None, instant_centre: bool = False, chunk: int = 1 << 15, checked=None) -> BatchSolution:
     """Solve G geometries of one topology at once.
 
     Each geometry is checked by the same rule as :func:`solve` (see
@@ -444,6 +477,12 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
         the same pass (NaN where it is at infinity).
     chunk : int
         Samples evaluated at once (geometries x strokes), sized to stay in cache.
+    checked : array_like, shape (M,), optional
+        Further strokes (mm) at which every geometry is checked exactly as if
+        they were requested too, without being solved for output: the result
+        is that of solving ``stroke`` and ``checked`` together and keeping
+        ``stroke``'s samples, at less cost (a shock-driven plan whose rule is
+        exact checks every stroke in [0, full stroke] anyway).
 
     Returns
     -------
@@ -473,6 +512,10 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     s = stroke_grid(bike, steps) if stroke is None else np.atleast_1d(np.asarray(stroke, dtype=float))
     if s.ndim != 1 or s.size == 0 or not np.all(np.isfinite(s)):
         raise GeometryError(f"stroke samples must be a finite, non-empty 1-d array, not shape {s.shape}")
+    if checked is not None:
+        checked = np.atleast_1d(np.asarray(checked, dtype=float))
+        if checked.ndim != 1 or not np.all(np.isfinite(checked)):
+            raise GeometryError(f"checked strokes must be a finite 1-d array, not shape {checked.shape}")
     e2e = bike.shock.eye_to_eye if eye_to_eye is None else np.asarray(eye_to_eye, dtype=float)
     e2e = np.ascontiguousarray(np.broadcast_to(np.asarray(e2e, dtype=float), ref.shape[:1]))
     names = tuple(bike.point_names) if points is None else tuple(points)
@@ -481,5 +524,5 @@ def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None,
     bkeep = tuple(plan.body_names.index(bike.body(b).name) for b in bnames)
     axle = (bike.index(bike.wheels.rear_axle), plan.body_names.index(bike.axle_body.name))
     out = _solve_many(plan, ref, e2e, s, bike.shock.stroke, points=keep, bodies=bkeep, ic=instant_centre,
-                      axle=axle, chunk=int(chunk))
+                      axle=axle, chunk=int(chunk), checked=checked)
     return BatchSolution(s, out.points, out.velocities, out.omega, names, bnames, out.valid, out.ic)

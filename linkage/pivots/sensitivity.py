@@ -185,8 +185,10 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
         Fork mode of the pitch attitude (default: ``sag`` with ``[fork]``, else
         ``top``); a moved head-tube point moves each candidate's steering axis.
     steps : int
-        Stroke samples (0 to full stroke) on which each candidate is solved
-        and checked for assembly.
+        Stroke samples (0 to full stroke) on which each candidate is checked
+        for assembly, as :func:`~linkage.kinematics.solver.solve_batch`
+        checks its strokes; the metrics need the mechanism solved only at 0,
+        the full stroke and the state, so the rest are ``checked`` strokes.
     chunk : int, optional
         Candidates per call of :func:`~linkage.kinematics.solver.solve_batch` (default
         :data:`CHUNK`); only the rear axle is kept, so memory stays bounded.
@@ -230,7 +232,9 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     gear = bike.gear(gear)
     ratio = bike.drivetrain.gearbox_ratio(gearbox_ratio) if bike.drivetrain.gearbox_ratios else None
     s = _state_stroke(bike, stroke)
-    strokes = np.append(stroke_grid(bike, int(steps)), s)  # [0 .. full, state]
+    # solved at [0, full, state], which the metrics read, and checked at every sample
+    strokes = np.array([0.0, bike.shock.stroke, s])
+    checked = stroke_grid(bike, int(steps))[1:-1]
     k = bike.index(point)
     nodes = grid.points[grid.inside]  # (G, 2)
     G = nodes.shape[0]
@@ -251,7 +255,8 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     try:
         for a in range(0, G + 1, int(chunk)):
             b = min(a + int(chunk), G + 1)
-            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep, bodies=bodies)
+            sol = solve_batch(bike, coords[a:b], strokes, eye_to_eye=e2e[a:b], points=keep, bodies=bodies,
+                              checked=checked)
             ok = sol.valid & np.all(np.isfinite(sol.points), axis=(1, 2, 3))
             front = coords[a:b, bike.index(bike.wheels.front_axle)]
             fronts = None if geo is None else coords[a:b][:, geo]
