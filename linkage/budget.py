@@ -33,10 +33,11 @@ MIN_SPEED, MAX_SPEED = 0.1, 100.0
 # measured costs (s)
 _EXACT_CANDIDATE = 6e-6  # one candidate of a sensitivity map, shock-driven plan with an exact rule: any steps
 _SHOCK_DRIVEN_CANDIDATE = 1e-5  # one candidate, shock-driven plan checked on the grid ...
-_SHOCK_DRIVEN_SAMPLE = 7e-8  # ... and each stroke it checks (its steps, and the grid below CHECK_STEPS of them)
+# ... and each stroke it checks (its steps, and the grid below CHECK_STEPS of them), per kernel
+_SHOCK_DRIVEN_SAMPLE = {"numpy": 7e-8, "numba": 5e-9}
 _SEARCH_SAMPLE = 1.2e-6  # one design of a search at one stroke, shock-driven plan
-_ROTATION_CANDIDATE = 3.5e-5  # one candidate, rotation-driven plan: its driver-angle scan ...
-_ROTATION_SAMPLE = 2.5e-7  # ... and each of its strokes (Newton iteration, checks, outputs)
+_ROTATION_CANDIDATE = {"numpy": 3.5e-5, "numba": 3e-5}  # one candidate, rotation-driven plan: its angle scan ...
+_ROTATION_SAMPLE = {"numpy": 2.5e-7, "numba": 1.6e-7}  # ... and each stroke (Newton iteration, checks, outputs)
 _TORQUE_NODE = 1.2e-5  # one torque-map node (single pivot there over the travel)
 _ANALYSIS_STEP = 3e-6
 _RIDE_SAMPLE = {True: 4.5e-5, False: 2.5e-5}  # nonlinear, linear
@@ -73,17 +74,20 @@ def sensitivity_map(nx: int, ny: int, steps: int, *, shock_driven: bool, exact: 
 
     ``exact``: the shock-driven plan's validity rule is exact (see
     :func:`linkage.kinematics.assembly.exact_rule`), so the map's cost does
-    not depend on ``steps``.
+    not depend on ``steps``.  The costs are those of the kernel in use
+    (:func:`linkage.kinematics.kernel.backend`).
     """
     from .kinematics.assembly import CHECK_STEPS
+    from .kinematics.kernel import backend
 
     g = float(nx) * float(ny)
+    k = backend()
     if shock_driven and exact:
         per = _EXACT_CANDIDATE
     elif shock_driven:
-        per = _SHOCK_DRIVEN_CANDIDATE + _SHOCK_DRIVEN_SAMPLE * (steps + (CHECK_STEPS if steps < CHECK_STEPS else 0))
+        per = _SHOCK_DRIVEN_CANDIDATE + _SHOCK_DRIVEN_SAMPLE[k] * (steps + (CHECK_STEPS if steps < CHECK_STEPS else 0))
     else:
-        per = _ROTATION_CANDIDATE + _ROTATION_SAMPLE * steps
+        per = _ROTATION_CANDIDATE[k] + _ROTATION_SAMPLE[k] * steps
     return Estimate(f"a {nx} x {ny} sensitivity map at {steps} steps", g * per)
 
 
@@ -106,8 +110,11 @@ def ride(duration: float, sample_rate: float, *, nonlinear: bool) -> Estimate:
 
 def optimize(candidates: int, steps: int, *, shock_driven: bool) -> Estimate:
     """A search or sweep over ``candidates`` designs (at most: a search may stop early), ``steps`` strokes each."""
+    from .kinematics.kernel import backend
+
+    k = backend()
     per = (_SEARCH_SAMPLE * 3.0 * steps if shock_driven
-           else 1.5 * (_ROTATION_CANDIDATE + _ROTATION_SAMPLE * steps))
+           else 1.5 * (_ROTATION_CANDIDATE[k] + _ROTATION_SAMPLE[k] * steps))
     return Estimate(f"a search over up to {candidates} designs at {steps} steps", float(candidates) * per)
 
 

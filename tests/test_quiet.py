@@ -117,7 +117,7 @@ def test_estimates_grow_with_the_work_and_match_a_timed_run():
 
     small = budget.sensitivity_map(11, 11, 51, shock_driven=True)
     big = budget.sensitivity_map(1000, 1000, 100000, shock_driven=True)
-    assert big.seconds > 1e4 * small.seconds and big.seconds > 3600
+    assert big.seconds > 1e4 * small.seconds and big.seconds > budget.CONFIRM_SECONDS
     # a real map: the estimate is right to within a factor of 10 (30 on the slow side: a shared 2-core machine)
     from linkage.pivots import sensitivity_map
     from linkage.pivots.regions import make_grid
