@@ -260,6 +260,7 @@ def _rotation_angles(plan, ref, e2e, s, full, *, compiled=False, width=None, fin
     # a falling one the other way round; samples not evaluated hold NaN / _UNSEEN
     sc_n = np.full((G, T), np.nan)
     blame_n = np.full((G, T), _UNSEEN, dtype=blame0.dtype)
+
     def rows_where(m):
         return slice(None) if m.all() else np.flatnonzero(m) if m.any() else None
 

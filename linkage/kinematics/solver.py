@@ -389,7 +389,8 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             from . import _numba
 
             okc = np.ones(G, dtype=bool)
-            _numba.solve(program(plan, n), constants(program(plan, n), ref), ref, e2e, np.ascontiguousarray(t[:, N:]),
+            checks_only = program(plan, n)
+            _numba.solve(checks_only, constants(checks_only, ref), ref, e2e, np.ascontiguousarray(t[:, N:]),
                          None, None, None, None, okc)
             valid &= okc
     if kernel == "numba":
