@@ -76,7 +76,7 @@ def main() -> None:
             x, y = b.point(point)
             g = make_grid(x - 20, x + 20, y - 20, y + 20, 40, 40)
             t, m = best_of(lambda b=b, point=point, g=g: sensitivity_map(b, point, g, "anti_squat", steps=101,
-                                                                         progress=False), 3)
+                                                                         progress=False), 7)
             per = t / g.points[..., 0].size * 1e3
             if name == "horst":
                 horst = per
