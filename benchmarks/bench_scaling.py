@@ -83,7 +83,7 @@ def child(case: str, size: int, repeat: int) -> None:
 
 
 def run(case: str, size: int) -> dict:
-    repeat = 3 if size >= 1_000_000 else 5
+    repeat = 5  # best of 5 at every size
     out = subprocess.run([sys.executable, __file__, "--child", case, str(size), str(repeat)], check=True,
                          capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
