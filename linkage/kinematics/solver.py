@@ -250,7 +250,7 @@ class _Many:
 
 
 def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None, velocities=True,
-                chunk=1 << 15, checked=None) -> _Many:
+                chunk=1 << 16, checked=None) -> _Many:
     """Solve G geometries, checking each by the one validity rule; invalid ones hold NaN.
 
     ``checked`` (M,) are further strokes at which each geometry is checked as
@@ -450,7 +450,7 @@ def _rescale(P, V, W, C, dsdq, g, k):
 
 
 def solve_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=None, points=None,
-                bodies=None, instant_centre: bool = False, chunk: int = 1 << 15, checked=None) -> BatchSolution:
+                bodies=None, instant_centre: bool = False, chunk: int = 1 << 16, checked=None) -> BatchSolution:
     """Solve G geometries of one topology at once.
 
     Each geometry is checked by the same rule as :func:`solve` (see
