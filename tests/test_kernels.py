@@ -237,3 +237,27 @@ def test_a_checked_stroke_beyond_the_exact_rule_is_checked_as_a_requested_one():
     assert not solve_batch(horst, one, [0.0, full], checked=[beyond]).valid[0]
     with pytest.raises(GeometryError, match="checked strokes must be a finite 1-d array"):
         solve_batch(horst, one, [0.0, 1.0], checked=[np.nan])
+
+
+def test_the_compiled_pass_without_checks_gives_the_same_numbers():
+    """Where the exact rule decides, the compiled pass leaves the checks out, as numpy's does: same numbers."""
+    pytest.importorskip("numba")
+    from linkage.kinematics import _numba
+    from linkage.kinematics.kernel import constants, program
+    from linkage.kinematics.topology import plan_for
+
+    base, coords, e2e = _batch("horst", 80, 2.0, seed=23)
+    plan = plan_for(base)
+    ax = base.index(base.wheels.rear_axle)
+    prog = program(plan, coords.shape[1], (ax,), (ax,), (), (ax, plan.body_names.index(base.axle_body.name)))
+    q = np.linspace(0.0, base.shock.stroke, 57)[None, :]
+    out = {}
+    for check in (True, False):
+        P, V, C = np.empty((2, 1, 80, 57)), np.empty((2, 1, 80, 57)), np.empty((2, 80, 57))
+        ok = np.ones(80, dtype=bool)
+        _numba.solve(prog, constants(prog, coords), coords, e2e, q, P, V, np.empty((0, 80, 57)), C, ok, check=check)
+        out[check] = (P, V, C, ok)
+    good = out[True][3]
+    assert good.all() and out[False][3].all()  # the checks-free pass leaves ``ok`` alone
+    for a, b in zip(out[True][:3], out[False][:3]):
+        np.testing.assert_array_equal(a, b)

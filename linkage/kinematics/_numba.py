@@ -27,7 +27,7 @@ from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXE
 
 __all__ = ["solve", "shock_stroke"]
 
-def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None:
+def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None, *, check: bool = True) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).
 
     Parameters
@@ -43,9 +43,13 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None) -> None
         Cleared where a dyad fails its assembly check at some sample.
     blame : ndarray of int, shape (G, N), optional
         Set to the index of the first dyad that fails at each sample, else -1.
+    check : bool
+        Evaluate the dyads' assembly checks; without them (where the exact
+        validity rule has decided every sample, as in the numpy pass) ``ok``
+        is left as it is and a dyad that cannot close gives NaN.
     """
     none4 = np.empty((2, 0, 1, 1))
-    _specialised(prog)(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
+    _specialised(prog, check=check)(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
                        np.ascontiguousarray(ref[..., 1].T), np.ascontiguousarray(e2e), np.ascontiguousarray(q),
                        none4 if P is None else P, none4 if V is None else V,
                        np.empty((0, 1, 1)) if W is None else W, np.empty((2, 1, 1)) if C is None else C, ok,
@@ -107,8 +111,12 @@ def _eyes_source(prog: Program) -> str:
 # ---------------------------------------------------------------------------
 # Specialised kernels: the program written out as straight-line code.
 
-def _source(prog: Program) -> str:
-    """Numba source evaluating ``prog`` with its operations unrolled (the same operations as ``kernel.run``)."""
+def _source(prog: Program, check: bool = True) -> str:
+    """Numba source evaluating ``prog`` with its operations unrolled (the same operations as ``kernel.run``).
+
+    Without ``check`` the dyads' assembly checks are left out, as
+    ``kernel.run(..., check=False)`` leaves them out.
+    """
     T = "    " * 3
     body: list[str] = []
     moving = set()  # points with a velocity
@@ -137,12 +145,13 @@ def _source(prog: Program) -> str:
             emit("ra2 = ra * ra")
             emit("along = ((ra2 - rc * rc) + dd) * inv * 0.5")
             emit("h2 = ra2 - along * along")
-            emit("rmin = ra if ra < rc else rc")
-            emit("closes = h2 > tol2 * (rmin * rmin)")  # False for NaN; branch-free, so that the loop vectorises
-            emit(f"first = {d} if (first < 0) & (not closes) else first")
-            emit("good &= closes")
+            if check:
+                emit("rmin = ra if ra < rc else rc")
+                emit("closes = h2 > tol2 * (rmin * rmin)")  # False for NaN; branch-free, so that the loop vectorises
+                emit(f"first = {d} if (first < 0) & (not closes) else first")
+                emit("good &= closes")
             if flags & POS:
-                emit(f"sh = np.sqrt(max(h2, 0.0)) * const[{c + 2}, g]")
+                emit(f"sh = np.sqrt({'max(h2, 0.0)' if check else 'h2'}) * const[{c + 2}, g]")
                 emit("u1x = along * ux - sh * uy")
                 emit("u1y = along * uy + sh * ux")
                 emit(f"px{i} = px{j} + u1x")
@@ -315,10 +324,11 @@ def _hoisted(source: str) -> str:
 _SPECIALISED: dict = {}
 
 
-def _specialised(prog: Program, parallel: bool = True, eyes: bool = False):
+def _specialised(prog: Program, parallel: bool = True, eyes: bool = False, check: bool = True):
     """The compiled kernel of ``prog`` (parallel over the batch unless ``parallel`` is False).
 
-    ``eyes``: the kernel of :func:`shock_stroke` (:func:`_eyes_source`).
+    ``eyes``: the kernel of :func:`shock_stroke` (:func:`_eyes_source`);
+    ``check``: with the dyads' assembly checks (:func:`_source`).
 
     Its source is written once into the cache folder, where numba keeps the
     machine code (``cache=True``); without a writable folder it is compiled
@@ -331,10 +341,10 @@ def _specialised(prog: Program, parallel: bool = True, eyes: bool = False):
     from pathlib import Path
 
     key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed,
-                                       parallel, eyes)).encode()
+                                       parallel, eyes, check)).encode()
     if key in _SPECIALISED:
         return _SPECIALISED[key]
-    source = _hoisted(_eyes_source(prog) if eyes else _source(prog))
+    source = _hoisted(_eyes_source(prog) if eyes else _source(prog, check))
     if not parallel:
         source = source.replace("parallel=True", "parallel=False")
     digest = hashlib.sha1((source + numba.__version__).encode()).hexdigest()[:16]

@@ -396,7 +396,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     if kernel == "numba":
         from . import _numba
 
-        _numba.solve(prog, const, ref, e2e, np.ascontiguousarray(q), P, V, W, C, ok_blocks[:, 0])
+        _numba.solve(prog, const, ref, e2e, np.ascontiguousarray(q), P, V, W, C, ok_blocks[:, 0], check=in_pass)
         if dsdq is not None:
             _rescale(P, V, W, C, dsdq, slice(None), slice(None))
         if plan.shock_driven:
