@@ -19,7 +19,7 @@ import pytest
 
 import bikes
 from linkage.errors import AssemblyError, BikeFileError, GeometryError
-from linkage.kinematics import kernel
+from linkage.kinematics import heap, kernel
 from linkage.kinematics.assembly import CHECK_STEPS, grid_strokes
 from linkage.kinematics.solver import solve, solve_batch
 
@@ -181,8 +181,7 @@ def _faults(env):
     return tuned == "True", int(faults), digest
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux") or not os.confstr("CS_GNU_LIBC_VERSION").startswith("glibc"),
-                    reason="the heap is tuned on glibc only")
+@pytest.mark.skipif(not sys.platform.startswith("linux") or not heap._glibc(), reason="the heap is tuned on glibc only")
 def test_batches_reuse_freed_memory_instead_of_faulting_it_in():
     """With the heap tuned, repeated batches take (almost) no page faults, and the numbers do not change."""
     tuned, faults, digest = _faults({"LINKAGE_MALLOC": None, "LINKAGE_KERNEL": "numpy"})
@@ -192,11 +191,12 @@ def test_batches_reuse_freed_memory_instead_of_faulting_it_in():
     assert digest == digest_default
 
 
-def test_the_heap_is_tuned_once():
-    from linkage.kinematics import heap
-
-    first = heap.keep_freed_memory()
-    assert heap.keep_freed_memory() is first
+def test_the_heap_is_tuned_once_per_process(monkeypatch):
+    calls = []
+    monkeypatch.setattr(heap, "_done", None)
+    monkeypatch.setattr(heap, "_tune", lambda: calls.append(1) or True)
+    assert heap.keep_freed_memory() and heap.keep_freed_memory()
+    assert calls == [1]
 
 
 @pytest.mark.parametrize("name", ["horst", "split_pivot", "floating_shock", "watt_six_bar", "stephenson_six_bar"])
