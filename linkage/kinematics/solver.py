@@ -282,6 +282,9 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
     nb = (N + cols - 1) // cols
     ok_blocks = np.ones((G, nb), dtype=bool)
     in_pass = True
+    # strokes (or, rotation-driven, driver angles) checked besides the pass, by the checks-only program
+    extra: list = []
+    checker = program(plan, n)
 
     def evaluate(g, k, qb):
         """The program on geometries ``g`` x strokes ``k`` at driver values ``qb``, into P, V, W, C."""
@@ -300,10 +303,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             blk = run(prog, const[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None], qb,
                       check=in_pass, out=out)
             if in_pass:
-                good = ok_blocks[g, (k.start or 0) // cols]
-                tol2 = TOGGLE_TOLERANCE ** 2
-                for h2, rmin in blk.checks:
-                    good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
+                ok_blocks[g, (k.start or 0) // cols] &= _closes(blk)
             for (kind, at), view in rows_out:
                 value = (blk.ic[at] if kind == "ic" else blk.omega.get(at) if kind == "w"
                          else getattr(blk, kind)[at])
@@ -328,7 +328,6 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             extra = [np.concatenate([np.nan_to_num(rule), drawn], axis=1)]
         else:
             extra = [q_ for q_ in (rule, drawn) if q_.size]
-        checker = program(plan, n)
         # the exact rule decides every stroke in [0, full]: the pass itself checks nothing
         in_pass = not (exact and s.size and s.min() >= 0.0 and s.max() <= full)
         if checked.size and not (exact and checked.min() >= 0.0 and checked.max() <= full):
@@ -386,20 +385,14 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                 valid &= np.all(np.isfinite(1.0 / dsdq[:, N:]), axis=1)
         q, dsdq = t[:, :N], dsdq[:, :N]
         if kernel == "numba" and checked.size:  # the dyads' checks at the checked columns' angles
-            from . import _numba
-
-            okc = np.ones(G, dtype=bool)
-            checks_only = program(plan, n)
-            _numba.solve(checks_only, constants(checks_only, ref), ref, e2e, np.ascontiguousarray(t[:, N:]),
-                         None, None, None, None, okc)
-            valid &= okc
+            extra = [np.ascontiguousarray(t[:, N:])]
     if kernel == "numba":
         from . import _numba
 
         _numba.solve(prog, const, ref, e2e, np.ascontiguousarray(q), P, V, W, C, ok_blocks[:, 0], check=in_pass)
         if dsdq is not None:
             _rescale(P, V, W, C, dsdq, slice(None), slice(None))
-        if plan.shock_driven:
+        if extra:
             cc = constants(checker, ref)
             okc = np.ones(G, dtype=bool)
             for qc in extra:
@@ -417,8 +410,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                 for qc in extra:
                     blk = run(checker, cc[:, g, None], rx[:, g, None], ry[:, g, None], e2e[g, None],
                               qc if qc.shape[0] == 1 else qc[g])
-                    for h2, rmin in blk.checks:
-                        okc[g] &= np.all(h2 > (TOGGLE_TOLERANCE ** 2) * (rmin * rmin), axis=-1)
+                    okc[g] &= _closes(blk)
 
         _map_chunks(work, [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)])
         cc = constants(checker, ref)
@@ -440,6 +432,15 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
             C[:, bad] = np.nan
     return _Many(P.transpose(2, 3, 1, 0), V.transpose(2, 3, 1, 0), W.transpose(1, 2, 0),
                  None if C is None else C.transpose(1, 2, 0), valid, failure)
+
+
+def _closes(blk) -> np.ndarray:
+    """(g,) True where every dyad of a :func:`run` block closes above the toggle tolerance at every sample."""
+    tol2 = TOGGLE_TOLERANCE ** 2
+    good = np.ones(blk.checks[0][0].shape[0] if blk.checks else 1, dtype=bool)
+    for h2, rmin in blk.checks:
+        good &= np.all(h2 > tol2 * (rmin * rmin), axis=-1)
+    return good
 
 
 def _rescale(P, V, W, C, dsdq, g, k):
