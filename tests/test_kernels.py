@@ -261,3 +261,105 @@ def test_the_compiled_pass_without_checks_gives_the_same_numbers():
     assert good.all() and out[False][3].all()  # the checks-free pass leaves ``ok`` alone
     for a, b in zip(out[True][:3], out[False][:3]):
         np.testing.assert_array_equal(a, b)
+
+
+_VECTORS = """
+import hashlib
+import numpy as np
+import numba
+from linkage import _jit, examples
+from linkage.kinematics.solver import solve_batch
+h = hashlib.sha256()
+for name in ("horst", "floating_shock", "watt_six_bar"):
+    b = examples.load(name)
+    coords = b.coords[None] + np.random.default_rng(3).normal(0.0, 1.0, (70,) + b.coords.shape)
+    sol = solve_batch(b, coords, steps=33, instant_centre=True)
+    h.update(sol.valid.tobytes())
+    for a in (sol.points, sol.velocities, sol.omega, sol.ic):
+        h.update(np.ascontiguousarray(a).tobytes())
+print(_jit.wide_vectors, "-prefer-256-bit" in (numba.config.CPU_FEATURES or ""), h.hexdigest())
+"""
+
+
+def _vectors(env):
+    out = subprocess.run([sys.executable, "-c", _VECTORS], capture_output=True, text=True, check=True,
+                         env={k: v for k, v in {**os.environ, "LINKAGE_KERNEL": "numba", **env}.items()
+                              if v is not None})
+    wide, set_, digest = out.stdout.split()
+    return wide == "True", set_ == "True", digest
+
+
+def _avx512() -> bool:
+    try:
+        import llvmlite.binding as ll
+    except ImportError:  # pragma: no cover - numba brings llvmlite
+        return False
+    return "+avx512f" in ll.get_host_cpu_features().flatten().split(",")
+
+
+def test_wide_vectors_change_no_number():
+    """512-bit vectors (on AVX-512) give the compiled kernels' numbers bit for bit; LINKAGE_VECTORS=default opts out."""
+    pytest.importorskip("numba")
+    wide, set_wide, digest = _vectors({"LINKAGE_VECTORS": None, "NUMBA_CPU_FEATURES": None, "NUMBA_CPU_NAME": None})
+    narrow, set_narrow, digest_default = _vectors({"LINKAGE_VECTORS": "default", "NUMBA_CPU_FEATURES": None,
+                                                   "NUMBA_CPU_NAME": None})
+    assert wide == set_wide == _avx512()
+    assert not narrow and not set_narrow
+    assert digest == digest_default
+
+
+def test_wide_vectors_leave_a_users_numba_settings_alone(monkeypatch):
+    """The setting is made only where numba's own settings are unset and its code generator is not built yet."""
+    pytest.importorskip("numba")
+    from linkage import _jit
+
+    cfg = _jit.numba.config
+    monkeypatch.setattr(cfg, "CPU_FEATURES", "+sse2")
+    assert not _jit._wide_vectors() and cfg.CPU_FEATURES == "+sse2"
+    monkeypatch.setattr(cfg, "CPU_FEATURES", None)
+    monkeypatch.setattr(cfg, "CPU_NAME", "generic")
+    assert not _jit._wide_vectors() and cfg.CPU_FEATURES is None
+    monkeypatch.setattr(cfg, "CPU_NAME", None)
+    monkeypatch.setenv("LINKAGE_VECTORS", "default")
+    assert not _jit._wide_vectors() and cfg.CPU_FEATURES is None
+    monkeypatch.delenv("LINKAGE_VECTORS")
+
+    @_jit.numba.njit
+    def one():
+        return 1
+
+    assert one() == 1  # numba's code generator is built now: too late to change it
+    assert not _jit._wide_vectors() and cfg.CPU_FEATURES is None
+
+
+def test_the_checks_only_program_shares_the_passes_constants():
+    """Where the checks-only program's operations open the pass's program, its constants are the pass's first rows."""
+    from linkage import examples
+    from linkage.kinematics.kernel import constants, program, shares_constants
+    from linkage.kinematics.topology import plan_for
+
+    shared = 0
+    for name in examples.names():
+        bike = examples.load(name)
+        plan = plan_for(bike)
+        n = len(bike.point_names)
+        ref = bike.coords[None] + np.random.default_rng(5).normal(0.0, 2.0, (9,) + bike.coords.shape)
+        checker = program(plan, n)
+        ax = bike.index(bike.wheels.rear_axle)
+        body = plan.body_names.index(bike.axle_body.name)
+        for prog in (program(plan, n, (ax,), (ax,), (), (ax, body)), program(plan, n, tuple(range(n)), (), ()),
+                     program(plan, n, (0,), (), ())):
+            if shares_constants(checker, prog):
+                shared += 1
+                np.testing.assert_array_equal(constants(prog, ref)[:checker.n_consts], constants(checker, ref))
+        assert shares_constants(checker, checker)
+    assert shared >= len(examples.names())  # the pass's program of the axle opens with the checks-only one
+    from dataclasses import replace
+
+    horst = plan_for(examples.load("horst"))
+    checker, prog = program(horst, 11), program(horst, 11, (5,), (5,), ())
+    assert shares_constants(checker, prog)
+    for row, col, value in ((0, 2, 9), (1, 5, 8), (0, 4, 0)):  # another anchor, constant row, or no fixed anchors
+        table = checker.table.copy()
+        table[row, col] = value
+        assert not shares_constants(replace(checker, table=table), prog), (row, col)

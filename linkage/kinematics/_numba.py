@@ -15,17 +15,12 @@ import re
 
 import numpy as np
 
-try:
-    import numba
-except ImportError as exc:  # pragma: no cover - depends on the environment
-    from ..errors import UsageError
-
-    raise UsageError('LINKAGE_KERNEL=numba needs numba: pip install -e ".[fast]"') from exc
-
+from .._jit import numba
 from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXED, OMEGA, PLACE, PLACE_R, POS,
                      RIGID, ROTATE, TOGGLE_TOLERANCE, VEL, Program)
 
 __all__ = ["solve", "shock_stroke"]
+
 
 def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None, *, check: bool = True) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see ``_solve_many``).

@@ -116,10 +116,6 @@ def exact_rule(plan: Plan) -> ExactRule | None:
     return ExactRule(shock[0], shock[1], shock[2], tuple(arcs))
 
 
-def _angle(v):
-    return np.arctan2(v[..., 1], v[..., 0])
-
-
 def exact_strokes(rule: ExactRule, ref: np.ndarray, e2e: np.ndarray, full: float) -> np.ndarray:
     """The strokes (mm) that decide every dyad's check over ``[0, full]``, shape (G, 3 + 2 * arcs).
 
@@ -142,21 +138,26 @@ def exact_strokes(rule: ExactRule, ref: np.ndarray, e2e: np.ndarray, full: float
     form an interval (per side of the switch), and a check holds over the
     whole stroke exactly when it holds where its scalar is extreme: the
     strokes returned here.  A stroke that does not apply to a geometry (an
-    extreme the rocker does not sweep) is returned as 0, which is checked
-    anyway.
+    extreme the rocker does not sweep, or one that is not finite) is
+    returned as 0, which is checked anyway.
     """
-    O, E, X0 = ref[:, rule.pivot], ref[:, rule.eye], ref[:, rule.joint]
+    x, y = ref[..., 0], ref[..., 1]  # (G, n), one coordinate at a time
+
+    def from_pivot(p):
+        return x[:, p] - x[:, rule.pivot], y[:, p] - y[:, rule.pivot]
+
     G = ref.shape[0]
     out = np.zeros((G, 3 + 2 * len(rule.arcs)))
     with np.errstate(invalid="ignore", divide="ignore"):
-        oe, ox = E - O, X0 - O
-        d2, r2 = np.sum(oe * oe, axis=-1), np.sum(ox * ox, axis=-1)
+        (oex, oey), (oxx, oxy) = from_pivot(rule.eye), from_pivot(rule.joint)
+        d2, r2 = oex * oex + oey * oey, oxx * oxx + oxy * oxy
         out[:, 2] = e2e - np.sqrt(r2)  # the shock length equals the rocker side
-        beta, theta0 = _angle(oe), _angle(ox)
-        side = np.sign(oe[:, 0] * ox[:, 1] - oe[:, 1] * ox[:, 0])  # the joint's drawn side of pivot -> eye
+        beta, theta0 = np.arctan2(oey, oex), np.arctan2(oxy, oxx)
+        side = np.sign(oex * oxy - oey * oxx)  # the joint's drawn side of pivot -> eye
         dr = 2.0 * np.sqrt(d2 * r2)
         for m, (fixed, moving) in enumerate(rule.arcs):
-            alpha, kappa0 = _angle(ref[:, fixed] - O), _angle(ref[:, moving] - O)
+            (fx, fy), (mx, my) = from_pivot(fixed), from_pivot(moving)
+            alpha, kappa0 = np.arctan2(fy, fx), np.arctan2(my, mx)
             for k, target in enumerate((alpha, alpha + np.pi)):
                 rel = theta0 + (target - kappa0) - beta  # the joint's angle from pivot -> eye then
                 reach = side * np.sin(rel) > 0.0  # the joint stays on its drawn side

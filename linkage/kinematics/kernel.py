@@ -174,6 +174,22 @@ def _program(plan, n, points, velocities, bodies, ic):
                    tuple(bodies), tuple(ic), fixed, not plan.shock_driven)
 
 
+def shares_constants(prog: Program, other: Program) -> bool:
+    """True if ``prog``'s constants are the first ``prog.n_consts`` rows of ``other``'s.
+
+    So they are when ``prog``'s operations are the first of ``other``'s, with
+    the same points and constant rows: the constants depend on the
+    operation, its points and whether a dyad's anchors are fixed, never on
+    which outputs it writes.
+    """
+    a, b = prog.table, other.table
+    if a.shape[0] > b.shape[0] or prog.n_consts > other.n_consts:
+        return False
+    cols = [0, 1, 2, 3, 5]
+    return bool(np.array_equal(a[:, cols], b[:a.shape[0], cols])
+                and np.array_equal(a[:, 4] & FIXED, b[:a.shape[0], 4] & FIXED))
+
+
 def constants(prog: Program, ref: np.ndarray) -> np.ndarray:
     """Per-geometry constants of ``prog``, shape (n_consts, G), for drawn coordinates ``ref`` (G, n, 2)."""
     G = ref.shape[0]

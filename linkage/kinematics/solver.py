@@ -24,7 +24,7 @@ from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
 from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
 from .heap import keep_freed_memory
-from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
+from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run, shares_constants
 from .rotation import _SCAN_SAMPLES, _Eyes, _raise_rotation, _rotation_angles, _shock_length
 from .solution import BatchSolution, Solution
 from .topology import Dyad, Plan, plan_for
@@ -199,14 +199,15 @@ def _prepared(bike) -> _Prepared:
 
 def _drawn_at_toggle(plan, ref):
     """Geometries ``ref`` (G, n, 2) drawn at a toggle of some dyad (the branch is ambiguous), (G,) bool."""
-    bad = np.zeros(ref.shape[0], dtype=bool)
-    for step in plan.steps:
-        if isinstance(step, Dyad):
-            a, c, j = ref[:, step.a], ref[:, step.c], ref[:, step.joint]
-            side = (c[:, 0] - a[:, 0]) * (j[:, 1] - a[:, 1]) - (c[:, 1] - a[:, 1]) * (j[:, 0] - a[:, 0])
-            scale = np.hypot(*(c - a).T) * np.hypot(*(j - a).T)
-            bad |= ~(np.abs(side) > TOGGLE_TOLERANCE * scale)
-    return bad
+    dyads = [step for step in plan.steps if isinstance(step, Dyad)]
+    if not dyads:  # pragma: no cover - every plan has the shock's dyad or a rotation's
+        return np.zeros(ref.shape[0], dtype=bool)
+    x, y = (np.ascontiguousarray(ref[..., m].T) for m in (0, 1))  # (n, G)
+    a, c, j = ([getattr(d, f) for d in dyads] for f in ("a", "c", "joint"))
+    cax, cay, jax, jay = x[c] - x[a], y[c] - y[a], x[j] - x[a], y[j] - y[a]  # (dyads, G)
+    side = cax * jay - cay * jax
+    scale = np.hypot(cax, cay) * np.hypot(jax, jay)
+    return ~np.all(np.abs(side) > TOGGLE_TOLERANCE * scale, axis=0)
 
 
 def _check_drawn(plan, ref, where):
@@ -323,9 +324,10 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         # (G, M) or the uniform grid (1, M), and each geometry's drawn stroke (G, 1)
         exact = exact_rule(plan) is not None
         rule = check_strokes(plan, ref, e2e, full, union)
-        drawn = np.clip(np.nan_to_num(drawn_s), 0.0, full)[:, None]
-        if exact:
-            extra = [np.concatenate([np.nan_to_num(rule), drawn], axis=1)]
+        drawn = np.clip(drawn_s, 0.0, full)[:, None]
+        drawn[np.isnan(drawn)] = 0.0  # (a geometry that is not finite is refused already)
+        if exact:  # (the closed-form strokes are finite: see exact_strokes)
+            extra = [np.concatenate([rule, drawn], axis=1)]
         else:
             extra = [q_ for q_ in (rule, drawn) if q_.size]
         # the exact rule decides every stroke in [0, full]: the pass itself checks nothing
@@ -393,7 +395,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         if dsdq is not None:
             _rescale(P, V, W, C, dsdq, slice(None), slice(None))
         if extra:
-            cc = constants(checker, ref)
+            cc = const[:checker.n_consts] if shares_constants(checker, prog) else constants(checker, ref)
             okc = np.ones(G, dtype=bool)
             for qc in extra:
                 _numba.solve(checker, cc, ref, e2e, qc, None, None, None, None, okc)
@@ -413,7 +415,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                     okc[g] &= _closes(blk)
 
         _map_chunks(work, [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)])
-        cc = constants(checker, ref)
+        cc = const[:checker.n_consts] if shares_constants(checker, prog) else constants(checker, ref)
         okc = np.ones(G, dtype=bool)
         crow = max(1, chunk // sum(q_.shape[1] for q_ in extra))
         _map_chunks(check, range(0, G, crow))

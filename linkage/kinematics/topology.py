@@ -16,6 +16,7 @@ batch.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -111,8 +112,12 @@ def degrees_of_freedom(bike) -> int:
     return 3 * (len(bodies) - 1) - 2 * int(np.sum(np.maximum(count - 1, 0)))
 
 
+#: The plan of each live bike (bikes are immutable values that compare by identity).
+_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 def plan_for(bike) -> Plan:
-    """The solving plan for ``bike`` (cached by topology).
+    """The solving plan for ``bike`` (cached by topology, and kept for each live bike).
 
     Raises
     ------
@@ -120,6 +125,19 @@ def plan_for(bike) -> Plan:
         If the mechanism does not have exactly one degree of freedom, or does
         not decompose into RRR dyads.
     """
+    try:
+        return _PLANS[bike]
+    except (KeyError, TypeError):
+        pass
+    plan = _plan_for(bike)
+    try:
+        _PLANS[bike] = plan
+    except TypeError:  # pragma: no cover - not weak-referenceable
+        pass
+    return plan
+
+
+def _plan_for(bike) -> Plan:
     where = f"{bike.source}: " if bike.source else ""
     dof = degrees_of_freedom(bike)
     if dof != 1:

@@ -7,12 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-try:
-    import numba
-except ImportError as exc:  # pragma: no cover - depends on the environment
-    from ..errors import UsageError
-
-    raise UsageError('LINKAGE_KERNEL=numba needs numba: pip install -e ".[fast]"') from exc
+from .._jit import numba
 
 __all__ = ["sosfilt"]
 
