@@ -130,14 +130,14 @@ def main() -> None:
         os.environ["LINKAGE_KERNEL"] = kernel
         assert linkage.solve_batch(bike, coords, s, eye_to_eye=e2e, points=[axle]).valid.all()
         batch()
-        b, m = best_of(batch, 10)
+        b, m = best_of(batch, 20)
         per[kernel] = b / (G * N)
         print(f"{'solve_batch + IC + LR, 10^6 configs, ' + kernel:<52} {b * 1e3:>10.1f} {'ms':<6} "
               f"({per[kernel] * 1e9:.1f} ns per configuration; median {m * 1e3:.1f} ms)")
     os.environ.pop("LINKAGE_KERNEL", None)
     fl = floor()
     fl()
-    f_best, _ = best_of(fl, 10)
+    f_best, _ = best_of(fl, 20)
     f_per = f_best / 1e6
     print(f"{'plain numpy circle-circle floor, 10^6 angles':<52} {f_best * 1e3:>10.1f} {'ms':<6} "
           f"({f_per * 1e9:.1f} ns per angle)")
@@ -155,7 +155,7 @@ def main() -> None:
     cf = compiled_floor()
     if cf is not None:
         cf()
-        c_best, _ = best_of(cf, 10)
+        c_best, _ = best_of(cf, 20)
         print(f"{'hand-written numba circle-circle floor, 10^6 angles':<52} {c_best * 1e3:>10.1f} {'ms':<6} "
               f"({c_best * 1e3:.1f} ns per angle; the numba path is {per['numba'] / (c_best / 1e6):.1f}x it)")
     if "numba" in per:
