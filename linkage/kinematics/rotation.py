@@ -114,8 +114,12 @@ class _Eyes:
                 dy *= dy
                 length += dy
                 np.sqrt(length, out=length)
-            # each dyad's check, h2 / rmin^2 > tolerance^2 (h2 is this call's own array)
-            closes = [np.divide(h2, rmin * rmin, out=h2) > _TOL2 for h2, rmin in blk.checks]
+            # each dyad's check, h2 > tolerance^2 rmin^2, as the pass and the compiled kernels check it
+            closes = []
+            for h2, rmin in blk.checks:
+                bound = rmin * rmin
+                bound *= _TOL2
+                closes.append(h2 > bound)
             every = np.broadcast_to(closes[0], shape).copy() if closes else np.ones(shape, dtype=bool)
             for c in closes[1:]:
                 every &= c
