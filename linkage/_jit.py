@@ -25,8 +25,8 @@ def _wide_vectors() -> bool:
 
     LLVM's tuning for AVX-512 CPUs prefers 256-bit vectors (older parts
     clock down on wide instructions).  The dyad kernels are bound by the
-    divide and square-root unit, where 512-bit vectors are faster (a fifth
-    off the compiled 10^6 batch on this project's benchmark machine).
+    divide and square-root unit, where 512-bit vectors are faster (5-10 %
+    off the compiled kernel's time on this project's benchmark machine).
     Division and square root are correctly rounded at any width, and numba
     does not reorder floating-point arithmetic without ``fastmath``, so every
     number is the same bit for bit.
