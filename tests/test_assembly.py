@@ -77,6 +77,24 @@ def test_property_closed_form_extremes_of_random_four_bars(bike):
     _assert_bracketed(bike, bike.coords[None], np.array([bike.shock.eye_to_eye]))
 
 
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_the_closed_form_strokes_are_finite_strokes_of_the_travel_for_any_geometry(name):
+    """NaN, infinite or coincident points give strokes in [0, full] all the same (the solver checks them as given)."""
+    bike = linkage.examples.load(name)
+    rule = exact_rule(plan_for(bike))
+    if rule is None:
+        pytest.skip("a plan without closed-form strokes")
+    coords, e2e = _perturbed(bike, 12, 30.0, seed=5)
+    coords[1, rule.pivot] = np.nan
+    coords[2, rule.eye] = np.inf
+    coords[3, rule.joint] = coords[3, rule.pivot]  # a rocker of length 0
+    coords[4, rule.eye] = coords[4, rule.pivot]
+    e2e[5] = np.nan
+    at = exact_strokes(rule, coords, e2e, bike.shock.stroke)
+    assert np.all(np.isfinite(at)) and np.all((at >= 0.0) & (at <= bike.shock.stroke))
+    np.testing.assert_array_equal(at[:, :2], np.broadcast_to([0.0, bike.shock.stroke], (12, 2)))
+
+
 def test_an_interior_extreme_is_found_in_closed_form():
     """The straightening fixture's chainstay-to-rocker distance peaks inside the stroke, where it is computed."""
     data = bikes.straightens_between_samples()
