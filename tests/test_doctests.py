@@ -15,7 +15,7 @@ import linkage
 #: Modules that run a command when imported.
 _SKIP = {"__main__"}
 #: Modules of an optional extra, and the package they need (skipped without it).
-_OPTIONAL = {"linkage.kinematics._numba": "numba", "linkage.ride._fast": "numba"}
+_OPTIONAL = {"linkage._jit": "numba", "linkage.kinematics._numba": "numba", "linkage.ride._fast": "numba"}
 
 
 def _modules():
