@@ -7,8 +7,9 @@ place before numba builds its code generator.
 
 from __future__ import annotations
 
-import os
 from typing import Any
+
+from .settings import wants_default
 
 try:
     import numba
@@ -43,7 +44,7 @@ def _wide_vectors() -> bool:
     bool
         True if numba was set to prefer wide vectors.
     """
-    if os.environ.get("LINKAGE_VECTORS", "").strip().lower() == "default":
+    if wants_default("LINKAGE_VECTORS"):
         return False
     cfg: Any = numba.config  # (its settings are made at run time)
     if cfg.CPU_NAME is not None or cfg.CPU_FEATURES is not None:

@@ -155,6 +155,30 @@ def test_solve_batch_refuses_stroke_samples_it_cannot_solve(name, stroke):
         solve_batch(base, base.coords[None], stroke)
 
 
+@pytest.mark.parametrize("variable, kernel", [("LINKAGE_MALLOC", "numpy"), ("LINKAGE_VECTORS", "numba")])
+def test_speed_switches_are_validated(variable, kernel):
+    """A speed setting's switch takes ``default`` or nothing; anything else is a one-line error, exit status 2."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    env = dict(os.environ, LINKAGE_KERNEL=kernel, **{variable: "Off"})
+    out = subprocess.run([sys.executable, "-m", "linkage", "analyze"], env=env, capture_output=True, text=True)
+    assert out.returncode == 2, out.stderr
+    (line,) = out.stderr.strip().splitlines()
+    assert line.startswith("linkage: error: ")
+    assert line.endswith(f"{variable} must be 'default' or unset, not 'Off'")
+
+
+def test_the_switches_read_default_and_unset(monkeypatch):
+    from linkage.settings import wants_default
+
+    for value, expected in ((None, False), ("", False), (" Default ", True), ("default", True)):
+        if value is None:
+            monkeypatch.delenv("LINKAGE_MALLOC", raising=False)
+        else:
+            monkeypatch.setenv("LINKAGE_MALLOC", value)
+        assert wants_default("LINKAGE_MALLOC") is expected, value
+
+
 _FAULTS = """
 import hashlib, resource
 import numpy as np

@@ -21,6 +21,8 @@ import os
 import sys
 import threading
 
+from ..settings import wants_default
+
 __all__ = ["TRIM_THRESHOLD", "MMAP_THRESHOLD", "keep_freed_memory"]
 
 #: Freed memory (bytes) at the top of the heap that is kept rather than returned.
@@ -53,7 +55,7 @@ def keep_freed_memory() -> bool:
 
 
 def _tune() -> bool:
-    if os.environ.get("LINKAGE_MALLOC", "").strip().lower() == "default":
+    if wants_default("LINKAGE_MALLOC"):
         return False
     if not sys.platform.startswith("linux") or not _glibc():
         return False
