@@ -237,10 +237,10 @@ class GeometryTable:
                           "columns": list(COLUMNS), "geometry": self.values})
 
     def to_json(self) -> str:
-        """:meth:`to_json_dict` as JSON text."""
-        import json
+        """:meth:`to_json_dict` as JSON text, written by :func:`linkage.jsonio.dumps`."""
+        from .jsonio import dumps
 
-        return json.dumps(self.to_json_dict(), indent=2, allow_nan=False) + "\n"
+        return dumps(self.to_json_dict())
 
     def to_csv(self) -> str:
         """One row per quantity: name, unit and the four columns; undefined values empty."""
