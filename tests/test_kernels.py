@@ -358,11 +358,12 @@ def test_wide_vectors_leave_a_users_numba_settings_alone(monkeypatch):
 
 def test_the_checks_only_program_shares_the_passes_constants():
     """Where the checks-only program's operations open the pass's program, its constants are the pass's first rows."""
+    from dataclasses import replace
+
     from linkage import examples
     from linkage.kinematics.kernel import constants, program, shares_constants
     from linkage.kinematics.topology import plan_for
 
-    shared = 0
     for name in examples.names():
         bike = examples.load(name)
         plan = plan_for(bike)
@@ -371,15 +372,15 @@ def test_the_checks_only_program_shares_the_passes_constants():
         checker = program(plan, n)
         ax = bike.index(bike.wheels.rear_axle)
         body = plan.body_names.index(bike.axle_body.name)
-        for prog in (program(plan, n, (ax,), (ax,), (), (ax, body)), program(plan, n, tuple(range(n)), (), ()),
+        # shock-driven, the pass of the maps and the 10^6 benchmark (the axle and its IC) opens with the
+        # checks-only program (a rotation-driven one may order its steps otherwise: the Stephenson six-bar)
+        axle = program(plan, n, (ax,), (ax,), (), (ax, body))
+        assert shares_constants(checker, axle) or not plan.shock_driven, name
+        for prog in (axle, program(plan, n, tuple(range(n)), (), ()),
                      program(plan, n, (0,), (), ())):
             if shares_constants(checker, prog):
-                shared += 1
                 np.testing.assert_array_equal(constants(prog, ref)[:checker.n_consts], constants(checker, ref))
         assert shares_constants(checker, checker)
-    assert shared >= len(examples.names())  # the pass's program of the axle opens with the checks-only one
-    from dataclasses import replace
-
     horst = plan_for(examples.load("horst"))
     checker, prog = program(horst, 11), program(horst, 11, (5,), (5,), ())
     assert shares_constants(checker, prog)
