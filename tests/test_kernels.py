@@ -378,8 +378,11 @@ def test_the_checks_only_program_shares_the_passes_constants():
         assert shares_constants(checker, axle) or not plan.shock_driven, name
         for prog in (axle, program(plan, n, tuple(range(n)), (), ()),
                      program(plan, n, (0,), (), ())):
+            own, theirs = constants(checker, ref), constants(prog, ref)
             if shares_constants(checker, prog):
-                np.testing.assert_array_equal(constants(prog, ref)[:checker.n_consts], constants(checker, ref))
+                np.testing.assert_array_equal(theirs[:checker.n_consts], own)
+            # reused where shared, computed where not: the same constants either way
+            np.testing.assert_array_equal(constants(checker, ref, reuse=(prog, theirs)), own)
         assert shares_constants(checker, checker)
     horst = plan_for(examples.load("horst"))
     checker, prog = program(horst, 11), program(horst, 11, (5,), (5,), ())

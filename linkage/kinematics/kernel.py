@@ -190,8 +190,15 @@ def shares_constants(prog: Program, other: Program) -> bool:
                 and np.array_equal(a[:, 4] & FIXED, b[:a.shape[0], 4] & FIXED))
 
 
-def constants(prog: Program, ref: np.ndarray) -> np.ndarray:
-    """Per-geometry constants of ``prog``, shape (n_consts, G), for drawn coordinates ``ref`` (G, n, 2)."""
+def constants(prog: Program, ref: np.ndarray, *, reuse: tuple | None = None) -> np.ndarray:
+    """Per-geometry constants of ``prog``, shape (n_consts, G), for drawn coordinates ``ref`` (G, n, 2).
+
+    ``reuse``: ``(other, its constants)`` of another program for the same
+    ``ref``; where ``prog`` shares them (:func:`shares_constants`), their first
+    rows are returned instead of being computed again.
+    """
+    if reuse is not None and shares_constants(prog, reuse[0]):
+        return reuse[1][:prog.n_consts]
     G = ref.shape[0]
     out = np.zeros((prog.n_consts, G))
     x = ref[..., 0].T  # (n, G)

@@ -70,7 +70,8 @@ class _Eyes:
         n = ref.shape[1]
         # with the eyes' velocities (Newton, bisection), and positions only (the scan)
         self.progs = {True: program(plan, n, plan.eyes, plan.eyes), False: program(plan, n, plan.eyes)}
-        self.consts = {rate: constants(prog, ref) for rate, prog in self.progs.items()}
+        with_rate = constants(self.progs[True], ref)
+        self.consts = {True: with_rate, False: constants(self.progs[False], ref, reuse=(self.progs[True], with_rate))}
         self.ref, self.e2e, self.eyes = ref, e2e, plan.eyes
         self.rx, self.ry = ref[..., 0].T, ref[..., 1].T
         self.dyads = [st for st in plan.steps if isinstance(st, Dyad)]

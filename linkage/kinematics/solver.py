@@ -24,7 +24,7 @@ from ..errors import AssemblyError, GeometryError
 from ..sanity import check_motion
 from .assembly import CHECK_STEPS, exact_rule, exact_strokes, grid_strokes
 from .heap import keep_freed_memory
-from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run, shares_constants
+from .kernel import TOGGLE_TOLERANCE, _evaluate, backend, constants, program, run
 from .rotation import _SCAN_SAMPLES, _Eyes, _raise_rotation, _rotation_angles, _shock_length
 from .solution import BatchSolution, Solution
 from .topology import Dyad, Plan, plan_for
@@ -395,7 +395,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
         if dsdq is not None:
             _rescale(P, V, W, C, dsdq, slice(None), slice(None))
         if extra:
-            cc = const[:checker.n_consts] if shares_constants(checker, prog) else constants(checker, ref)
+            cc = constants(checker, ref, reuse=(prog, const))
             okc = np.ones(G, dtype=bool)
             for qc in extra:
                 _numba.solve(checker, cc, ref, e2e, qc, None, None, None, None, okc)
@@ -415,7 +415,7 @@ def _solve_many(plan, ref, e2e, s, full, *, points, bodies, ic=False, axle=None,
                     okc[g] &= _closes(blk)
 
         _map_chunks(work, [(g0, k0) for g0 in range(0, G, rows) for k0 in range(0, N, cols)])
-        cc = const[:checker.n_consts] if shares_constants(checker, prog) else constants(checker, ref)
+        cc = constants(checker, ref, reuse=(prog, const))
         okc = np.ones(G, dtype=bool)
         crow = max(1, chunk // sum(q_.shape[1] for q_ in extra))
         _map_chunks(check, range(0, G, crow))
