@@ -23,7 +23,8 @@ from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXE
 __all__ = ["solve", "shock_stroke"]
 
 
-def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None, *, check: bool = True) -> None:
+def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None, *, check: bool = True,
+          parallel: bool = True) -> None:
     """Evaluate ``prog`` for every geometry x driver value into the outputs (see :mod:`linkage.kinematics.evaluators`).
 
     Parameters
@@ -43,9 +44,12 @@ def solve(prog: Program, const, ref, e2e, q, P, V, W, C, ok, blame=None, *, chec
         Evaluate the dyads' assembly checks; without them (where the exact
         validity rule has decided every sample, as in the numpy pass) ``ok``
         is left as it is and a dyad that cannot close gives NaN.
+    parallel : bool
+        Spread the batch over numba's threads; False runs the same program
+        on the calling thread (the same numbers).
     """
     none4 = np.empty((2, 0, 1, 1))
-    _specialised(prog, check=check)(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
+    _specialised(prog, parallel=parallel, check=check)(np.ascontiguousarray(const), np.ascontiguousarray(ref[..., 0].T),
                        np.ascontiguousarray(ref[..., 1].T), np.ascontiguousarray(e2e), np.ascontiguousarray(q),
                        none4 if P is None else P, none4 if V is None else V,
                        np.empty((0, 1, 1)) if W is None else W, np.empty((2, 1, 1)) if C is None else C, ok,

@@ -19,6 +19,8 @@ also serves the Newton iteration of rotation-driven plans
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -29,14 +31,44 @@ from .kernel import Program, constants, program, run
 from .topology import Plan
 from .validity import closes
 
-__all__ = ["Outputs", "Solved", "Evaluator", "NumpyEvaluator", "NumbaEvaluator", "evaluator", "map_chunks"]
+__all__ = ["Outputs", "Solved", "Evaluator", "NumpyEvaluator", "NumbaEvaluator", "evaluator", "map_chunks",
+           "single_threaded", "kernel_threads", "SERIAL_SAMPLES"]
+
+#: Below this many samples (geometries x driver values) a compiled pass runs on one thread: starting numba's
+#: threads costs more than they save there (and, on a loaded machine, a parallel region waits for its slowest
+#: thread to be scheduled: several ms).  Measured with ``benchmarks/bench_optimize.py`` (issue 27).
+SERIAL_SAMPLES = 1 << 19
+
+#: The most threads a solve of this thread may use (None: the machine's cores); see :func:`single_threaded`.
+_LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar("linkage_kernel_threads", default=None)
+
+
+@contextlib.contextmanager
+def single_threaded():
+    """Solve on the calling thread only within the block (this thread's context; other threads keep theirs).
+
+    For callers that spread batches over workers of their own (a dask worker,
+    a thread of a pool): each worker's solves then use one core.
+    """
+    token = _LIMIT.set(1)
+    try:
+        yield
+    finally:
+        _LIMIT.reset(token)
 
 
 def _threads() -> int:
     try:
-        return len(os.sched_getaffinity(0))
+        n = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+        n = os.cpu_count() or 1
+    limit = _LIMIT.get()
+    return n if limit is None else max(1, min(n, limit))
+
+
+def kernel_threads() -> int:
+    """Threads a solve started on this thread may use (the machine's cores, or 1 in :func:`single_threaded`)."""
+    return _threads()
 
 
 def map_chunks(work, starts) -> None:
@@ -210,7 +242,11 @@ class NumpyEvaluator(_Base):
 
 
 class NumbaEvaluator(_Base):
-    """The program compiled with numba, parallel over the batch (the ``fast`` extra)."""
+    """The program compiled with numba (the ``fast`` extra).
+
+    Parallel over a large batch; serial below :data:`SERIAL_SAMPLES` samples
+    or in :func:`single_threaded` (the same numbers either way).
+    """
 
     merges_newton = False
 
@@ -220,18 +256,22 @@ class NumbaEvaluator(_Base):
 
         self._numba = _numba
 
+    def _parallel(self, q) -> bool:
+        return kernel_threads() > 1 and self.ref.shape[0] * q.shape[1] >= SERIAL_SAMPLES
+
     def solve_pass(self, q, *, check):
         """See :meth:`Evaluator.solve_pass`."""
         o = self.out
         self._numba.solve(self.prog, self.const, self.ref, self.e2e, np.ascontiguousarray(q), o.P, o.V, o.W, o.C,
-                          o.ok[:, 0], check=check)
+                          o.ok[:, 0], check=check, parallel=self._parallel(q))
 
     def checks(self, extra):
         """See :meth:`Evaluator.checks`."""
         cc = self.checker_constants()
         okc = np.ones(self.ref.shape[0], dtype=bool)
         for qc in extra:
-            self._numba.solve(self.checker, cc, self.ref, self.e2e, qc, None, None, None, None, okc)
+            self._numba.solve(self.checker, cc, self.ref, self.e2e, qc, None, None, None, None, okc,
+                              parallel=self._parallel(qc))
         return okc
 
 
