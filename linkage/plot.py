@@ -5,10 +5,17 @@ Every function takes ``ax=None`` (or ``axes=None``) and returns what it drew on.
 
 from __future__ import annotations
 
+import io
+import sys
+from pathlib import Path
+
 import numpy as np
 
+from .fileio import atomic_write_bytes
+from .png import encode_png
+
 __all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "sheet_axes", "analysis_label",
-           "tyre_envelope", "save_figure", "off_screen"]
+           "tyre_envelope", "save_figure", "SAVE_DPI", "off_screen"]
 
 _CURVE_LABELS = {
     "leverage_ratio": "leverage ratio (-)",
@@ -350,10 +357,14 @@ def tyre_envelope(centres, radius: float, *, n: int = 241) -> np.ndarray:
     """
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     t = np.linspace(0.0, 2.0 * np.pi, n)
-    pts = centres[:, None, :] + radius * np.stack([np.cos(t), np.sin(t)], axis=-1)[None]
-    d2 = np.sum((pts[:, :, None, :] - centres[None, None, :, :]) ** 2, axis=-1)  # (C, n, C)
-    inside = d2 < (radius * (1.0 - 1e-9)) ** 2
-    outline = np.where(inside.any(axis=-1)[..., None], np.nan, pts)
+    u = np.stack([np.cos(t), np.sin(t)], axis=-1)  # (n, 2)
+    pts = centres[:, None, :] + radius * u[None]
+    # point k of circle i is inside circle j when |c_i + r u_k - c_j|^2 < (r (1 - 1e-9))^2, that is when
+    # |d_ij|^2 + 2 r d_ij . u_k < r^2 ((1 - 1e-9)^2 - 1) with d_ij = c_i - c_j
+    d = centres[:, None, :] - centres[None, :, :]  # (C, C, 2)
+    lhs = np.sum(d * d, axis=-1)[..., None] + 2.0 * radius * (d[..., :1] * u[:, 0] + d[..., 1:] * u[:, 1])  # (C, C, n)
+    inside = (lhs < radius**2 * ((1.0 - 1e-9) ** 2 - 1.0)).any(axis=1)  # (C, n)
+    outline = np.where(inside[..., None], np.nan, pts)
     return np.concatenate([outline, np.full((len(centres), 1, 2), np.nan)], axis=1).reshape(-1, 2)
 
 
@@ -445,9 +456,9 @@ def _finish_sheet(axes, analyses, gears):
         ax.set_xlabel("axle x from top-out (mm, + forward)")
         ax.set_ylabel("axle y from top-out (mm, + up)")
         ax.grid(True, alpha=0.3)
-        ax.plot([], [], "o", color="0.6", mec="k", mew=0.6, label="sag")
-        ax.plot([], [], "s", color="0.6", mec="k", mew=0.6, label="bottom-out")
-        ax.legend(fontsize="small", loc="best")
+        handles, names = ax.get_legend_handles_labels()
+        ax.legend(handles + [_marker_key("o"), _marker_key("s")], names + ["sag", "bottom-out"], fontsize="small",
+                  loc="best")
     anti = axes["anti"]
     anti.axhline(100, color="0.5", lw=0.8)
     anti.set_ylabel("anti-squat (solid), anti-rise (dashed) (%)" if gears is None else
@@ -468,8 +479,15 @@ def _finish_sheet(axes, analyses, gears):
         ax.set_title(title, fontsize="medium", y=1.0)
         ax.set_xlabel("wheel travel (mm)")
         ax.locator_params(nbins=4)  # readable ticks on a small panel (and fewer to draw)
-        ax.plot([], [], "o", color="0.6", mec="k", mew=0.6, label="sag")
-        ax.legend(fontsize="x-small", loc="best")
+        handles, names = ax.get_legend_handles_labels()
+        ax.legend(handles + [_marker_key("o")], names + ["sag"], fontsize="x-small", loc="best")
+
+
+def _marker_key(marker):
+    """A legend key of the sag (``"o"``) or bottom-out (``"s"``) marker, not drawn on the axes."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="", marker=marker, color="0.6", mec="k", mew=0.6)
 
 
 def _fork_points(analysis, k):
@@ -519,28 +537,49 @@ def _plain_text(fig) -> None:
             text.set_parse_math(False)
 
 
+#: Resolution of the files :func:`save_figure` writes (dots per inch).
+SAVE_DPI = 100
+
+
 def save_figure(axes, path) -> None:
     """Save the figure of ``axes`` to ``path`` atomically (format from the suffix).
 
-    Its text is drawn as typed (a ``$`` in a bike name or title is never mathtext).
+    Its text is drawn as typed (a ``$`` in a bike name or title is never
+    mathtext).  A PNG is drawn by matplotlib and encoded by
+    :func:`linkage.png.encode_png` (the same pixels as matplotlib's own PNG,
+    written in a third of the time).
     """
-    import io
-    from pathlib import Path
-
-    from .fileio import atomic_write_bytes
-
     fig = next(iter(axes.values())).figure if isinstance(axes, dict) else axes.figure
     _plain_text(fig)
-    buf = io.BytesIO()
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    fig.savefig(buf, format=fmt, dpi=100, **({"pil_kwargs": {"compress_level": 3}} if fmt == "png" else {}))
-    atomic_write_bytes(path, buf.getvalue())
-    import sys
-
+    if fmt == "png":
+        data = _png(fig)
+    else:
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=SAVE_DPI)
+        data = buf.getvalue()
+    atomic_write_bytes(path, data)
     if "matplotlib.pyplot" in sys.modules:  # a figure made without pyplot is not in its list
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+
+
+def _png(fig) -> bytes:
+    """The PNG file of ``fig`` at :data:`SAVE_DPI`: matplotlib draws it (savefig's settings apply), we encode it."""
+    import matplotlib
+
+    buf = io.BytesIO()
+    if matplotlib.rcParams["savefig.bbox"] != "tight":  # a cropped figure's size is known only to savefig
+        fig.savefig(buf, format="rgba", dpi=SAVE_DPI)
+        width, height = int(fig.get_figwidth() * SAVE_DPI), int(fig.get_figheight() * SAVE_DPI)
+        if buf.tell() == 4 * width * height:
+            rgba = np.frombuffer(buf.getbuffer(), dtype=np.uint8).reshape(height, width, 4)
+            return encode_png(rgba, dpi=SAVE_DPI,
+                              text={"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"})
+        buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=SAVE_DPI, pil_kwargs={"compress_level": 3})
+    return buf.getvalue()
 
 
 def off_screen() -> None:
