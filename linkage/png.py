@@ -55,7 +55,7 @@ def encode_png(rgba, *, dpi: float | None = None, text: dict[str, str] | None = 
     rows[:, 0] = _UP
     rows[0, 1:] = flat[0]  # the row above the first is zero
     np.subtract(flat[1:], flat[:-1], out=rows[1:, 1:])  # modulo 256, as the filter is defined
-    data = zlib.compress(memoryview(rows), level)
+    data = zlib.compress(rows.data, level)
     parts = [_SIGNATURE, _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))]
     for key, value in (text or {}).items():
         parts.append(_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1", "replace")))
