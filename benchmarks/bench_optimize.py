@@ -24,19 +24,26 @@ Printed, for the numpy kernel and (with the ``fast`` extra) numba:
 
 Each figure is the best of ``--repeat`` runs; each line names the issue's
 target (optimize >= 80 % of sweep's evaluations/s, numba >= 3x numpy on
-both, a 2-worker cluster >= 1.6x one worker).  Note that the numpy and numba
-kernels already spread one solve over the machine's cores, so "one worker"
-uses them all for the solve.
+both, a 2-worker cluster >= 1.6x one worker).  The numpy and numba kernels
+spread one large solve over the machine's cores (numba below
+``evaluators.SERIAL_SAMPLES`` samples runs on one thread); a cluster's
+worker solves on its own thread alone, so "one worker" is the same sweep
+in this process on one thread (``evaluators.single_threaded``), and the
+all-cores figure is printed beside it.  The heap is tuned as the command
+line tunes it (``heap.keep_freed_memory``): the figures are the commands'.
 
 The machine these figures come from may be shared: quote them with the floor
-measured in the same run.
+measured in the same run and the load average printed with them.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import time
+
+import _common  # noqa: F401  (the heap as the command line tunes it)
 
 TARGETS = ["anti_squat@sag=105:125", "anti_squat@gear=30x45=100:115", "progression=18:28", "kickback_end=:16"]
 MOVES = ["horst_pivot", "main_pivot", "rocker_pivot"]
@@ -66,8 +73,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--designs", type=int, default=100_000, help="designs of the cluster sweep")
     ap.add_argument("--quick", action="store_true", help="skip the time-to-target runs")
+    ap.add_argument("--part", choices=("all", "throughput", "cluster"), default="all",
+                    help="only the evaluations/s figures, or only the cluster's (default: all)")
     args = ap.parse_args(argv)
 
+    def load() -> str:
+        return "load average " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+    print(f"{os.cpu_count()} cores, {load()}")
     import numpy as np
 
     import linkage
@@ -144,7 +157,7 @@ def main(argv=None) -> int:
 
     pops = {"optimize": 24, "optimize, popsize 200": 200}
     rates: dict = {}
-    for kernel in _kernels():
+    for kernel in _kernels() if args.part != "cluster" else ():
         with options.using(kernel=kernel):
             got = interleaved({"floor": timed(lambda: solve_batch(bike, problem.coords(xy), strokes,
                                                                   points=state_points(bike),
@@ -166,12 +179,13 @@ def main(argv=None) -> int:
                       f"evaluated as one sweep batch: {archive.shape[0] / same:,.0f}/s "
                       f"(optimize at {row[label] * same / archive.shape[0]:.0%} of that)")
             rates[kernel] = row
+            print(f"[{kernel}] {load()}")
     if "numba" in rates:
         for key in rates["numpy"]:
             print(f"numba / numpy, {key}: {rates['numba'][key] / rates['numpy'][key]:.2f}x"
                   + (" (target >= 3x)" if key in ("sweep", "optimize") else ""))
 
-    if not args.quick:
+    if not args.quick and args.part == "all":
         for polish in (True, False):
             times = []
             for seed in range(args.repeat):
@@ -182,6 +196,8 @@ def main(argv=None) -> int:
             print(f"meet the 3-point, 4-band target, polish {'on' if polish else 'off'}: best {min(times):.2f} s, "
                   f"median {sorted(times)[len(times) // 2]:.2f} s over {args.repeat} seeds")
 
+    if args.part == "throughput":
+        return 0
     # a cluster: the same sweep of ``--designs`` designs on one worker and on a 2-worker LocalCluster
     n = int(round(args.designs ** (1 / 6)))
     while n ** 6 < args.designs:
@@ -189,8 +205,16 @@ def main(argv=None) -> int:
     big = _grid(bike, n)
     cands = [big[m] for m in MOVES]
     total = n ** 6
-    one, _ = best(lambda: sweep_designs(problem, cands, workers=1))
-    print(f"sweep of {total:,} designs, one worker: {one:.2f} s ({total / one:,.0f}/s)")
+    from linkage.kinematics.evaluators import single_threaded
+
+    def alone():
+        with single_threaded():
+            return sweep_designs(problem, cands, workers=1)
+
+    every, _ = best(lambda: sweep_designs(problem, cands, workers=1))
+    one, _ = best(alone)
+    print(f"sweep of {total:,} designs in this process: one thread (one worker) {one:.2f} s ({total / one:,.0f}/s), "
+          f"every core {every:.2f} s ({total / every:,.0f}/s); {load()}")
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
@@ -205,17 +229,18 @@ def main(argv=None) -> int:
                if k != "MALLOC_TRIM_THRESHOLD_"}
     for processes in (False, True):
         kind = "processes" if processes else "threads"
-        took = {}
-        for workers in (1, 2):
-            with contextlib.ExitStack() as stack:
-                stack.enter_context(dask.config.set({"distributed.nanny.pre-spawn-environ": environ}))
+        with contextlib.ExitStack() as stack:  # both clusters up at once, their runs taking turns with one thread's
+            stack.enter_context(dask.config.set({"distributed.nanny.pre-spawn-environ": environ}))
+            runs = {"one thread": timed(alone)}
+            for workers in (1, 2):
                 cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1,
                                                            processes=processes, dashboard_address=None))
                 client = stack.enter_context(Client(cluster))
-                took[workers], _ = best(lambda client=client: sweep_designs(problem, cands, client=client))
-        print(f"sweep of {total:,} designs, 2-worker LocalCluster ({kind}): {took[2]:.2f} s, {one / took[2]:.2f}x "
-              f"one worker in-process, {took[1] / took[2]:.2f}x a 1-worker LocalCluster ({took[1]:.2f} s); "
-              "target >= 1.6x")
+                runs[workers] = timed(lambda client=client: sweep_designs(problem, cands, client=client))
+            took = {k: v[0] for k, v in interleaved(runs).items()}
+        print(f"sweep of {total:,} designs, 2-worker LocalCluster ({kind}): {took[2]:.2f} s, "
+              f"{took['one thread'] / took[2]:.2f}x one worker in-process ({took['one thread']:.2f} s), "
+              f"{took[1] / took[2]:.2f}x a 1-worker LocalCluster ({took[1]:.2f} s); target >= 1.6x; {load()}")
     return 0
 
 

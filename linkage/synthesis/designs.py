@@ -42,6 +42,7 @@ import numpy as np
 from ..curves import state_bodies, state_points
 from .. import options
 from ..errors import LinkageError
+from ..kinematics.evaluators import single_threaded
 from ..kinematics.kernel import backend
 from ..kinematics.solver import solve_batch, stroke_grid
 from .metrics import Metric, evaluate
@@ -220,7 +221,8 @@ class Problem:
         sizes = np.asarray(sizes, dtype=int)
         if self._slide[2]:
             return np.ones(sizes.shape, dtype=bool)
-        return np.array([self.shock_sizes[k] != self._own for k in sizes.ravel()], dtype=bool).reshape(sizes.shape)
+        other = np.array([size != self._own for size in self.shock_sizes], dtype=bool)  # per size, not per design
+        return other[sizes]
 
     def design_coords(self, xy: np.ndarray, sizes=None, *, decimals: int | None = None) -> np.ndarray:
         """Full coordinate sets (G, n, 2): the moved points at ``xy`` (G, k, 2), the shock eye slid.
@@ -394,12 +396,16 @@ def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
                 sub[live[hit]] = 5
         elif problem.tyre_clearance is not None:
             reach = w.rear_radius + problem.tyre_clearance
-            for f in problem._tyre_points:
-                live = np.flatnonzero(sub == 0)
-                if not live.size:
-                    break
-                d = sol.points[live, :-1, 0] - coords[todo[live], f][:, None, :]  # (g, N, 2): the axle path
-                hit = np.any(d[..., 0] ** 2 + d[..., 1] ** 2 < reach * reach, axis=1)
+            live = np.flatnonzero(sub == 0)
+            if live.size and problem._tyre_points:
+                axle = sol.points[live, :-1, 0]  # (g, N, 2): the axle path, gathered once
+                ax, ay = axle[..., 0], axle[..., 1]
+                held = coords[todo[live]]
+                hit = np.zeros(live.size, dtype=bool)
+                for f in problem._tyre_points:
+                    dx = ax - held[:, f, 0:1]
+                    dy = ay - held[:, f, 1:2]
+                    hit |= np.any(dx ** 2 + dy ** 2 < reach * reach, axis=1)
                 sub[live[hit]] = 5
         from ..plausibility import feasible  # the refuse bounds of linkage.plausibility.TABLE, vectorised
 
@@ -543,7 +549,12 @@ def join(evs) -> Evaluation:
 
 
 def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
-    """``[fn(c) for c in chunks]``, on threads (``workers``) or a ``dask.distributed`` client; order kept."""
+    """``[fn(c) for c in chunks]``, on threads (``workers``) or a ``dask.distributed`` client; order kept.
+
+    Each chunk on a thread of ``workers`` or a dask worker solves on that
+    thread alone (:func:`~linkage.kinematics.evaluators.single_threaded`): the
+    workers, not the kernel, spread the work over the cores.
+    """
     chunks = list(chunks)
     if client is not None:  # a worker process runs under this process's settings (kernel, cache)
         if isinstance(fn, partial) and len(fn.args) == 1 and not fn.keywords and len(chunks) > 1:
@@ -559,11 +570,16 @@ def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(int(workers)) as pool:
-        return list(pool.map(fn, chunks))
+        return list(pool.map(partial(_alone, fn), chunks))
+
+
+def _alone(fn, chunk):
+    with single_threaded():
+        return fn(chunk)
 
 
 def _under(settings, fn, chunk):
-    with options.using(kernel=settings.kernel, cache=settings.cache):
+    with options.using(kernel=settings.kernel, cache=settings.cache), single_threaded():
         return fn(chunk)
 
 
@@ -586,7 +602,7 @@ def _scattered(client, data):
 
 
 def _under_with(chunk, *, settings, call, first):
-    with options.using(kernel=settings.kernel, cache=settings.cache):
+    with options.using(kernel=settings.kernel, cache=settings.cache), single_threaded():
         return call(first, chunk)
 
 
