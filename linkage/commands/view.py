@@ -15,6 +15,9 @@ def register(sub) -> None:
                        description="Serve an interactive viser viewer of a bike: drag pivots, shock eyes "
                                    "and the axle, animate the travel, compare curves, save the edit.")
     add_bike_argument(p)
+    p.add_argument("compare", nargs="?", metavar="B.toml",
+                   help="a second bike to compare, read-only: its curves in the plots (labelled by its file "
+                        "name) and its bodies drawn faint")
     p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080; 0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to bind (default 127.0.0.1, this machine only; any other is reachable "
@@ -34,6 +37,7 @@ def run(args) -> int:
     check_count("map_steps", args.steps, "--steps")
     require("viewer", "linkage view")
     bike = load_bike_argument(args.bike, size=args.size)
+    compare = None if args.compare is None else load_bike_argument(args.compare)  # a bad file: said here
     from ..geometry import fork_mode
 
     fork_mode(bike, args.fork)  # a one-line error before the server starts
@@ -45,7 +49,8 @@ def run(args) -> int:
 
     try:
         serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only, fork=args.fork,
-              save_dir=args.save_dir, photo=None if args.photo is None else str(Path(args.photo).resolve()))
+              save_dir=args.save_dir, photo=None if args.photo is None else str(Path(args.photo).resolve()),
+              compare=compare)
     except OSError as exc:
         raise UsageError(f"cannot serve on {args.host}:{args.port} ({exc.strerror or exc})") from None
     return 0

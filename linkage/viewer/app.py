@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import LinkageError, UsageError
-from .panels import CURVES_WIDTH, PANEL_WIDTH, Panels, header_markdown
+from .panels import CURVES_WIDTH, LEGEND_PX, PANEL_WIDTH, Panels, header_markdown
 from .readout import PLOTS, plot_axes, plot_data, plot_scales, readout_markdown
 from .scene import SCALE, BikeScene, camera_for
 from .state import EditorState
@@ -68,16 +68,19 @@ class ViewerApp(Panels, PhotoTracing):
         Stroke samples of each analysis.
     verbose : bool
         Let viser log to the terminal.
+    compare : Bike, optional
+        A second bike shown read-only beside the edited one: its curves in the
+        plots (labelled by its file name) and its bodies drawn faint.
     """
 
     def __init__(self, bike, *, host: str = "127.0.0.1", port: int = 8080, steps: int = 201,
                  verbose: bool = False, read_only: bool = False, save_dir=None, photo=None,
-                 fork: str | None = None):
+                 fork: str | None = None, compare=None):
         import viser
 
         from .guard import AccessGate, InputGate, PortError, check_port, gated_serve
 
-        self.state = EditorState(bike, steps=steps, read_only=read_only, save_dir=save_dir, fork=fork)
+        self.state = EditorState(bike, steps=steps, read_only=read_only, save_dir=save_dir, fork=fork, compare=compare)
         check_port(host, port)
         self.gate = AccessGate(host, port)
         with gated_serve(self.gate), contextlib.redirect_stdout(io.StringIO()):
@@ -353,7 +356,8 @@ class ViewerApp(Panels, PhotoTracing):
         """Plots as tall as four fit in the page's height, the curves panel wider on a wide page."""
         from .panels import curves_width, plot_height
 
-        height, width = plot_height(size[1]), curves_width(size[0])
+        legend = LEGEND_PX if self.state.compare is not None else 0  # the compared bike's legend line
+        height, width = plot_height(size[1] - legend), curves_width(size[0])
         with self.lock:
             for handle in self.plots:
                 _put(handle, "height", height)
@@ -436,6 +440,7 @@ class ViewerApp(Panels, PhotoTracing):
             done = self.state.undo()
             if not done:
                 self.state.error = "nothing to undo"
+            self.show_photo_of_state()
             self.push()
             return done
 
@@ -443,6 +448,7 @@ class ViewerApp(Panels, PhotoTracing):
         """Go back to the bike as loaded."""
         with self.lock:
             self.state.reset()
+            self.show_photo_of_state()
             self.push()
 
     def show_save_as_target(self) -> Path | None:
@@ -522,7 +528,8 @@ class ViewerApp(Panels, PhotoTracing):
                 self.torque_bar.visible = self.torque_scale.visible = False
                 self.torque_readout.content = f"**No heatmap:** {exc}"
             if plots:
-                for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks())):
+                for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks(),
+                                                              compare=st.compare_analysis)):
                     self.show_plot(handle, data)
             _put(self.readout, "content", readout_markdown(st))
             self._syncing = True
@@ -619,14 +626,14 @@ class ViewerApp(Panels, PhotoTracing):
 
 
 def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201,
-        read_only: bool = False, save_dir=None, photo=None, fork: str | None = None) -> ViewerApp:
+        read_only: bool = False, save_dir=None, photo=None, fork: str | None = None, compare=None) -> ViewerApp:
     """Serve the viewer for ``bike`` and print its address; with ``block``, until Ctrl-C."""
     import sys
 
     from .guard import is_loopback
 
     app = ViewerApp(bike, host=host, port=port, steps=steps, read_only=read_only, save_dir=save_dir, photo=photo,
-                    fork=fork)
+                    fork=fork, compare=compare)
     if not is_loopback(host):
         what = "see the bike" if read_only else f"edit it and save .toml files under {app.state.save_dir}"
         print(f"linkage view: warning: --host {host} is reachable from other machines: anyone who has the "

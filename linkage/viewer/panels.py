@@ -8,6 +8,7 @@ callback to an app method; what the panels show comes from
 
 from __future__ import annotations
 
+import html
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -23,10 +24,17 @@ if TYPE_CHECKING:
 
     from .scene import BikeScene
 
-__all__ = ["Panels", "PointField", "header_markdown", "plot_height", "curves_width", "PANEL_WIDTH",
+__all__ = ["Panels", "PointField", "header_markdown", "compare_name", "compare_legend", "COMPARE_COLOUR",
+            "plot_height", "curves_width", "PANEL_WIDTH",
             "CURVES_WIDTH", "PLOT_HEIGHT", "SNAPS", "gearbox_label"]
 
 _FAINT = "rgba(0, 0, 0, 0.28)"
+#: The compared bike's curves (``linkage view A.toml B.toml``): one colour no edited curve uses; a plot's
+#: second curve of it dotted.
+COMPARE_COLOUR = "#17becf"
+COMPARE_DASHES = (None, (2, 3))
+#: Height (CSS px) the compared bike's legend line takes above the plots.
+LEGEND_PX = 26
 #: Width (CSS px) of the control panel (docked right) and of the curves panel
 #: (docked left): at 1280 px the bike keeps about half the window; both collapse.
 PANEL_WIDTH = 310
@@ -68,6 +76,18 @@ def gearbox_label(ratio: float) -> str:
 def _save_as_default(bike) -> str:
     src = bike.source
     return "bike_edited.toml" if src is None else f"{src.stem}_edited.toml"
+
+
+def compare_name(bike) -> str:
+    """How the compared bike is labelled: its file's name (or its name, for a bike not read from a file)."""
+    return bike.source.name if bike.source is not None else bike.name
+
+
+def compare_legend(bike) -> str:
+    """The curves panel's legend line when a second bike is compared."""
+    return (f"<div class='linkage-compare-legend' style='font-size:12px;line-height:16px;white-space:nowrap;"
+            f"overflow:hidden;text-overflow:ellipsis'><span style='color:{COMPARE_COLOUR};font-weight:bold'>━━ "
+            f"{html.escape(compare_name(bike))}</span> compared, read-only</div>")
 
 
 def header_markdown(name: str, path) -> str:
@@ -252,11 +272,18 @@ class Panels:
         self.plots = []
         self.curves_panel = gui.add_panel()
         with self.curves_panel.add_tab("Curves vs travel"):
-            for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis, self._marks())):
+            if st.compare is not None:
+                self.compare_legend = gui.add_html(compare_legend(st.compare))
+            for (title, series), data in zip(PLOTS, plot_data(st.analysis, st.original_analysis, self._marks(),
+                                                              compare=st.compare_analysis)):
                 cfg: list[Any] = [{"label": "wheel travel (mm)"}]
                 cfg += [{"label": label, "stroke": colour, "width": 2} for _, label, colour in series]
                 cfg += [{"label": f"{label} (loaded)", "stroke": _FAINT, "width": 1.5, "dash": (6, 4)}
                         for _, label, _ in series]
+                if st.compare is not None:
+                    cfg += [{"label": f"{label} ({compare_name(st.compare)})", "stroke": COMPARE_COLOUR, "width": 2,
+                             **({"dash": dash} if dash else {})}
+                            for (_, label, _), dash in zip(series, COMPARE_DASHES)]
                 cfg += [{"label": f"{label} ({mark})", "stroke": colour, "width": 0,
                          "points": {"show": True, "size": MARK_STYLE[mark]["size"],
                                     "width": MARK_STYLE[mark]["width"], "stroke": colour,

@@ -35,35 +35,61 @@ MARKS = ("sag", "shown")
 MARK_STYLE = {"sag": {"size": 16, "width": 2, "filled": False}, "shown": {"size": 10, "width": 2, "filled": True}}
 
 
-def plot_data(analysis, original, marks=None) -> list[tuple[np.ndarray, ...]]:
+def _at(x, curves: dict, order, name: str) -> np.ndarray:
+    """``curves[name]`` (sorted by ``order``) interpolated at travel ``x``: NaN outside its range."""
+    xs, ys = curves["wheel_travel"][order], curves[name][order]
+    ok = np.isfinite(ys) & np.isfinite(xs)
+    if ok.sum() < 2:
+        return np.full_like(x, np.nan)
+    return np.interp(x, xs[ok], ys[ok], left=np.nan, right=np.nan)
+
+
+def plot_data(analysis, original, marks=None, *, compare=None) -> list[tuple[np.ndarray, ...]]:
     """uPlot data for :data:`PLOTS`: x = the edited design's wheel travel (mm).
 
     Each plot holds, per curve, the edited design's values (exactly the
     library's samples) and the loaded design's curve at the same travel
     (NaN outside its range).  Samples are sorted by travel, as uPlot needs.
-    ``marks`` (``{"sag": values, "shown": values}``, curve values at one
-    stroke each) adds, per mark (in :data:`MARKS` order) and curve, a series
-    that is NaN except at the sample nearest that stroke's wheel travel,
-    where it holds the exact value at that stroke: the cursor dots.
+    ``compare`` (the analysis of a second, read-only bike) adds its curves,
+    per curve, interpolated at the same travel; where its travel goes beyond
+    the edited design's, x goes on with its own samples (the edited and
+    loaded curves are NaN there).  ``marks`` (``{"sag": values, "shown":
+    values}``, curve values at one stroke each) adds, per mark (in
+    :data:`MARKS` order) and curve, a series that is NaN except at the
+    sample nearest that stroke's wheel travel, where it holds the exact
+    value at that stroke: the cursor dots.
     """
     c = analysis.curves.as_dict()
     o = original.curves.as_dict()
     order = np.argsort(c["wheel_travel"], kind="stable")
     x = c["wheel_travel"][order]
     o_order = np.argsort(o["wheel_travel"], kind="stable")
-    ox = o["wheel_travel"][o_order]
+    k_curves = k_order = None
+    n = len(x)
+    if compare is not None:
+        k_curves = compare.curves.as_dict()
+        k_order = np.argsort(k_curves["wheel_travel"], kind="stable")
+        kx = k_curves["wheel_travel"][k_order]
+        kx = kx[np.isfinite(kx)]
+        lo, hi = np.nanmin(x), np.nanmax(x)
+        x = np.concatenate([kx[kx < lo], x, kx[kx > hi]])
+    first = 0 if compare is None else int((kx < lo).sum())
+
+    def edited(values):  # the edited design's samples, NaN where x is the compared bike's own
+        out = np.full_like(x, np.nan)
+        out[first:first + n] = values[order]
+        return out
+
     out = []
     for _, series in PLOTS:
         arrays = [x]
         for name, _, _ in series:
-            arrays.append(c[name][order])
+            arrays.append(edited(c[name]))
         for name, _, _ in series:
-            oy = o[name][o_order]
-            ok = np.isfinite(oy)
-            if ok.sum() >= 2:
-                arrays.append(np.interp(x, ox[ok], oy[ok], left=np.nan, right=np.nan))
-            else:
-                arrays.append(np.full_like(x, np.nan))
+            arrays.append(_at(x, o, o_order, name))
+        if k_curves is not None:
+            for name, _, _ in series:
+                arrays.append(_at(x, k_curves, k_order, name))
         for values in (marks[m] for m in MARKS if m in (marks or {})):
             k = int(np.nanargmin(np.abs(x - float(values["wheel_travel"])))) if np.isfinite(
                 values["wheel_travel"]) else None

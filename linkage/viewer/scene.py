@@ -13,7 +13,7 @@ import numpy as np
 from .readout import ground_captions
 from .state import EditorState
 
-__all__ = ["SCALE", "HANDLE_PX", "HANDLE_SCALE", "BikeScene", "scene_image",
+__all__ = ["SCALE", "HANDLE_PX", "HANDLE_SCALE", "BikeScene", "scene_image", "add_page_label",
             "camera_for", "circle_segments", "outline_segments",
            "colour_bar"]
 
@@ -37,6 +37,9 @@ GEOMETRY_GROUND_COLOUR = (215, 150, 40)
 IC_COLOUR = (200, 0, 200)
 PATH_COLOUR = (31, 119, 180)
 SQUAT_COLOUR = (0, 150, 136)
+#: The compared bike (``linkage view A.toml B.toml``), drawn faint behind the edited one: the plots'
+#: colour for it (:data:`linkage.viewer.panels.COMPARE_COLOUR`), lightened.
+COMPARE_COLOUR = (120, 215, 225)
 
 
 def scene_image(photo) -> np.ndarray:
@@ -49,6 +52,17 @@ def scene_image(photo) -> np.ndarray:
     img = np.ascontiguousarray(photo.shown[::-1])
     alpha = np.full(img.shape[:2] + (1,), int(round(255 * float(photo.opacity))), np.uint8)
     return np.concatenate([img, alpha], axis=-1)
+
+
+def add_page_label(scene, name: str, text: str, **options):
+    """A label node the page script draws as page text (see :mod:`linkage.viewer.page`): the GPU draws it at zero size.
+
+    Its text, anchor, visibility, position and ``font_screen_scale`` are what
+    the page shows; the page lays every such label out so that none overlaps
+    another (viser's own labels can cover each other) and shows a point's name
+    on hover.
+    """
+    return scene.add_label(name, text, font_size_mode="scene", font_scene_height=0.0, **options)
 
 
 def _xyz(xy) -> np.ndarray:
@@ -179,10 +193,10 @@ class BikeScene:
                                              thickness=3.0, thickness_units="screen")
         self.idlers = scene.add_line_segments("/bike/drivetrain/idlers", z, CHAIN_COLOUR, **thin)
         self.ground = scene.add_line_segments("/bike/ground", z, GROUND_COLOUR, **thin)
-        self.ground_label = scene.add_label("/bike/ground/label", "", anchor="bottom-left", font_screen_scale=0.8)
+        self.ground_label = add_page_label(scene, "/bike/ground/label", "", anchor="bottom-left", font_screen_scale=0.8)
         self.geometry_ground = scene.add_line_segments("/bike/geometry_ground", z, GEOMETRY_GROUND_COLOUR, **thin,
                                                        visible=False)
-        self.geometry_ground_label = scene.add_label("/bike/geometry_ground/label", "", anchor="top-right",
+        self.geometry_ground_label = add_page_label(scene, "/bike/geometry_ground/label", "", anchor="top-right",
                                                      font_screen_scale=0.8, visible=False)
         self.fork = scene.add_line_segments("/bike/fork", z, SHOCK_COLOUR, thickness=6.0, thickness_units="screen",
                                             visible=bike.geometry is not None)
@@ -194,7 +208,7 @@ class BikeScene:
                                       cast_shadow=False, receive_shadow=False)
         self.cg = scene.add_icosphere("/bike/cg", radius=12.0 * SCALE, color=(0, 0, 0), subdivisions=2,
                                       cast_shadow=False, receive_shadow=False)
-        self.cg_label = scene.add_label("/bike/cg/label", "centre of mass", position=(0.02, 0.0, 0.0),
+        self.cg_label = add_page_label(scene, "/bike/cg/label", "centre of mass", position=(0.02, 0.0, 0.0),
                                         anchor="center-left", font_screen_scale=0.9)
         self.squat_lines = scene.add_line_segments("/bike/construction/anti_squat", z, SQUAT_COLOUR,
                                                    thickness=1.5, thickness_units="screen", visible=False)
@@ -211,16 +225,34 @@ class BikeScene:
                 f"/controls/{name}", scale=HANDLE_PX, fixed=True, active_axes=(True, True, False),
                 disable_rotations=True, depth_test=False, line_width=4.0, visible=False)
         #: Each point's name, shown when it is selected (or all, with :attr:`all_labels`).
-        self.labels = {name: scene.add_label(f"/bike/labels/{name}", name, anchor="top-right",
+        self.labels = {name: add_page_label(scene, f"/bike/labels/{name}", name, anchor="top-right",
                                              font_screen_scale=0.9, visible=False)
                        for name in bike.point_names}
         self.selected: str | None = None
         self.all_labels = False
         self.next_ring = scene.add_line_segments("/bike/next_point", z, (255, 0, 160), thickness=4.0,
                                             thickness_units="screen", visible=False)
-        self.note = scene.add_label("/bike/note", "", anchor="top-left", font_screen_scale=0.9, visible=False)
+        self.note = add_page_label(scene, "/bike/note", "", anchor="top-left", font_screen_scale=0.9, visible=False)
         self._ringed: str | None = None
+        self.compare = None if state.compare is None else self._draw_compared(state.compare)
         self.update(state)
+
+    def _draw_compared(self, other):
+        """The compared bike as drawn in its file, faint and just behind the edited one (it never moves)."""
+        bodies = []
+        for body in other.bodies:
+            xy = other.coords[[other.index(p) for p in body.points]]
+            if body is other.frame:
+                xy = np.vstack([[0.0, 0.0], xy])  # the BB is on the frame
+            bodies.append(outline_segments(xy))
+        w = other.wheels
+        e1, e2 = (other.point(e) for e in other.shock.eyes)
+        segments = np.concatenate(bodies + [_line_through(e1, e2), circle_segments(other.point(w.rear_axle),
+                                                                                   w.rear_radius),
+                                            circle_segments(other.point(w.front_axle), w.front_radius)])
+        segments[..., 2] = -0.001
+        return self.scene.add_line_segments("/compare/bike", segments, COMPARE_COLOUR, thickness=4.0,
+                                            thickness_units="screen")
 
     def select(self, name: str | None) -> None:
         """Show only ``name``'s handle and label (None: no handle)."""

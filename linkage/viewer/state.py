@@ -19,7 +19,7 @@ import numpy as np
 
 from ..analysis import Analysis, analyze
 from ..bike import Bike
-from ..errors import LinkageError, LinkageWarning, UsageError
+from ..errors import BikeFileError, LinkageError, LinkageWarning, UsageError
 from ..options import Attitude
 from ..geometry import fork_mode
 from .pose import Pose, pose_at
@@ -58,7 +58,8 @@ class EditorState(Saving):
     """
 
     def __init__(self, bike: Bike, *, steps: int = 201, gear=None, attitude: str = "level", fork: str | None = None,
-                 gearbox_ratio=None, save_dir: str | Path | None = None, read_only: bool = False):
+                 gearbox_ratio=None, save_dir: str | Path | None = None, read_only: bool = False,
+                 compare: Bike | None = None):
         self.lock = threading.RLock()
         self._caught: dict[int, tuple[object, list[str]]] = {}
         self.steps = int(steps)
@@ -73,6 +74,8 @@ class EditorState(Saving):
         self.stroke = float(np.clip(drawn_stroke(bike), 0.0, bike.shock.stroke))
         self.error: str | None = None
         self.undo_stack: list[Bike] = []
+        #: ``{undo depth: photo}``: the photo an edit replaced (levelling turns the photo with the bike).
+        self._photo_before: dict[int, object] = {}
         self._group_open = False
         self._group_pushed = False
         with _Caught() as caught:  # what the loader warned about this bike, as the command line printed it
@@ -80,6 +83,9 @@ class EditorState(Saving):
         self.analysis = self._analyze(bike)  # raises if the loaded bike does not assemble
         self._remember(self.analysis, caught.messages + self._caught[id(self.analysis)][1])
         self.original_analysis = self.analysis
+        #: A second bike shown beside the edited one, read-only (``linkage view A.toml B.toml``), or None.
+        self.compare = compare
+        self.compare_analysis = self._analyze_compare()  # raises, naming its file, if it does not assemble
         self.pose = self._pose(bike, self.analysis)
         self.revision = 0  # bumped on every accepted change
         #: True when the file gives no ``[shock] eye_to_eye``: the top-out
@@ -108,6 +114,25 @@ class EditorState(Saving):
         self._remember(analysis, caught.messages)
         return analysis
 
+    def _analyze_compare(self) -> Analysis | None:
+        """The compared bike's analysis at the edited one's attitude, sag and fork (its own gear if it lacks ours)."""
+        other = self.compare
+        if other is None:
+            return None
+        try:
+            fork = fork_mode(other, self.fork if self.fork == "top" or other.fork is not None else None)
+            try:
+                gear = other.gear(self.gear)
+            except LinkageError:
+                gear = other.gear(None)
+            with _Caught():  # its warnings were printed when it was loaded; the edited bike's are the ones shown
+                return analyze(self._with_sag(other), gear=gear, steps=self.steps, attitude=self.attitude, fork=fork,
+                               gearbox_ratio=_gearbox_ratio(other, None))
+        except (LinkageError, FloatingPointError, ZeroDivisionError) as exc:
+            where = f"{other.source}" if other.source else f"the compared bike {other.name!r}"
+            text = _one_line(exc)
+            raise BikeFileError(text if text.startswith(where) else f"{where}: {text}") from None
+
     def _remember(self, result, messages: list[str]) -> None:
         """Keep the warnings the library gave while computing ``result`` (the last few results only)."""
         self._caught[id(result)] = (result, messages)
@@ -130,6 +155,7 @@ class EditorState(Saving):
     def _refresh(self) -> None:
         self.analysis = self._analyze(self.bike)
         self.original_analysis = self._analyze(self.original)
+        self.compare_analysis = self._analyze_compare()
         self.pose = self._pose(self.bike, self.analysis)
         self.revision += 1
 
@@ -273,11 +299,26 @@ class EditorState(Saving):
                 self.error = _one_line(exc)
                 return self.error
             if not (self._group_open and self._group_pushed):
-                self.undo_stack.append(self.bike)
+                self._push_undo()
                 self._group_pushed = self._group_open
             self.bike, self.analysis, self.pose, self.error = candidate, analysis, pose, None
             self.revision += 1
             return None
+
+    def _push_undo(self) -> None:
+        """Put the current bike on the undo stack (a photo kept for an earlier edit at that depth is dropped)."""
+        self.undo_stack.append(self.bike)
+        self._photo_before.pop(len(self.undo_stack), None)
+
+    def photo_with_last_edit(self, photo) -> None:
+        """The last edit also changed the photo to ``photo`` (levelling turns it with the bike).
+
+        Undoing that edit restores the photo it replaced, as well as the bike.
+        """
+        with self.lock:
+            if self.undo_stack:
+                self._photo_before[len(self.undo_stack)] = self.photo
+            self.photo = photo
 
     def _set_bike(self, bike: Bike) -> None:
         self.bike = bike
@@ -309,22 +350,29 @@ class EditorState(Saving):
         """Make ``bike`` (an earlier design of this session) the edited one; undoable."""
         with self.lock:
             if bike is not self.bike:
-                self.undo_stack.append(self.bike)
+                self._push_undo()
                 self._set_bike(bike)
 
     def undo(self) -> bool:
-        """Go back one edit; False when there is nothing to undo."""
+        """Go back one edit (and to the photo it replaced, if it changed it); False when there is nothing to undo."""
         with self.lock:
             if not self.undo_stack:
                 return False
+            photo = self._photo_before.pop(len(self.undo_stack), None)
             self._set_bike(self.undo_stack.pop())
+            if photo is not None:
+                self.photo = photo
             return True
 
     def reset(self) -> None:
-        """Back to the design as loaded (undoable)."""
+        """Back to the design as loaded, and the photo as it was before any edit turned it (undoable)."""
         with self.lock:
+            depths = [d for d in self._photo_before if d <= len(self.undo_stack)]  # (a reload emptied the stack)
+            first = self._photo_before[min(depths)] if depths else None
             if self.bike is not self.original:
-                self.undo_stack.append(self.bike)
+                self._push_undo()
+                if first is not None and first is not self.photo:
+                    self.photo_with_last_edit(first)
             self._set_bike(self.original)
 
     @property

@@ -39,6 +39,8 @@ class PhotoTracing:
     photo_status: Any
     photo_distance: Any
     photo_image: Any
+    #: The photo the scene shows (the state's photo may change under it: an undone levelling).
+    _photo_shown: Any = None
     photo_flip_box: Any
     photo_rotate_dropdown: Any
     photo_opacity_slider: Any
@@ -91,7 +93,7 @@ class PhotoTracing:
     def _show_photo(self, photo, message: str) -> None:
         from .scene import SCALE
 
-        self.state.photo = photo
+        self.state.photo = self._photo_shown = photo
         w, h = photo.size
         c = photo.centre()
         if self.photo_image is not None:
@@ -109,6 +111,13 @@ class PhotoTracing:
         finally:
             self._syncing_photo = False
         self.photo_status.content = message + f"  \nScale {photo.scale:.4f} mm/px."
+
+    def show_photo_of_state(self) -> None:
+        """Show the state's photo when an undo or reset changed it (the photo an undone levelling turned)."""
+        with self.lock:
+            photo = self.state.photo
+            if photo is not None and photo is not self._photo_shown:
+                self._show_photo(photo, f"Photo `{photo.file.name}` as it was before the undone edit.")
 
     def transform_photo(self) -> None:
         """Mirror, turn or fade the photo as its controls say (its centre stays where it is)."""
@@ -225,6 +234,7 @@ class PhotoTracing:
             error = self.move_points(turned, shown=False)
             if error:
                 raise UsageError(f"the traced bike cannot be levelled: {error}")
-            if self.state.photo is not None:
-                self._show_photo(self.state.photo.turned(math.degrees(angle)), "Levelled.")
+            if self.state.photo is not None:  # turned with the bike: undoing the levelling turns it back
+                self.state.photo_with_last_edit(self.state.photo.turned(math.degrees(angle)))
+                self._show_photo(self.state.photo, "Levelled.")
             return math.degrees(angle)
