@@ -328,3 +328,62 @@ def test_the_checks_only_program_shares_the_passes_constants():
         table = checker.table.copy()
         table[row, col] = value
         assert not shares_constants(replace(checker, table=table), prog), (row, col)
+
+
+@pytest.mark.parametrize("name", bikes.GOOD)
+@pytest.mark.parametrize("count", [3, 80])  # below 64 geometries the kernel loops over samples, else geometries
+def test_the_serial_compiled_pass_gives_the_parallel_ones_numbers(name, count):
+    """The compiled kernel on one thread (small batches, one worker) and on numba's threads: the same bits."""
+    pytest.importorskip("numba")
+    from linkage.kinematics import _numba
+    from linkage.kinematics.kernel import constants, program
+    from linkage.kinematics.topology import plan_for
+
+    base, coords, e2e = _batch(name, count, 2.0, seed=29)
+    plan = plan_for(base)
+    n = coords.shape[1]
+    every = tuple(range(n))
+    prog = program(plan, n, every, every, tuple(range(len(plan.body_names))))
+    q = np.linspace(0.0, base.shock.stroke, 33)[None, :]
+    if not plan.shock_driven:  # a rotation-driven plan's driver is an angle (rad)
+        q = np.linspace(-0.2, 0.2, 33)[None, :]
+    out = {}
+    for parallel in (True, False):
+        P, V = np.empty((2, n, count, 33)), np.empty((2, n, count, 33))
+        W, ok = np.empty((len(plan.body_names), count, 33)), np.ones(count, dtype=bool)
+        _numba.solve(prog, constants(prog, coords), coords, e2e, q, P, V, W, None, ok, parallel=parallel)
+        out[parallel] = (P, V, W, ok)
+    for a, b in zip(out[True], out[False]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_single_threaded_holds_for_its_thread_and_block_only(monkeypatch):
+    """Inside ``single_threaded`` a solve uses one thread, and the compiled pass runs serially; outside and on
+    other threads the machine's cores (and a large batch the parallel pass)."""
+    import threading
+
+    from linkage.kinematics import evaluators
+
+    monkeypatch.setattr(evaluators.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    assert evaluators.kernel_threads() == 4
+    seen = []
+    with evaluators.single_threaded():
+        assert evaluators.kernel_threads() == 1
+        other = threading.Thread(target=lambda: seen.append(evaluators.kernel_threads()))
+        other.start()
+        other.join()
+    assert seen == [4] and evaluators.kernel_threads() == 4
+    calls: list = []
+
+    class Fake:
+        def solve(self, *args, parallel, **kw):
+            calls.append(parallel)
+
+    ev = object.__new__(evaluators.NumbaEvaluator)  # only the choice of pass is looked at
+    ev.ref, ev._numba = np.zeros((evaluators.SERIAL_SAMPLES // 8, 1, 2)), Fake()
+    ev.prog, ev.const, ev.e2e, ev.out = None, None, None, evaluators.Outputs(1, 1, 0, 0, 0, False, 1)
+    ev.solve_pass(np.zeros((1, 8)), check=True)  # SERIAL_SAMPLES samples: numba's threads
+    ev.solve_pass(np.zeros((1, 7)), check=True)  # fewer: one thread
+    with evaluators.single_threaded():
+        ev.solve_pass(np.zeros((1, 8)), check=True)
+    assert calls == [True, False, False]

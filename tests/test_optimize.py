@@ -256,6 +256,21 @@ def test_full_factorial_sweep_local_and_on_a_cluster():
     np.testing.assert_array_equal(far.values["travel"], res.values["travel"])
 
 
+def test_each_worker_solves_on_its_own_thread():
+    """A chunk on a thread of ``workers`` or on a dask worker solves on that thread alone, so that the workers,
+    not the kernel, share the cores; the caller's own solves keep every core."""
+    distributed = pytest.importorskip("dask.distributed")
+    from linkage.kinematics.evaluators import kernel_threads
+    from linkage.synthesis.designs import map_chunks
+
+    cores = kernel_threads()
+    assert map_chunks(lambda c: kernel_threads(), [0, 1, 2], workers=2) == [1, 1, 1]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        assert map_chunks(lambda c: kernel_threads(), [0, 1, 2], client=client) == [1, 1, 1]
+    assert kernel_threads() == cores
+
+
 # ------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("args, msg", [
     (["--move", "nowhere", "--target", "travel=1:2"], "unknown point"),
@@ -281,7 +296,7 @@ def test_no_design_linkage_analyze_refuses_is_returned_or_written(tmp_path, monk
     import warnings
 
     from linkage.errors import ImplausibleError
-    from linkage.plausibility import check_design
+    from linkage.design_check import check_design
 
     search_module = importlib.import_module("linkage.synthesis.search")
     bike = examples.load("horst")
