@@ -36,6 +36,19 @@ def test_a_bad_second_bike_is_one_line_and_exit_2_before_any_server(tmp_path, ca
     assert len(err) == 1 and "missing.toml" in err[0], err
 
 
+def test_a_second_bike_that_does_not_assemble_is_refused_naming_its_file(tmp_path):
+    from linkage.errors import BikeFileError
+    from linkage.viewer.state import EditorState
+
+    path = tmp_path / "b.toml"
+    shutil.copy(examples.path("horst"), path)
+    other = load_bike(path)
+    p = other.point("rocker_pivot")
+    broken = other.with_points({"rocker_pivot": [float(p[0]), float(p[1]) + 300.0]})  # the rocker cannot reach
+    with pytest.raises(BikeFileError, match=r"b\.toml: .*cannot assemble"):
+        EditorState(examples.load("horst"), compare=broken)
+
+
 def test_plot_data_holds_the_compared_bikes_own_samples_and_the_edited_ones_untouched():
     from linkage.viewer.readout import PLOTS, plot_data
 
