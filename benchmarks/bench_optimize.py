@@ -14,8 +14,11 @@ Printed, for the numpy kernel and (with the ``fast`` extra) numba:
 * ``linkage.sweep`` over a full-factorial grid of the three points
   (5 x 5 positions each within +-10 mm, 15 625 designs), evaluations per second;
 * ``linkage.optimize`` on the same problem (its own populations, polish
-  off), evaluations per second at the default population and at a large
-  one, against the same candidates evaluated as one sweep batch (the cost
+  off), evaluations per second at the default population over 10
+  generations and over the default 60 (a search's fixed costs, the drawn
+  bike's evaluation and the returned designs' checks, weigh less over a
+  whole run), and at a large population over 10, each against the same
+  candidates evaluated as one sweep batch (the cost
   of a design depends on how far its checks let it go, so a sweep of other
   designs is not the same work);
 * the time to meet the target (polish on and off);
@@ -113,7 +116,7 @@ def main(argv=None) -> int:
     search_module = importlib.import_module("linkage.synthesis.search")  # the module (the package exports a function)
     from linkage.synthesis.designs import evaluate_population
 
-    def optimize_with_archive(pop):
+    def optimize_with_archive(pop, maxiter=10):
         """optimize's evaluations/s, and the candidates it evaluated (recorded on the way)."""
         seen = []
 
@@ -123,7 +126,7 @@ def main(argv=None) -> int:
 
         search_module.evaluate_population = recording
         try:
-            r = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=0, popsize=pop, maxiter=10, polish=False,
+            r = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=0, popsize=pop, maxiter=maxiter, polish=False,
                                  progress=False)
         finally:
             search_module.evaluate_population = evaluate_population
@@ -149,13 +152,14 @@ def main(argv=None) -> int:
                     out[k] = (t, res)
         return out
 
-    def optimize_run(pop):
+    def optimize_run(pop, maxiter=10):
         def run():
-            r, archive = optimize_with_archive(pop)
+            r, archive = optimize_with_archive(pop, maxiter)
             return r.seconds, (r, archive)  # the search's own seconds
         return run
 
-    pops = {"optimize": 24, "optimize, popsize 200": 200}
+    # (popsize, generations): the default population over 10 and over the default 60 generations, a large one
+    pops = {"optimize": (24, 10), "optimize, popsize 200": (200, 10), "optimize, 60 generations": (24, 60)}
     rates: dict = {}
     for kernel in _kernels() if args.part != "cluster" else ():
         with options.using(kernel=kernel):
@@ -163,7 +167,7 @@ def main(argv=None) -> int:
                                                                   points=state_points(bike),
                                                                   bodies=state_bodies(bike))),
                                "sweep": timed(lambda: sweep_designs(problem, cands)),
-                               **{label: optimize_run(pop) for label, pop in pops.items()}})
+                               **{label: optimize_run(*run) for label, run in pops.items()}})
             res = got["sweep"][1]
             row = {"floor": xy.shape[0] / got["floor"][0], "sweep": xy.shape[0] / got["sweep"][0]}
             print(f"[{kernel}] floor (bare solve_batch of the {xy.shape[0]} grid designs): {row['floor']:,.0f}/s; "

@@ -264,7 +264,8 @@ def rear_state(bike, sol, *, topout=None, index=slice(None), front=None, fork=No
 
 
 def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius: str = "exact",
-                invalid: str = "raise", gearbox_ratio=None, chunk: int | None = CHUNK) -> Curves:
+                invalid: str = "raise", gearbox_ratio=None, chunk: int | None = CHUNK,
+                geometry: bool = True) -> Curves:
     """Every curve of the rear end from its kinematic state (the one composition of the chain).
 
     Parameters
@@ -291,6 +292,9 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
         :data:`CHUNK`; the values do not depend on it.  None: all at once.
         Routed chains (idlers, an output sprocket) and arrays of gearbox
         ratios are composed at once.
+    geometry : bool
+        Also the geometry curves (:data:`linkage.geometry.GEOMETRY_NAMES`);
+        False leaves them out (the other curves are the same).
 
     Returns
     -------
@@ -302,7 +306,8 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
     size = int(np.prod(shape)) if shape else 1
     if chunk is not None and shape and size > chunk and not bike.drivetrain.routed and np.ndim(gearbox_ratio) == 0:
         return _chunked(bike, state, shape, gear, max(1, int(chunk) // max(1, size // shape[0])),
-                        attitude=attitude, radius=radius, invalid=invalid, gearbox_ratio=gearbox_ratio)
+                        attitude=attitude, radius=radius, invalid=invalid, gearbox_ratio=gearbox_ratio,
+                        geometry=geometry)
     w = bike.wheels
     r_ring, r_cog = gear_radii(bike, gear, radius=radius)
     shape = np.broadcast_shapes(state.axle.shape[:-1], np.shape(r_ring), np.shape(r_cog))
@@ -353,9 +358,10 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
               "ic_x": ic[..., 0], "ic_y": ic[..., 1], "chain_growth": growth, "pedal_kickback": kick,
               "anti_squat": squat, "anti_rise": rise, "frame_pitch": np.broadcast_to(pitch, shape) + 0.0}
     # geometry, always in the pitch attitude at the fork's compression
-    with np.errstate(invalid="ignore", divide="ignore"):
-        values.update(_geometry.geometry_curves(bike, axle, front, compression, points=points,
-                                                pitch_ground=gr if attitude == "pitch" else None))
+    if geometry:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            values.update(_geometry.geometry_curves(bike, axle, front, compression, points=points,
+                                                    pitch_ground=gr if attitude == "pitch" else None))
     return Curves(values, line, gr)
 
 

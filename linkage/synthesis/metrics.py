@@ -192,10 +192,11 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
     front = None if front is None else np.asarray(front)[:, None, :]
     state = rear_state(bike, sol, index=[0, -2, -1], front=front, fork=fork, front_points=front_points)
     cache: dict = {}
+    geometry = any(m.name in GEOMETRY_NAMES for m in metrics)  # the geometry curves only when a metric is one
 
     def curves(g):
         if g not in cache:
-            cache[g] = rear_curves(bike, state, gear=g, attitude=attitude, invalid="nan")
+            cache[g] = rear_curves(bike, state, gear=g, attitude=attitude, invalid="nan", geometry=geometry)
         return cache[g]
 
     ia = sol.point_names.index(bike.wheels.rear_axle)
@@ -207,7 +208,7 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
         g = m.gear or gear
         if g not in whole:
             every = rear_state(bike, sol, index=slice(0, -1), front=front, fork=fork, front_points=front_points)
-            whole[g] = rear_curves(bike, every, gear=g, attitude=attitude, invalid="nan")
+            whole[g] = rear_curves(bike, every, gear=g, attitude=attitude, invalid="nan", geometry=geometry)
         out[m.text] = deviation(m, whole[g])
     for m in [m for m in metrics if m.where != "curve" and m.name not in RIDE_METRICS]:
         gears = [m.gear or gear] if not m.all_gears else [(gear[0], c) for c in bike.drivetrain.cogs]
