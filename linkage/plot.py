@@ -65,7 +65,7 @@ def joint_names(bike) -> list[str]:
 
 
 def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0, label=None, wheels=True,
-              chainring=False, pivot_label=None, chain=None, ls="-", key=False):
+              chainring=False, pivot_label=None, chain=None, ls="-", key=False, autoscale=True):
     """Draw the frame, links, shock and wheels at one state; returns the axes.
 
     Parameters
@@ -89,6 +89,9 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
         idler (or front sprocket) to cog, is the chain-force line (drawn thicker).
     key : bool
         Label the tyres, the sprockets and the chain for a legend.
+    autoscale : bool
+        Let the circles widen the axes' data limits (``False`` for axes whose
+        limits are set: it spares computing each circle's extent).
     """
     from matplotlib.patches import Circle
 
@@ -113,18 +116,19 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
                 label=pivot_label)
     e = points[[idx[p] for p in bike.shock.eyes]]
     ax.plot(e[:, 0], e[:, 1], "-", color="0.35", lw=5, alpha=0.6 * alpha, solid_capstyle="butt", zorder=3)
+    add = ax.add_patch if autoscale else ax.add_artist
     if wheels:
         w = bike.wheels
         for k, (name, r) in enumerate(((w.rear_axle, w.rear_radius), (w.front_axle, w.front_radius))):
-            ax.add_patch(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1, zorder=2,
-                                label="tyres" if key and k == 0 else None))
+            add(Circle(points[idx[name]], r, fill=False, color=color, alpha=0.35 * alpha, lw=1, zorder=2,
+                       label="tyres" if key and k == 0 else None))
     front = points[idx[bike.drivetrain.output]] if bike.drivetrain.output else np.zeros(2)
     if chainring:
         ring = float(bike.drivetrain.radius(bike.drivetrain.chainrings[0]))
-        ax.add_patch(Circle(tuple(front), ring, fill=False, ec=color, alpha=alpha, lw=1.0, ls="--", zorder=2,
-                            label=f"chainring ({bike.drivetrain.chainrings[0]} teeth)" if key else None))
+        add(Circle(tuple(front), ring, fill=False, ec=color, alpha=alpha, lw=1.0, ls="--", zorder=2,
+                   label=f"chainring ({bike.drivetrain.chainrings[0]} teeth)" if key else None))
     if chain is not None and chain is not False:
-        _draw_chain(ax, bike, points, None if chain is True else chain, color, alpha, key=key)
+        _draw_chain(ax, bike, points, None if chain is True else chain, color, alpha, key=key, add=add)
     ax.set_aspect("equal", adjustable="box")
     return ax
 
@@ -142,17 +146,18 @@ def chain_run_at(bike, points, gear=None):
     return chain_run(centres, signed_radii(radii, [i.side for i in d.idlers]), names=[i.point for i in d.idlers])
 
 
-def _draw_chain(ax, bike, points, gear, color, alpha, *, key=False):
+def _draw_chain(ax, bike, points, gear, color, alpha, *, key=False, add=None):
     from matplotlib.patches import Circle
 
+    add = ax.add_patch if add is None else add
     run = chain_run_at(bike, points, gear)
     ring, cog = bike.gear(gear)
     n = len(run.radii)
     names = {0: f"chainring ({ring} teeth)", n - 1: f"cog ({cog} teeth)"}
     for k, (c, r) in enumerate(zip(run.centres, run.radii)):
         label = names.get(k, "idler" if k == 1 else None) if key else None
-        ax.add_patch(Circle(tuple(c), abs(float(r)), fill=False, ec=color, alpha=0.8 * alpha, lw=1.0,
-                            ls="-" if 0 < k < n - 1 else "--", zorder=2, label=label))
+        add(Circle(tuple(c), abs(float(r)), fill=False, ec=color, alpha=0.8 * alpha, lw=1.0,
+                   ls="-" if 0 < k < n - 1 else "--", zorder=2, label=label))
     seg = run.segments()
     for k, (a, b) in enumerate(seg):
         last = k == len(seg) - 1
@@ -318,9 +323,11 @@ def _draw_poses(ax, a, color, label):
     """Top-out (faint), sag (solid, with the chain and the IC) and bottom-out (dashed, with the tyre envelope)."""
     c = a.curves
     k_sag = int(np.argmin(np.abs(c.shock_stroke - a.bike.shock.sag_stroke)))
-    draw_bike(a.bike, _fork_points(a, 0), ax=ax, color=color, alpha=0.3)
-    draw_bike(a.bike, _fork_points(a, k_sag), ax=ax, color=color, label=label, chain=a.gear)
-    draw_bike(a.bike, _fork_points(a, c.shock_stroke.size - 1), ax=ax, color=color, ls="--", wheels=False)
+    # the drawing's limits are set from every point over the stroke (_extent): no circle's extent is needed
+    draw_bike(a.bike, _fork_points(a, 0), ax=ax, color=color, alpha=0.3, autoscale=False)
+    draw_bike(a.bike, _fork_points(a, k_sag), ax=ax, color=color, label=label, chain=a.gear, autoscale=False)
+    draw_bike(a.bike, _fork_points(a, c.shock_stroke.size - 1), ax=ax, color=color, ls="--", wheels=False,
+              autoscale=False)
     w = a.bike.wheels
     rear = np.stack([c.axle_x, c.axle_y], axis=-1)
     step = max(1, (rear.shape[0] - 1) // 40)  # 40 tyres are plenty for the outline; keep the last one
@@ -328,7 +335,7 @@ def _draw_poses(ax, a, color, label):
     ax.plot(env[:, 0], env[:, 1], "-", color=color, lw=0.8, alpha=0.8, zorder=2)
     from matplotlib.patches import Circle
 
-    ax.add_patch(Circle((float(c.axle_x[-1]), float(c.axle_y[-1])), w.rear_radius, fill=False, ec=color,
+    ax.add_artist(Circle((float(c.axle_x[-1]), float(c.axle_y[-1])), w.rear_radius, fill=False, ec=color,
                         ls="--", lw=1.2, zorder=2))
     ax.plot(c.axle_x, c.axle_y, "-", color=color, lw=1)
     ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
