@@ -10,13 +10,15 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+import importlib
+
 from . import examples
 from .analysis import CURVE_NAMES, Analysis, Curves, analyze
 from .bike import Bike, Body, Drivetrain, Shock, Wheels
 from .errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
 from .kinematics.solution import BatchSolution, Solution
 from .kinematics.solver import solve, solve_batch
-from .validate import load_bike
+from .bikefile import load_bike
 
 #: Names served lazily, so ``import linkage`` stays light (scipy.optimize is imported on first use).
 _LAZY = {"optimize": "synthesis", "sweep": "synthesis", "loads": "statics", "tolerance": "tolerances"}
@@ -24,8 +26,6 @@ _LAZY = {"optimize": "synthesis", "sweep": "synthesis", "loads": "statics", "tol
 
 def __getattr__(name: str):
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'linkage' has no attribute {name!r}")
 

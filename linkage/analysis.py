@@ -19,11 +19,14 @@ import numpy as np
 
 from .curves import CURVE_NAMES, UNITS, Curves, RearState, rear_curves, rear_state
 from .errors import UsageError
-from .fileio import json_safe
+from .fileio import atomic_write_text, json_safe
 from .geometry import fork_mode
+from .jsonio import dumps
 from .kinematics.solution import Solution
 from .options import Attitude, SprocketRadius, check_count
 from .kinematics.solver import solve, stroke_grid
+from .plot import draw_bike, plot_analyses
+from .report import summary_table
 
 if TYPE_CHECKING:
     from .bike import Bike
@@ -157,8 +160,6 @@ class Analysis:
 
     def to_json(self) -> str:
         """The JSON text of :meth:`to_json_dict`, written by :func:`linkage.jsonio.dumps`."""
-        from .jsonio import dumps
-
         return dumps(self._document())
 
     def to_csv(self) -> str:
@@ -174,21 +175,15 @@ class Analysis:
 
     def to_table(self) -> str:
         """A human-readable summary table."""
-        from .report import summary_table
-
         return summary_table(self)
 
     def write(self, path: str | Path, *, format: str = "json") -> Path:
         """Write JSON or CSV to ``path`` atomically."""
-        from .fileio import atomic_write_text
-
         text = {"json": self.to_json, "csv": self.to_csv, "table": self.to_table}[format]()
         return atomic_write_text(path, text)
 
     def plot(self, *, axes=None, **kwargs):
         """Draw the publication figure (see :func:`linkage.plot.plot_analyses`); returns the axes."""
-        from .plot import plot_analyses
-
         return plot_analyses([self], axes=axes, **kwargs)
 
     def plot_curve(self, name: str, *, ax=None, **kwargs):
@@ -201,8 +196,6 @@ class Analysis:
 
     def draw(self, *, k: int = 0, ax=None, **kwargs):
         """Draw the linkage at stroke sample ``k`` on ``ax``; returns the axes."""
-        from .plot import draw_bike
-
         return draw_bike(self.bike, self.solution.points[k], ax=ax, **kwargs)
 
 

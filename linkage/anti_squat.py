@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .ground import Ground
+from .kinematics.instant_centre import instant_centre
 from .vector2d import dot, line_intersection, perp
 
 __all__ = ["anti_squat", "anti_squat_from_rate", "anti_rise", "brake_centre",
@@ -54,8 +55,6 @@ def anti_squat_from_rate(locked_rate, axle_velocity, axle_omega, ground: Ground,
 
 def brake_centre(axle, axle_velocity, omega) -> np.ndarray:
     """Instant centre of the caliper body: ``axle + (w x v_axle)/|w|^2``; NaN if it translates."""
-    from .kinematics.instant_centre import instant_centre
-
     return instant_centre(axle, axle_velocity, omega)
 
 

@@ -2,10 +2,12 @@
 
 A :class:`Bike` is an immutable value: named points (mm, BB origin, x towards
 the front wheel, y up), the rigid bodies that carry them, the shock, the
-wheels, the drivetrain, the brake and the mass centre.  :func:`load_bike`
-reads one from a TOML file; :meth:`Bike.from_dict` builds one in code; both
-run the same validation (in :mod:`linkage.validate`), so every bike that
-exists is well formed.
+wheels, the drivetrain, the brake and the mass centre (its parts are in
+:mod:`linkage.parts`).  :meth:`Bike.from_dict` builds one from the tables of
+a bike file, and :func:`linkage.load_bike` reads one from the file; both run
+the same validation (:mod:`linkage.chart` for a ``[chart]``,
+:mod:`linkage.validate`, then :func:`linkage.plausibility.check_static`), so
+every bike that exists is well formed.
 Kinematic consistency (one degree of freedom, assembly over the stroke) is
 checked by the solver in :mod:`linkage.kinematics.solver`.
 """
@@ -19,167 +21,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import BikeFileError, UsageError
+from .chart import resolve
+from .errors import BikeFileError
+from .parts import TOPOUT_TOLERANCE, Body, Drivetrain, Fork, Geometry, Idler, Shock, Wheels
+from .plausibility import check_static
+from .validate import Validator, check_counts, check_text
 
-__all__ = ["Body", "Shock", "Wheels", "Idler", "Drivetrain", "Fork", "Geometry", "Bike", "parse_gear"]
-
-#: A drawn shock length up to this much (mm) longer than ``eye_to_eye`` is taken as top-out.
-TOPOUT_TOLERANCE = 0.05
-
-
-@dataclass(frozen=True)
-class Body:
-    """A rigid body: a name and the names of the points it carries."""
-
-    name: str
-    points: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class Shock:
-    """The shock: a variable distance between two eyes.
-
-    Attributes
-    ----------
-    eyes : tuple of str
-        The two eye points.
-    stroke : float
-        Usable stroke (mm).
-    eye_to_eye : float
-        Eye-to-eye length at top-out (mm).
-    sag : float
-        Sag as a fraction of the stroke.
-    eye_to_eye_given : bool
-        Whether the file gives ``eye_to_eye``; when it does not, the
-        top-out length is the drawn length and follows a moved shock eye.
-    """
-
-    eyes: tuple[str, str]
-    stroke: float
-    eye_to_eye: float
-    sag: float = 0.30
-    eye_to_eye_given: bool = True
-
-    @property
-    def sag_stroke(self) -> float:
-        """Shock stroke at sag (mm)."""
-        return self.sag * self.stroke
-
-
-@dataclass(frozen=True)
-class Wheels:
-    """Wheel axles (point names) and tyre radii (mm)."""
-
-    rear_axle: str
-    front_axle: str
-    rear_radius: float
-    front_radius: float
-
-
-@dataclass(frozen=True)
-class Idler:
-    """A free-turning sprocket on the tension run.
-
-    Attributes
-    ----------
-    point : str
-        Its centre: a named point, moving with the body (or bodies) listing it.
-    teeth : int
-    side : {"over", "under"}
-        ``"over"``: the chain passes over it (the idler pushes the chain up);
-        ``"under"``: the chain passes beneath it.
-    """
-
-    point: str
-    teeth: int
-    side: str = "over"
-
-
-@dataclass(frozen=True)
-class Drivetrain:
-    """Sprocket tooth counts, chain pitch (mm), idlers and gearbox.
-
-    Attributes
-    ----------
-    chainrings : tuple of int
-        Front sprocket tooth counts (chainrings, or a gearbox's output sprocket).
-    cogs : tuple of int
-    pitch : float
-    idlers : tuple of Idler
-        In order along the tension run from the front sprocket to the cog.
-    output : str or None
-        Frame point where the front sprocket turns (None: the BB, the origin).
-    gearbox_ratios : tuple of float
-        Crank turns per output-sprocket turn (empty: no gearbox, ratio 1).
-    """
-
-    chainrings: tuple[int, ...]
-    cogs: tuple[int, ...]
-    pitch: float = 12.7
-    idlers: tuple[Idler, ...] = ()
-    output: str | None = None
-    gearbox_ratios: tuple[float, ...] = ()
-
-    @property
-    def routed(self) -> bool:
-        """Whether the chain needs the routing stage (idlers, or a front sprocket off the BB)."""
-        return bool(self.idlers) or self.output is not None
-
-    def gearbox_ratio(self, ratio=None) -> float:
-        """Validate a gearbox ratio (None: the first listed, or 1 without a gearbox)."""
-        if ratio is None:
-            return float(self.gearbox_ratios[0]) if self.gearbox_ratios else 1.0
-        try:
-            value = float(ratio)
-        except (TypeError, ValueError):
-            raise UsageError(f"gearbox ratio must be a number, not {ratio!r}") from None
-        if not self.gearbox_ratios:
-            if value != 1.0:
-                raise UsageError(f"gearbox ratio {ratio}: the bike has no gearbox ([drivetrain] gearbox_ratios)")
-            return 1.0
-        for r in self.gearbox_ratios:
-            if abs(r - value) <= 1e-9 * max(1.0, abs(r)):
-                return float(r)
-        raise UsageError(f"gearbox ratio {ratio}: not one of the bike's ratios "
-                         f"{', '.join(f'{r:g}' for r in self.gearbox_ratios)}")
-
-    def default_gear(self) -> tuple[int, int]:
-        """The first chainring with the cog nearest the middle of the cassette.
-
-        With the cogs sorted by size, the middle is index ``n // 2`` (for an
-        even count, the larger of the two middle cogs).
-        """
-        cogs = sorted(self.cogs)
-        return self.chainrings[0], cogs[len(cogs) // 2]
-
-    def radius(self, teeth: int | np.ndarray) -> np.ndarray:
-        """Pitch radius ``p / (2 sin(pi / N))`` (mm) of a sprocket of ``teeth`` teeth."""
-        from .chain import sprocket_radius
-
-        return sprocket_radius(teeth, self.pitch)
-
-
-@dataclass(frozen=True)
-class Fork:
-    """The suspension fork: travel (mm, along the steering axis) and sag (fraction of the travel)."""
-
-    travel: float
-    sag: float = 0.20
-
-    @property
-    def sag_compression(self) -> float:
-        """Fork compression at sag (mm)."""
-        return self.sag * self.travel
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """Frame points of the geometry: the steering axis (``head_top``, ``head_bottom``) and the saddle."""
-
-    head_top: str
-    head_bottom: str
-    saddle: str
-
+__all__ = ["Bike", "parse_gear", "TOPOUT_TOLERANCE", "Body", "Shock", "Wheels", "Idler", "Drivetrain", "Fork",
+           "Geometry"]
 
 @dataclass(frozen=True, eq=False)
 class Bike:
@@ -363,9 +212,18 @@ class Bike:
         size : str, optional
             One of the data's ``[sizes.NAME]`` tables (see :mod:`linkage.chart`).
         """
-        from .validate import bike_from_data
+        where = Path(source) if source else None
+        data = resolve(data, size=size, source=where, text=text, build=cls._unchecked)
+        check_counts(data, where)
+        check_text(data, where)
+        bike = Validator(data, source=where, text=text).bike(cls)
+        check_static(bike)
+        return bike
 
-        return bike_from_data(data, source=Path(source) if source else None, text=text, size=size)
+    @classmethod
+    def _unchecked(cls, data: Mapping[str, Any]) -> "Bike":
+        """A bike from already-resolved data, validated but not judged for plausibility (a chart's probe)."""
+        return Validator(data, source=None, text=None).bike(cls)
 
 
 def parse_gear(text: str) -> tuple[int, int]:

@@ -12,9 +12,12 @@ factor of a few, which is all a one-minute threshold needs.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 from .errors import UsageError
+from .kinematics.assembly import CHECK_STEPS
+from .kinematics.kernel import backend
 from .options import BOUNDS, check_count
 
 __all__ = ["Estimate", "confirm", "sensitivity_map", "torque_map", "analysis", "ride", "optimize", "CONFIRM_SECONDS",
@@ -78,9 +81,6 @@ def sensitivity_map(nx: int, ny: int, steps: int, *, shock_driven: bool, exact: 
     not depend on ``steps``.  The costs are those of the kernel in use
     (:func:`linkage.kinematics.kernel.backend`).
     """
-    from .kinematics.assembly import CHECK_STEPS
-    from .kinematics.kernel import backend
-
     g = float(nx) * float(ny)
     k = backend()
     if shock_driven and exact:
@@ -111,8 +111,6 @@ def ride(duration: float, sample_rate: float, *, nonlinear: bool) -> Estimate:
 
 def optimize(candidates: int, steps: int, *, shock_driven: bool) -> Estimate:
     """A search or sweep over ``candidates`` designs (at most: a search may stop early), ``steps`` strokes each."""
-    from .kinematics.kernel import backend
-
     k = backend()
     per = (_SEARCH_SAMPLE * 3.0 * steps if shock_driven
            else 1.5 * (_ROTATION_CANDIDATE[k] + _ROTATION_SAMPLE[k] * steps))
@@ -136,6 +134,4 @@ def confirm(estimate: Estimate, *, yes: bool) -> None:
         return
     if not yes:
         raise UsageError(f"{estimate.what} would take {estimate.describe()}; pass --yes to run it anyway")
-    import sys
-
     print(f"linkage: note: {estimate.what}: {estimate.describe()}", file=sys.stderr)

@@ -48,9 +48,12 @@ import copy
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
+from . import schema as _schema
 from .errors import BikeFileError, LinkageError
+from .kinematics.solver import solve
+from .schema import SourceLines
 
 __all__ = ["RIMS", "INCH", "tyre_radius", "ChartFront", "front_from_chart", "resolve", "size_names", "CHART_KEYS"]
 
@@ -129,8 +132,6 @@ class _Fail:
     """Raises one-line errors naming the file and line of a chart key."""
 
     def __init__(self, source, text, path=("chart",)):
-        from .schema import SourceLines
-
         self.source = source
         self.lines = SourceLines(text)
         self.path = path
@@ -240,7 +241,8 @@ def size_names(data: Mapping) -> list[str]:
     return list(sizes) if isinstance(sizes, Mapping) else []
 
 
-def resolve(data: Mapping, *, size: str | None = None, source=None, text: str | None = None) -> Mapping:
+def resolve(data: Mapping, *, size: str | None = None, source=None, text: str | None = None,
+            build: Callable[[Mapping], Any]) -> Mapping:
     """Bike-file data with its chart and size resolved into plain points (see the module docstring).
 
     Data without ``[chart]`` and ``[sizes]`` (and no ``size`` asked for) is
@@ -257,6 +259,10 @@ def resolve(data: Mapping, *, size: str | None = None, source=None, text: str | 
         A name of :func:`size_names`; None: the file's own numbers.
     source, text : optional
         The file and its text, for error messages.
+    build : callable
+        Builds a validated bike from resolved data, unjudged for plausibility
+        (:meth:`Bike.from_dict <linkage.bike.Bike.from_dict>` passes its own):
+        the drawn rear axle is put on the chart's ground by solving such a probe.
 
     Raises
     ------
@@ -267,8 +273,6 @@ def resolve(data: Mapping, *, size: str | None = None, source=None, text: str | 
     """
     if not isinstance(data, Mapping) or ("chart" not in data and "sizes" not in data and size is None):
         return data
-    from . import schema as _schema
-
     where = f"{source}: " if source else ""
     for name in ("chart", "sizes"):
         if name in data:
@@ -300,11 +304,11 @@ def resolve(data: Mapping, *, size: str | None = None, source=None, text: str | 
             points[name] = xy
     if chart is None:
         return out
-    _build_front(out, chart, fail, where)
+    _build_front(out, chart, fail, where, build)
     return out
 
 
-def _build_front(out: dict, chart: Mapping, fail, where: str) -> None:
+def _build_front(out: dict, chart: Mapping, fail, where: str, build) -> None:
     """Fill ``out`` (a copy of the data) with the chart's front points, radii and fork travel."""
     wheels = out.setdefault("wheels", {})
     radii = {}
@@ -340,7 +344,7 @@ def _build_front(out: dict, chart: Mapping, fail, where: str) -> None:
         rx, ry = (float(v) for v in points[rear_name])
     except (TypeError, ValueError):
         return
-    rx, ry = _top_out_axle(out, rear_name, (rx, ry))
+    rx, ry = _top_out_axle(out, rear_name, (rx, ry), build)
     dist = math.hypot(rx, ry)
     height = front.front_axle[1] - radii["front"] + radii["rear"]  # its y in the ground frame
     tol = float(chart.get("tolerance", DEFAULT_TOLERANCE))
@@ -373,7 +377,7 @@ def _build_front(out: dict, chart: Mapping, fail, where: str) -> None:
         fork["travel"] = travel
 
 
-def _top_out_axle(out: Mapping, rear_name: str, drawn: tuple[float, float]) -> tuple[float, float]:
+def _top_out_axle(out: Mapping, rear_name: str, drawn: tuple[float, float], build) -> tuple[float, float]:
     """The rear axle at top-out: as drawn, unless the shock is drawn inside its stroke (then solved)."""
     shock = out.get("shock", {})
     points = out["points"]
@@ -385,9 +389,6 @@ def _top_out_axle(out: Mapping, rear_name: str, drawn: tuple[float, float]) -> t
     except (KeyError, TypeError, ValueError):
         return drawn
     # the front end does not move the rear end: solve a copy whose front points are placeholders
-    from .kinematics.solver import solve
-    from .validate import Validator
-
     probe = copy.deepcopy(dict(out))
     probe.pop("fork", None)
     probe.pop("geometry", None)
@@ -403,7 +404,7 @@ def _top_out_axle(out: Mapping, rear_name: str, drawn: tuple[float, float]) -> t
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the bike itself is checked when it is built
-            bike = Validator(probe, source=None, text=None).bike()  # the placeholder front: no plausibility
+            bike = build(probe)  # the placeholder front: no plausibility
         p = solve(bike, [0.0]).points[0, bike.index(rear_name)]
     except LinkageError:  # the full validation reports what is wrong
         return drawn

@@ -14,31 +14,33 @@ import re
 import sys
 import warnings
 
-from . import options
+from . import __version__, options
 from .errors import InclinedDrawingWarning, LinkageError, LinkageWarning
 from .terminal import check_arguments, flush_stdout, one_line, stdout_error
 from .kinematics import heap
 
 _default_show = warnings.showwarning
 
-#: Sub-command modules, in the order ``linkage --help`` lists them.
-COMMAND_MODULES = (
-    "linkage.commands.analyze",
-    "linkage.commands.geometry",
-    "linkage.commands.new",
-    "linkage.commands.level",
-    "linkage.commands.plot",
-    "linkage.commands.pivots",
-    "linkage.commands.loads",
-    "linkage.commands.optimize",
-    "linkage.commands.tolerance",
-    "linkage.commands.check",
-    "linkage.commands.view",
-    "linkage.commands.spring",
-    "linkage.commands.ride",
-    "linkage.commands.cad_import",
-    "linkage.commands.export",
-)
+#: Sub-command name -> module, in the order ``linkage --help`` lists them.  Only the module of the
+#: command being run is imported (and every module for ``linkage --help`` or a mistyped command), so each
+#: command module imports what it needs at its top without slowing the others.
+COMMAND_MODULES = {
+    "analyze": "linkage.commands.analyze",
+    "geometry": "linkage.commands.geometry",
+    "new": "linkage.commands.new",
+    "level": "linkage.commands.level",
+    "plot": "linkage.commands.plot",
+    "pivots": "linkage.commands.pivots",
+    "loads": "linkage.commands.loads",
+    "optimize": "linkage.commands.optimize",
+    "tolerance": "linkage.commands.tolerance",
+    "check": "linkage.commands.check",
+    "view": "linkage.commands.view",
+    "spring": "linkage.commands.spring",
+    "ride": "linkage.commands.ride",
+    "import": "linkage.commands.cad_import",
+    "export": "linkage.commands.export",
+}
 
 
 #: What argparse must take as a negative number, not an option: -1, -.5, -2.5e3, -1E-6.
@@ -79,30 +81,31 @@ def _deferring(deferred: list):
     return show
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``linkage`` argument parser, with every sub-command registered."""
-    parser = _Parser(prog="linkage", description="Bicycle rear-suspension linkage kinematics and pivot analysis.")
-    from . import __version__
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The ``linkage`` argument parser.
 
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments it will parse.  When their first word names a command, only that command is
+        registered; otherwise (``--help``, a mistyped command, ``None``) every command is.
+    """
+    parser = _Parser(prog="linkage", description="Bicycle rear-suspension linkage kinematics and pivot analysis.")
     parser.add_argument("--version", action="version", version=f"linkage {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:  # a command still being written
-            if exc.name != name:
-                raise
-            continue
-        module.register(sub)
+    names = [argv[0]] if argv and argv[0] in COMMAND_MODULES else list(COMMAND_MODULES)
+    for name in names:
+        importlib.import_module(COMMAND_MODULES[name]).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``linkage`` console script; returns the exit status."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     try:
-        check_arguments(sys.argv[1:] if argv is None else argv)  # before argparse echoes one back
+        check_arguments(argv)  # before argparse echoes one back
     except LinkageError as exc:
         print(f"linkage: error: {one_line(exc)}", file=sys.stderr)
         return 2

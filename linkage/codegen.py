@@ -34,6 +34,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .errors import GeneratedCodeError
+from .fileio import atomic_write_text
 
 __all__ = ["RTOL", "numpy_printer", "write_module", "load_generated", "load_file", "compare", "Freshness",
            "check", "report"]
@@ -81,8 +82,6 @@ def numpy_printer(*, products: bool = False) -> Any:
 
 def write_module(path: str | Path, source: str) -> Path:
     """Write the generated ``source`` to ``path`` atomically; returns the path."""
-    from .fileio import atomic_write_text
-
     return atomic_write_text(path, source)
 
 

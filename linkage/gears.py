@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .curves import rear_curves, rear_state
 from .errors import UsageError
 
 __all__ = ["GEAR_FIELDS", "GearCurves", "parse_gears", "gear_curves"]
@@ -95,8 +96,6 @@ def gear_curves(analysis, gears) -> GearCurves:
     GearCurves
         The same attitude, fork mode, sprocket radius and gearbox ratio as the analysis.
     """
-    from .curves import rear_curves, rear_state
-
     bike = analysis.bike
     chosen = np.array(parse_gears(bike, gears), dtype=int).reshape(-1, 2)
     state = rear_state(bike, analysis.solution, fork=analysis.fork)

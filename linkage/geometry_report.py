@@ -187,7 +187,7 @@ def sizes_table(bikes, *, fork: str | None = None) -> SizesTable:
     Parameters
     ----------
     bikes : mapping of str -> Bike
-        The sizes, e.g. from :func:`linkage.validate.load_sizes`.
+        The sizes, e.g. from :func:`linkage.bikefile.load_sizes`.
     fork : str, optional
         Fork mode (see :func:`fork_mode`; the default of the first size).
     """

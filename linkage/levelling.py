@@ -25,9 +25,11 @@ top-out) and its radii::
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING, Mapping, Sequence, Union
 
 from .errors import InclinedDrawingWarning, LinkageError
+from .kinematics.solver import solve
 
 if TYPE_CHECKING:
     import numpy as np
@@ -148,8 +150,6 @@ def bike_inclination(bike) -> float:
     """
     rear = bike.point(bike.wheels.rear_axle)
     if bike.shock.eye_to_eye_given:
-        from .kinematics.solver import solve
-
         rear = solve(bike, [0.0]).points[0, bike.index(bike.wheels.rear_axle)]
     return ground_inclination(rear, bike.point(bike.wheels.front_axle), bike.wheels.rear_radius,
                               bike.wheels.front_radius)
@@ -168,9 +168,6 @@ def warn_if_inclined(bike, *, size: str | None = None) -> float | None:
     float or None
         The inclination (deg), or None when it could not be computed.
     """
-    import warnings
-
-
     try:
         angle = math.degrees(bike_inclination(bike))
     except LinkageError:

@@ -23,13 +23,19 @@ where every number came from.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 
+from . import examples, schema
+from .bike import Bike
+from .chart import front_from_chart, tyre_radius
 from .errors import GeometryError, UsageError
+from .geometry_report import geometry_table
+from .kinematics.solver import solve
 
 __all__ = ["LAYOUTS", "DEFAULT_WHEELS", "RearEnd", "layout_chart", "new_bike_text", "parse_shock"]
 
@@ -60,8 +66,6 @@ def layout_chart(bike) -> dict:
     A new bike's numbers where the command line gives none: ``linkage new
     LAYOUT`` alone draws the bundled example again, level.
     """
-    from .geometry_report import geometry_table
-
     g = geometry_table(bike, fork="top").values
     geo = bike.geometry
     top, bottom, saddle = (bike.point(n) for n in (geo.head_top, geo.head_bottom, geo.saddle))
@@ -97,8 +101,6 @@ class RearEnd:
 
 def parse_shock(text: str) -> tuple[float, float]:
     """``"210x55"`` -> ``(210.0, 55.0)`` (eye-to-eye and stroke, mm)."""
-    import re
-
     m = re.fullmatch(r"\s*(\d+(?:\.\d*)?)\s*[xX]\s*(\d+(?:\.\d*)?)\s*", str(text))
     if not m:
         raise UsageError(f"shock size {text!r} is not EYE_TO_EYExSTROKE in mm, e.g. 210x55")
@@ -139,11 +141,6 @@ def new_bike_text(layout: str, chart: Mapping | None = None, rear: RearEnd | Non
         An unknown layout, or a travel the layout's shock cannot be levered to.
     """
     import tomlkit
-
-    from . import examples
-    from .bike import Bike
-    from .chart import front_from_chart, tyre_radius
-    from .kinematics.solver import solve
 
     if layout not in LAYOUTS:
         raise UsageError(f"unknown layout {layout!r} (choose from {', '.join(LAYOUTS)})")
@@ -265,8 +262,6 @@ def new_bike_text(layout: str, chart: Mapping | None = None, rear: RearEnd | Non
 def _write(doc, layout, bike, chart, given, rear, travel, *, name, front_names) -> str:
     """The tomlkit document of the example, edited into the new bike."""
     import tomlkit
-
-    from . import schema
 
     out = tomlkit.document()
     head = [f"A new bike, layout {layout}: {LAYOUTS[layout]}.",

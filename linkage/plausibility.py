@@ -20,7 +20,7 @@ Each row is measured at one :class:`Stage`, in one place:
 * ``motion``, the rear axle over the whole stroke, by :func:`check_motion`
   (every :func:`linkage.solve`);
 * ``design``, the curves at top-out, sag and full stroke, by
-  :func:`check_design` (every command, once per bike, on the common load path;
+  :func:`linkage.design_check.check_design` (every command, once per bike, on the common load path;
   the viewer on every edit).
 
 :func:`feasible` applies the static and motion refuse bounds to a batch of
@@ -35,15 +35,14 @@ import math
 import warnings
 import weakref
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from .errors import ImplausibleError, LinkageWarning
-from .schema import COORDINATE_LIMIT
+from .schema import COORDINATE_LIMIT, default
 
-__all__ = ["Stage", "Bound", "TABLE", "bound", "check_static", "check_motion", "check_design", "feasible",
-           "static_values", "motion_values", "design_values", "table_markdown",
+__all__ = ["Stage", "Bound", "TABLE", "bound", "judge", "check_static", "check_motion", "feasible",
+           "static_values", "motion_values", "table_markdown",
            "COORDINATE_BOUND", "MIN_LEVERAGE", "MAX_LEVERAGE", "TOGGLE_WARN_RATIO"]
 
 INF = math.inf
@@ -284,7 +283,7 @@ def _with_unit(text: str, unit: str) -> str:
     return f"{text} {unit}" if unit and unit != "%" else f"{text}{unit}"
 
 
-def _judge(bike, stage: Stage, values: dict, context: dict, *, stacklevel: int = 3) -> None:
+def judge(bike, stage: Stage, values: dict, context: dict, *, stacklevel: int = 3) -> None:
     """Raise for the first refused row of ``stage``, in table order; then warn for every row outside its warn bounds."""
     where = _where(bike)
     notes = []
@@ -352,8 +351,6 @@ def _refused(stage: Stage, values: dict) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- static
 def _ride_values(bike) -> dict:
-    from .schema import default
-
     ride = bike.sections.get("ride") if hasattr(bike.sections, "get") else None
     ride = ride if hasattr(ride, "get") else {}
 
@@ -456,7 +453,7 @@ def check_static(bike) -> None:
     values = static_values(bike)
     context["point_height_names"] = bike.point_names
     context.update({f"{q}_names": names for q, names in _RIDE_KEYS.items() if len(names) > 1})
-    _judge(bike, Stage.STATIC, values, context, stacklevel=4)
+    judge(bike, Stage.STATIC, values, context, stacklevel=4)
 
 
 # ----------------------------------------------------------------------------- motion
@@ -619,99 +616,7 @@ def check_motion(bike, stroke, axle_y, leverage, *, axle_x=None) -> None:
                "lr_first": float(lr[0]), "lr_last": float(lr[-1]), "lr_mid": mid}
     if "leverage_min" in values and np.any(lr < 0.0):
         values["leverage_min"] = np.array([[lr[int(np.argmax(lr < 0.0))]]])  # the first stroke it goes down
-    _judge(bike, Stage.MOTION, values, context, stacklevel=4)
-
-
-# ----------------------------------------------------------------------------- design
-def design_values(bike) -> dict[str, np.ndarray]:
-    """Every design quantity of :data:`TABLE` from the curves at top-out, sag and full stroke.
-
-    Anti-squat and anti-rise at sag and chain growth and pedal kickback at
-    full stroke in the level attitude, for every chainring x cog (x gearbox
-    ratio); the geometry (``[geometry]``) at top-out in the pitch attitude
-    with the fork at its default mode, as ``linkage geometry`` reports it,
-    the head angle signed (above 90 deg when the steering axis leans forward).
-    """
-    from .curves import rear_curves, rear_state
-    from .kinematics.solver import solve
-
-    shock, d = bike.shock, bike.drivetrain
-    sol = solve(bike, [0.0, shock.sag_stroke, shock.stroke])
-    if d.gearbox_ratios:
-        rings, cogs, ratios = (a.ravel() for a in np.meshgrid(d.chainrings, d.cogs, d.gearbox_ratios,
-                                                               indexing="ij"))
-    else:
-        rings, cogs = (a.ravel() for a in np.meshgrid(d.chainrings, d.cogs, indexing="ij"))
-        ratios = None
-    state = rear_state(bike, sol)
-    # (3, 1) strokes x (1, gears) gears
-    from .curves import RearState
-
-    wide_fields: dict[str, Any] = {k: (None if v is None else np.asarray(v)[:, None]) for k, v in vars(state).items()}
-    wide = RearState(**wide_fields)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = rear_curves(bike, wide, gear=(rings[None, :], cogs[None, :]), attitude="level", invalid="nan",
-                        gearbox_ratio=None if ratios is None else ratios[None, :], chunk=None)
-    out = {"anti_squat": c.anti_squat[1], "anti_rise": c.anti_rise[1:2, 0], "chain_growth": c.chain_growth[2],
-           "pedal_kickback": c.pedal_kickback[2]}
-    # NaN anti-squat or anti-rise: the axle moves along the ground (no load-transfer work); NaN chain growth
-    # or kickback: a chain run that does not exist in some gear, which the analysis itself refuses naming the
-    # idler and the stroke; neither is a value to judge
-    out = {k: np.asarray(v, dtype=float)[np.isfinite(v)] for k, v in out.items()}
-    if bike.geometry is not None:
-        top = rear_state(bike, sol, index=slice(0, 1))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            p = rear_curves(bike, top, gear=d.default_gear(), attitude="pitch")
-        g = bike.geometry
-        axis = bike.point(g.head_top) - bike.point(g.head_bottom)
-        t = p.ground.along[0]
-        n = p.ground.normal[0]
-        out["head_angle"] = np.degrees(np.arctan2(axis @ n, -(axis @ t)))[None]
-        out.update({k: p[k][:1] for k in ("seat_angle", "trail", "reach")})
-    return {k: np.asarray(v, dtype=float).reshape(1, -1) for k, v in out.items()}
-
-
-#: The verdict of :func:`check_design` for each live bike: None (plausible), or the refusal.
-_DESIGN: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def check_design(bike) -> None:
-    """Refuse (or warn about) a bike whose curves are outside the design bounds of :data:`TABLE`.
-
-    Every command calls it once on the bike it loads; the verdict is kept
-    for the bike (a second call repeats a refusal and warns nothing new).
-
-    Raises
-    ------
-    ImplausibleError
-        The first design quantity outside its refuse bounds.
-
-    Warns
-    -----
-    LinkageWarning
-        For each design quantity outside its warn bounds.
-    """
-    try:
-        known = _DESIGN[bike]
-    except (KeyError, TypeError):
-        pass
-    else:
-        if known is not None:
-            raise ImplausibleError(str(known))
-        return
-    try:
-        _judge(bike, Stage.DESIGN, design_values(bike), {}, stacklevel=3)
-    except ImplausibleError as exc:
-        _remember(bike, exc)
-        raise
-    _remember(bike, None)
-
-
-def _remember(bike, verdict) -> None:
-    try:
-        _DESIGN[bike] = verdict
-    except TypeError:  # pragma: no cover - not weak-referenceable
-        pass
+    judge(bike, Stage.MOTION, values, context, stacklevel=4)
 
 
 # ----------------------------------------------------------------------------- batches

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .chain import sprocket_radius
 from .errors import GeometryError
 from .options import ChainSide, Invalid
 from .vector2d import cross, dot, perp
@@ -297,8 +298,6 @@ def route_stage(bike, state, shape, r_front, r_cog, *, radius: str = "exact", in
     gear in error messages.  The top-out run is solved
     once along every batch axis on which its inputs do not vary.
     """
-    from .chain import sprocket_radius
-
     d = bike.drivetrain
     m = len(d.idlers)
     r_idlers = sprocket_radius(np.array([i.teeth for i in d.idlers], dtype=float), d.pitch, mode=radius)

@@ -48,6 +48,8 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping, NoReturn, Sequence
 
+import numpy as np
+
 from .errors import BikeFileError
 from .options import BOUNDS, Attitude, ChainSide, ForkMode
 
@@ -580,8 +582,6 @@ def check_number(value, what: str, key: Key | None = None, *, integer: bool = Fa
 def _number(value, key: Key | None, *, integer: bool = False, symbol: str | None = None):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         try:  # numpy scalars
-            import numpy as np
-
             if isinstance(value, np.generic) and np.issubdtype(type(value), np.number) \
                     and not isinstance(value, np.bool_):
                 value = value.item()

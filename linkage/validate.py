@@ -1,109 +1,36 @@
-"""Bike files in: reading a TOML file and validating its data into a :class:`~linkage.bike.Bike`.
+"""Validating bike-file data (parsed TOML) into a :class:`~linkage.bike.Bike`.
 
 Validation runs in three stages, each naming the file, line and key of the
 first problem: :func:`linkage.schema.validate` checks types, ranges and
-unknown names; the validator here checks what the data alone cannot say
-(names that must exist, bodies, the shock's and the front end's geometry) and
-builds the objects; :func:`linkage.plausibility.check_static` refuses what is not a
-suspension.  :func:`load_bike` and :meth:`Bike.from_dict
-<linkage.bike.Bike.from_dict>` both go through :func:`bike_from_data`.
+unknown names; the :class:`Validator` here checks what the data alone cannot
+say (names that must exist, bodies, the shock's and the front end's geometry)
+and builds the objects; :func:`linkage.plausibility.check_static` refuses what
+is not a suspension.  :meth:`Bike.from_dict <linkage.bike.Bike.from_dict>` runs them in order,
+for the tables of a file (:func:`linkage.bikefile.load_bike`) or built in
+code.
 """
 
 from __future__ import annotations
 
-import re
-import tomllib
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping, NoReturn
+from typing import TYPE_CHECKING, Mapping, NoReturn
 
 import numpy as np
 
 from . import schema as _schema
-from .bike import TOPOUT_TOLERANCE, Bike, Body, Drivetrain, Fork, Geometry, Idler, Shock, Wheels
+from .parts import TOPOUT_TOLERANCE, Body, Drivetrain, Fork, Geometry, Idler, Shock, Wheels
 from .errors import BikeFileError
+from .terminal import MAX_ARGUMENT_CHARS
 
-__all__ = ["load_bike", "load_sizes", "size_names_of", "bike_from_data", "MAX_POINTS", "MAX_LINKS", "MAX_FILE_BYTES"]
+if TYPE_CHECKING:
+    from .bike import Bike
+
+__all__ = ["check_counts", "check_text", "MAX_POINTS", "MAX_LINKS", "MAX_FILE_BYTES"]
 
 #: Tables read into :class:`Bike` fields; every other table of the schema is kept in ``Bike.sections``.
 _KNOWN_TABLES = ("bike", "points", "frame", "links", "shock", "wheels", "drivetrain", "brake", "mass", "fork",
                  "geometry")
-
-
-def load_bike(path: str | Path, *, size: str | None = None) -> Bike:
-    """Read and validate a bike file (TOML).
-
-    A file with a ``[chart]`` has its front points built from it, and
-    ``size`` picks one of its ``[sizes.NAME]`` tables (see
-    :mod:`linkage.chart`).  A drawing whose ground is inclined to its x axis
-    by more than :data:`linkage.levelling.LEVEL_TOLERANCE_DEG` gets a
-    :class:`~linkage.errors.LinkageWarning` saying how to level it.
-
-    Raises
-    ------
-    BikeFileError
-        With the file name (and line, where known) for any malformed input.
-
-    Examples
-    --------
-    >>> from linkage import examples, load_bike
-    >>> bike = load_bike(examples.path("horst"))
-    >>> bike.name
-    'Horst four-bar 145'
-    >>> bike.point_names[:3]
-    ('main_pivot', 'horst_pivot', 'rear_axle')
-    """
-    from .fileio import loads_nested, read_text
-
-    path = Path(path)
-    text = read_text(path, what="bike file", error=BikeFileError, limit=MAX_FILE_BYTES)
-    try:
-        data = loads_nested(tomllib.loads, text, where=path, error=BikeFileError)
-    except ValueError as exc:
-        if isinstance(exc, BikeFileError):
-            raise
-        if not isinstance(exc, tomllib.TOMLDecodeError):  # an integer beyond Python's digit limit
-            raise _huge_integer(path, text) from None
-        msg = str(exc)
-        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
-        if m:
-            msg = msg[: m.start()].strip()
-            raise BikeFileError(f"{path}:{m.group(1)}: malformed TOML: {msg} (column {m.group(2)})") from None
-        raise BikeFileError(f"{path}: malformed TOML: {msg}") from None
-    bike = bike_from_data(data, source=path, text=text, size=size)
-    from .levelling import warn_if_inclined
-
-    warn_if_inclined(bike, size=size)
-    return bike
-
-
-def size_names_of(path: str | Path) -> list[str]:
-    """The frame sizes of a bike file (its ``[sizes.NAME]`` tables, in file order).
-
-    Raises
-    ------
-    BikeFileError
-        As :func:`load_bike`, or when the file has no ``[sizes]`` tables.
-    """
-    from .chart import size_names
-    from .fileio import read_text
-
-    path = Path(path)
-    text = read_text(path, what="bike file", error=BikeFileError, limit=MAX_FILE_BYTES)
-    try:
-        names = size_names(tomllib.loads(text))
-    except ValueError:  # load_bike names the malformed line
-        load_bike(path)
-        raise
-    if not names:
-        raise BikeFileError(f"{path}: no [sizes.NAME] tables (add one per frame size; an empty [sizes.M] "
-                            "stands for the file's own numbers)")
-    return names
-
-
-def load_sizes(path: str | Path) -> dict[str, Bike]:
-    """Every frame size of a bike file: ``{name: bike}`` for each ``[sizes.NAME]``, in file order."""
-    return {name: load_bike(path, size=name) for name in size_names_of(path)}
 
 
 #: Most points, and most [[links]] bodies, a bike may have (validation grows faster than linearly).
@@ -113,7 +40,7 @@ MAX_LINKS = 1000
 MAX_FILE_BYTES = 1 << 20
 
 
-def _check_counts(data, source) -> None:
+def check_counts(data, source) -> None:
     """Refuse bike data with more points or links than :data:`MAX_POINTS` / :data:`MAX_LINKS`."""
     if not isinstance(data, Mapping):
         return
@@ -125,14 +52,12 @@ def _check_counts(data, source) -> None:
             raise BikeFileError(f"{where}{what} has {len(value)} entries, more than the {limit} a bike file may have")
 
 
-def _check_text(data, source) -> None:
+def check_text(data, source) -> None:
     """Refuse any name or text of the bike data longer than :data:`MAX_TEXT` characters (keys included).
 
     A 200 000-character bike name would take minutes to lay out in a plot's
     legend; nothing in a bike file needs more than a path's length.
     """
-    from .terminal import MAX_ARGUMENT_CHARS
-
     where = f"{source}: " if source else ""
     stack = [(data, "")]
     while stack:
@@ -148,39 +73,6 @@ def _check_text(data, source) -> None:
                 stack.append((v, f"{at}.{k}" if at else str(k)))
         elif isinstance(value, list):
             stack.extend((v, at) for v in value)
-
-
-def bike_from_data(data: Mapping, *, source: Path | None = None, text: str | None = None,
-                   size: str | None = None) -> Bike:
-    """Validate bike-file data (parsed TOML) into a :class:`~linkage.bike.Bike`.
-
-    The work of :meth:`Bike.from_dict <linkage.bike.Bike.from_dict>`: the
-    chart and size (:func:`linkage.chart.resolve`), the counts, the schema,
-    the validator, then the static plausibility checks.
-    """
-    from .chart import resolve
-
-    data = resolve(data, size=size, source=source, text=text)
-    _check_counts(data, source)
-    _check_text(data, source)
-    bike = Validator(data, source=source, text=text).bike()
-    from .plausibility import check_static
-
-    check_static(bike)
-    return bike
-
-
-# ---------------------------------------------------------------------------
-def _huge_integer(path: Path, text: str) -> BikeFileError:
-    """The error for an integer literal too long to convert (Python's digit limit)."""
-    for i, line in enumerate(text.splitlines(), 1):
-        m = re.search(r"\d[\d_]{999,}", line)
-        if m:
-            k = re.match(r"\s*([^=\s]+)\s*=", line)
-            name = f"key {k.group(1)!r}: " if k else ""
-            digits = sum(c.isdigit() for c in m.group(0))
-            return BikeFileError(f"{path}:{i}: {name}an integer of {digits} digits is too large for a number")
-    return BikeFileError(f"{path}: an integer is too large for a number")
 
 
 def _freeze(value):
@@ -246,7 +138,7 @@ class Validator:
         return value
 
     # -- the checks the schema cannot make
-    def bike(self) -> Bike:
+    def bike(self, cls: type[Bike]) -> Bike:
         _schema.validate(self.data, source=self.source, text=self.text)
         data = self.data
         name = data["bike"]["name"]
@@ -327,7 +219,7 @@ class Validator:
 
         fork, geometry = self.front_end(data, points_t, names, coords, frame, wheels)
         extra = {k: _freeze(v) for k, v in data.items() if k not in _KNOWN_TABLES}
-        return Bike(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
+        return cls(name=name, point_names=tuple(names), coords=coords, frame=frame, links=tuple(links),
                     shock=shock, wheels=wheels, drivetrain=drivetrain, brake_link=brake,
                     mass_centre=centre, sections=MappingProxyType(extra), source=self.source,
                     brake_caliper=caliper, brake_rotor_radius=None if rotor is None else float(rotor),

@@ -2,7 +2,7 @@
 
 Each case is a bike file written to a temporary folder and run through
 ``linkage.cli.main(["analyze", FILE])``; the library error (from
-:func:`linkage.validate.load_bike` / :meth:`Bike.from_dict` / :func:`solve`) is
+:func:`linkage.bikefile.load_bike` / :meth:`Bike.from_dict` / :func:`solve`) is
 checked too.  Where the file has a line for the offending key, the message
 must carry it as ``FILE:LINE:``.
 """
@@ -17,7 +17,7 @@ import pytest
 import bikes
 from linkage.analysis import analyze
 from linkage.bike import Bike
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.cli import main
 from linkage.errors import AssemblyError, BikeFileError, GeometryError, LinkageError, UsageError
 from linkage.kinematics.solver import solve

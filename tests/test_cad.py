@@ -190,6 +190,17 @@ def test_inch_sketch_rotated_5_degrees_imports_to_the_same_bike(tmp_path, capsys
         assert np.max(np.abs(before[point] - after[point])) <= TOL, point
 
 
+def test_units_override_a_mapping_given_as_an_object(tmp_path):
+    """``import_sketch(..., mapping=Mapping(...), units="in")``: the units given win over the mapping's own."""
+    import linkage.cad
+
+    bike = linkage.examples.load("horst")
+    sketch = _sketch(tmp_path / "s.dxf", _inch_sketch(bike, 0.0, np.zeros(2)), insunits=0)  # no header units
+    mapping = linkage.cad.read_mapping(None, units="mm")
+    got = linkage.cad.import_sketch(sketch, bike, mapping=mapping, units="in").bike
+    assert np.max(np.abs(np.asarray(got.coords) - np.asarray(bike.coords))) <= TOL
+
+
 def test_mapped_names_and_a_mirrored_sketch(tmp_path, capsys):
     bike = linkage.examples.load("single_pivot")
     names = {n: f"PIVOT {k}" for k, n in enumerate(bike.point_names)}

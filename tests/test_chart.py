@@ -23,7 +23,7 @@ import tomlkit
 import bikes
 from linkage import examples
 from linkage.bike import Bike
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.chart import RIMS, tyre_radius
 from linkage.cli import main
 from linkage.errors import BikeFileError, InclinedDrawingWarning

@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -17,22 +18,13 @@ import linkage.fileio
 from linkage import examples
 from linkage.analysis import CURVE_NAMES, analyze
 from linkage.geometry import GEOMETRY_NAMES
-from linkage.cli import main
+from running import in_process
 
 
 def cli(*args, cwd=None):
     """Run ``python -m linkage`` in a fresh process."""
     return subprocess.run([sys.executable, "-m", "linkage", *args], capture_output=True, text=True, cwd=cwd,
                           timeout=120)
-
-
-def in_process(capsys, *argv):
-    try:
-        status = main(list(argv))
-    except SystemExit as exc:
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 def no_constants(token):
@@ -195,6 +187,18 @@ def test_out_to_an_impossible_place(capsys, tmp_path, where):
     status, out, err = in_process(capsys, "analyze", "--steps", "5", "--out", str(target))
     assert status == 2
     assert "Traceback" not in err and err.count("\n") == 1 and err.startswith("linkage: error: ")
+
+
+def test_only_the_command_run_is_imported():
+    """``linkage analyze`` imports no other command's module; ``linkage --help`` lists every command."""
+    code = ("import sys, linkage.cli; linkage.cli.build_parser(['analyze', 'bike.toml']); "
+            "print(sorted(m for m in sys.modules if m.startswith('linkage.commands.')))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.stdout.split() == ["['linkage.commands.analyze']"], run.stderr
+    helped = subprocess.run([sys.executable, "-m", "linkage", "--help"], capture_output=True, text=True, timeout=120)
+    listed = re.findall(r"^    (\w+)", helped.stdout, flags=re.M)
+    assert listed == ["analyze", "geometry", "new", "level", "plot", "pivots", "loads", "optimize", "tolerance",
+                      "check", "view", "spring", "ride", "import", "export"]
 
 
 def test_analyze_imports_neither_sympy_nor_matplotlib():

@@ -212,7 +212,7 @@ def test_view_refuses_a_bad_photo_before_the_server_starts(tmp_path):
 
 
 def test_a_bike_files_photo_table_naming_a_fifo_does_not_hang(tmp_path):
-    from linkage.validate import load_bike
+    from linkage.bikefile import load_bike
     from linkage.viewer.photo import photo_from_table
 
     os.mkfifo(tmp_path / "pipe.jpg")

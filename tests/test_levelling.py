@@ -96,7 +96,7 @@ import numpy as np  # noqa: E402
 from linkage import examples  # noqa: E402
 from linkage.analysis import analyze  # noqa: E402
 from linkage.bike import Bike  # noqa: E402
-from linkage.validate import load_bike  # noqa: E402
+from linkage.bikefile import load_bike  # noqa: E402
 from linkage.cli import main  # noqa: E402
 from linkage.commands.level import levelled_text  # noqa: E402
 from linkage.errors import InclinedDrawingWarning  # noqa: E402

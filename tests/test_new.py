@@ -9,7 +9,7 @@ import tomllib
 import pytest
 
 from linkage import examples
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.cli import main
 from linkage.geometry_report import geometry_table
 from linkage.kinematics.solver import solve

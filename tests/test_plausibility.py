@@ -13,7 +13,7 @@ import pytest
 
 import bikes
 import linkage.cli
-from linkage import examples, plausibility
+from linkage import design_check, examples, plausibility
 from linkage.bike import Bike
 from linkage.errors import ImplausibleError, LinkageWarning
 
@@ -145,7 +145,7 @@ def test_the_named_values_are_what_the_drawing_says():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("linkage.kinematics.solver.check_motion", lambda *a, **k: None)
         mp.setattr("linkage.plausibility.check_static", lambda *a, **k: None)
-        mp.setattr("linkage.validate.check_static", lambda *a, **k: None, raising=False)
+        mp.setattr("linkage.bike.check_static", lambda *a, **k: None)
         bike = Bike.from_dict(data)
         pos = bikes.brute_force(bike, np.linspace(0.0, bike.shock.stroke, 66), step=0.5)
     k = bike.index("rear_axle")
@@ -173,11 +173,11 @@ def test_bundled_examples_and_canonical_bikes_pass_without_a_warning(capsys):
         warnings.simplefilter("error")
         for name in examples.names():
             bike = examples.load(name)
-            plausibility.check_design(bike)
+            design_check.check_design(bike)
         for name in bikes.GOOD + bikes.ROUTED:
             bike = bikes.bike(name)
             linkage.solve(bike)
-            plausibility.check_design(bike)
+            design_check.check_design(bike)
     for name in ("horst", "gearbox", "downhill_idler"):
         status = linkage.cli.main(["analyze", str(examples.path(name)), "--steps", "11"])
         out, err = capsys.readouterr()

@@ -8,7 +8,7 @@ import pytest
 import bikes
 from linkage.analysis import analyze
 from linkage.bike import Bike
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.chain import sprocket_radius
 from linkage.errors import BikeFileError, GeometryError, LinkageError, UsageError
 from linkage.routing import RoutingError

@@ -19,7 +19,7 @@ import bikes
 import linkage
 from linkage import examples, schema
 from linkage.bike import TOPOUT_TOLERANCE, Bike
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.cli import main
 from linkage.errors import BikeFileError
 from linkage.kinematics.solver import solve

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import tomlkit
 
-from linkage.validate import load_bike
+from linkage.bikefile import load_bike
 from linkage.cli import build_parser, main
 from linkage.geometry_report import geometry_table
-from linkage.validate import load_sizes
+from linkage.bikefile import load_sizes
 from test_chart import BASE_KEYS, chart_data, horst_data, measured_chart
 
 #: Each size: what it overrides. A longer head tube raises the stack by head_tube sin(HA): the fork, the

@@ -23,18 +23,9 @@ import linkage
 from linkage import examples
 from linkage.analysis import curves_from_solution
 from linkage.bike import Bike
-from linkage.cli import main
+from running import in_process
 from linkage.geometry import GEOMETRY_NAMES
 from linkage.plot import joint_names
-
-
-def in_process(capsys, *argv):
-    try:
-        status = main(list(argv))
-    except SystemExit as exc:
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 def redrawn_at_sag(bike) -> Bike:

@@ -363,11 +363,11 @@ def test_a_symlinked_bike_file_is_saved_through_the_link(tmp_path):
 
 
 def test_nothing_the_loader_would_refuse_is_written(app, horst_file, monkeypatch):
-    import linkage.validate
+    import linkage.bikefile
 
     text = horst_file.read_text()
     drag(app, "rear_axle", (-441.0, 27.0))
-    real = linkage.validate.load_bike
+    real = linkage.bikefile.load_bike
 
     def stricter(path):  # a loader that refuses this geometry (as a stricter check would)
         bike = real(path)
@@ -375,7 +375,7 @@ def test_nothing_the_loader_would_refuse_is_written(app, horst_file, monkeypatch
             raise linkage.errors.BikeFileError(f"{path}: rear_axle is implausible")
         return bike
 
-    monkeypatch.setattr(linkage.validate, "load_bike", stricter)
+    monkeypatch.setattr(linkage.bikefile, "load_bike", stricter)
     assert app.save() is None
     assert "loader would refuse it" in app.status.content and str(horst_file) in app.status.content
     assert "linkage-save-" not in app.status.content  # the probe file is not named

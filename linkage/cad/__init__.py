@@ -16,13 +16,15 @@ DXF needs ezdxf, the ``cad`` extra; SVG needs nothing more.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..options import CadFormat
 from .drawing import Drawing, State, drawing, parse_states
+from .dxf import read_sketch, write_dxf
 from .mapping import Mapping, Placement, SketchUnit, place, read_mapping
+from .svg import write_svg
 
 if TYPE_CHECKING:
     from ..bike import Bike
@@ -49,12 +51,8 @@ def export_drawing(bike, path, *, strokes: str = "0,sag,full", format: str | Non
                                what=f"{path}: export format (from the suffix; or give --format)")
     d = drawing(bike, parse_states(bike, strokes), gear=gear)
     if kind is CadFormat.DXF:
-        from .dxf import write_dxf
-
         write_dxf(d, path)
     else:
-        from .svg import write_svg
-
         write_svg(d, path)
     return d
 
@@ -98,16 +96,17 @@ def import_sketch(sketch_path, template, *, mapping=None, units: str | None = No
         A mapping file (see :mod:`linkage.cad.mapping`); default: the
         sketch's names are the bike's point names, no rotation.
     units : str, optional
-        The sketch's units (``mm``, ``cm``, ``m``, ``in``, ``ft``), overriding the header.
+        The sketch's units (``mm``, ``cm``, ``m``, ``in``, ``ft``), overriding the header's and the mapping's.
 
     Raises
     ------
     UsageError, BikeFileError
         One line naming the sketch, mapping file or point.
     """
-    from .dxf import read_sketch
-
-    m = mapping if isinstance(mapping, Mapping) else read_mapping(mapping, units=units)
+    if isinstance(mapping, Mapping):
+        m = mapping if units is None else replace(mapping, units=SketchUnit.parse(units, what="units"))
+    else:
+        m = read_mapping(mapping, units=units)
     sketch = read_sketch(sketch_path)
     placement = place(sketch, m, template)
     bike = template.with_points(placement.moved)

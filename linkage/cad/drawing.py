@@ -23,7 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis import analyze
 from ..errors import UsageError
+from ..kinematics.solver import solve
+from ..plot import chain_run_at
 
 __all__ = ["Circle", "Polyline", "NamedPoint", "Drawing", "State", "parse_states", "drawing", "PIVOT_RADIUS",
            "POINTS_LAYER", "BB_NAME"]
@@ -157,10 +160,6 @@ def drawing(bike, states: tuple[State, ...], *, gear=None, steps: int = 201) -> 
     Every position comes from :func:`linkage.solve` and :func:`linkage.analyze`
     (level attitude: frame coordinates, the front axle as drawn).
     """
-    from ..analysis import analyze
-    from ..kinematics.solver import solve
-    from ..plot import chain_run_at
-
     idx = {n: i for i, n in enumerate(bike.point_names)}
     circles: list[Circle] = []
     polylines: list[Polyline] = []

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UsageError
+from ..fileio import atomic_write_text
 from .drawing import Drawing
 
 __all__ = ["write_dxf", "dxf_text", "read_sketch", "Sketch", "SketchPoint", "MAX_SKETCH_BYTES", "INSUNITS_MM",
@@ -85,8 +86,6 @@ def dxf_text(d: Drawing) -> str:
 
 def write_dxf(d: Drawing, path: str | Path) -> Path:
     """Write drawing ``d`` to ``path`` as DXF, atomically."""
-    from ..fileio import atomic_write_text
-
     return atomic_write_text(Path(path), dxf_text(d))
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UsageError
+from ..fileio import read_text
 from ..options import SketchUnit
 from .drawing import BB_NAME
 
@@ -89,8 +90,6 @@ def _text(value, what: str, source: str) -> str:
 
 def read_mapping(path: str | Path | None, *, units: str | None = None) -> Mapping:
     """The mapping file ``path`` (None: names match, no rotation), with ``units`` (``--units``) overriding its own."""
-    from ..fileio import read_text
-
     override = SketchUnit.parse(units, what="--units") if units is not None else None
     if path is None:
         return Mapping({}, units=override)

@@ -15,6 +15,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
+from ..fileio import atomic_write_text
 from .drawing import Drawing
 
 __all__ = ["svg_text", "write_svg", "layer_id"]
@@ -69,6 +70,4 @@ def svg_text(d: Drawing) -> str:
 
 def write_svg(d: Drawing, path: str | Path) -> Path:
     """Write drawing ``d`` to ``path`` as SVG, atomically."""
-    from ..fileio import atomic_write_text
-
     return atomic_write_text(Path(path), svg_text(d))

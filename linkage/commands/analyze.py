@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
+import math
+from pathlib import Path
 
+from .. import budget, examples
+from ..analysis import analyze
 from ..errors import LinkageError
+from ..fileio import atomic_write_text
 from ..options import Attitude, ForkMode, OutputFormat, SprocketRadius
+from ..design_check import check_design
+from ..terminal import write_stdout
+from ..bikefile import load_bike, size_names_of
 
 
 def add_bike_argument(parser, *, nargs="?"):
@@ -34,13 +43,9 @@ def load_bike_argument(value, size=None):
 
     ``size`` is the ``--size`` given (one of the file's ``[sizes.NAME]``
     tables).  Loading runs the static bounds of
-    :data:`linkage.plausibility.TABLE`; :func:`linkage.plausibility.check_design`
+    :data:`linkage.plausibility.TABLE`; :func:`linkage.design_check.check_design`
     runs the motion and design ones (every command goes through here).
     """
-    from .. import examples
-    from ..validate import load_bike
-    from ..plausibility import check_design
-
     if value is None:
         bike = examples.load() if size is None else load_bike(examples.path(), size=size)
     else:
@@ -52,18 +57,12 @@ def load_bike_argument(value, size=None):
 
 def load_sizes_argument(value) -> dict:
     """Every frame size of the bike named on the command line (``--sizes``): ``{name: bike}``."""
-    from .. import examples
-    from ..validate import size_names_of
-
     path = examples.path() if value is None else value
     return {name: load_bike_argument(path, size=name) for name in size_names_of(path)}
 
 
 def finite_float(text: str) -> float:
     """argparse type: a finite number (``nan``, ``inf`` and overflowing values such as 1e400 are refused)."""
-    import argparse
-    import math
-
     try:
         value = float(text)
     except ValueError:
@@ -113,8 +112,6 @@ def output_format(args, default: str = "table") -> str:
     if args.format is not None:
         return args.format
     if args.out:
-        from pathlib import Path
-
         fmt = SUFFIX_FORMATS.get(Path(args.out).suffix.lower())
         if fmt is not None and fmt in args.output_formats:
             return fmt
@@ -124,12 +121,8 @@ def output_format(args, default: str = "table") -> str:
 def emit(text: str, out: str | None) -> None:
     """Print ``text``, or write it atomically to ``out``."""
     if out:
-        from ..fileio import atomic_write_text
-
         atomic_write_text(out, text)
     else:
-        from ..terminal import write_stdout
-
         write_stdout(text)
 
 
@@ -154,9 +147,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from .. import budget
-    from ..analysis import analyze
-
     budget.confirm(budget.analysis(budget.check_steps(args.steps)), yes=args.yes)
     bike = load_bike_argument(args.bike, size=args.size)
     with about(bike):

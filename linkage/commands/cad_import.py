@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
+from .. import examples
+from ..cad import import_sketch
 from ..errors import UsageError
 from ..options import SketchUnit
+from ..bikefile import load_bike
+from ..viewer.tomlsave import read_raw_text, write_bike
 from .analyze import about
 
 
@@ -32,10 +39,6 @@ def register(sub) -> None:
 
 
 def _template_path(name: str):
-    from pathlib import Path
-
-    from .. import examples
-
     path = Path(name)
     if path.suffix == ".toml" or path.exists():
         return path
@@ -43,13 +46,6 @@ def _template_path(name: str):
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from ..validate import load_bike
-    from ..cad import import_sketch
-    from ..viewer.tomlsave import read_raw_text, write_bike
-
     out = Path(args.out)
     if out.suffix != ".toml":
         raise UsageError(f"--out {out}: a bike file ends in .toml")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+
+from ..cad import export_drawing
 from ..options import CadFormat
 from .analyze import about, add_bike_argument, load_bike_argument
 
@@ -25,10 +28,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import sys
-
-    from ..cad import export_drawing
-
     bike = load_bike_argument(args.bike, size=args.size)
     with about(bike):
         d = export_drawing(bike, args.out, strokes=args.strokes, format=args.format, gear=args.gear)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from ..errors import UsageError
-from .analyze import add_bike_argument, add_fork_argument, add_output_arguments, emit, load_bike_argument, output_format
+from ..geometry_report import GeometryTable, SizesTable, geometry_table, sizes_table
+from .analyze import (add_bike_argument, add_fork_argument, add_output_arguments, emit, load_bike_argument,
+                      load_sizes_argument, output_format)
 
 
 def register(sub) -> None:
@@ -22,12 +24,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..geometry_report import GeometryTable, SizesTable, geometry_table, sizes_table
-
     table: SizesTable | GeometryTable
     if args.sizes:
-        from .analyze import load_sizes_argument
-
         if args.size is not None:
             raise UsageError("give --sizes (every size) or --size NAME (one), not both")
         table = sizes_table(load_sizes_argument(args.bike), fork=args.fork)

@@ -13,8 +13,15 @@ atomically, and read back to check that it is level.
 from __future__ import annotations
 
 import math
+import sys
+import tempfile
+import warnings
+from pathlib import Path
 
 from ..errors import BikeFileError, InclinedDrawingWarning, UsageError
+from ..fileio import atomic_write_text, read_text
+from ..levelling import LEVEL_TOLERANCE_DEG, bike_inclination, rotate_point
+from ..bikefile import load_bike
 from .analyze import add_bike_argument
 
 #: Decimals of the coordinates written (mm).
@@ -52,8 +59,6 @@ def levelled_text(text: str, angle: float, *, source: str = "bike file") -> tupl
         What could not follow the rotation (a ``[photo]``), one line each.
     """
     import tomlkit
-
-    from ..levelling import rotate_point
 
     try:
         doc = tomlkit.parse(text)
@@ -94,13 +99,6 @@ def levelled_text(text: str, angle: float, *, source: str = "bike file") -> tupl
 
 
 def run(args) -> int:
-    import sys
-    import warnings
-
-    from ..validate import load_bike
-    from ..fileio import atomic_write_text, read_text
-    from ..levelling import LEVEL_TOLERANCE_DEG, bike_inclination
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InclinedDrawingWarning)  # this command is the fix
         bike = load_bike(args.bike, size=args.size)
@@ -108,9 +106,6 @@ def run(args) -> int:
     text = read_text(args.bike, what="bike file", error=UsageError)
     new, notes = levelled_text(text, -angle, source=str(args.bike))
     # the new file must load and be level before it is written
-    import tempfile
-    from pathlib import Path
-
     with tempfile.TemporaryDirectory() as tmp:
         probe = Path(tmp) / Path(args.out).name
         probe.write_text(new, encoding="utf-8")

@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import numpy as np
+
+from .. import plot
 from ..errors import UsageError
+from ..fileio import atomic_write_text
+from ..pivots.regions import make_grid
+from ..statics import loads
+from ..statics.maps import map_csv, map_json, map_table, pivot_load_map
+from ..statics.plot import plot_pivot_load_map
 from .analyze import (about, add_attitude_argument, add_bike_argument, add_output_arguments, emit, finite_float,
                       load_bike_argument, output_format)
+from .pivots import check_plot_path
 
 CASES = ("static", "pedal", "brake", "bump", "landing", "custom")
 
@@ -67,13 +76,7 @@ def _fea_strokes(text: str, bike) -> list[float]:
 
 
 def run(args) -> int:
-    import numpy as np
-
-    from ..statics import loads
-
     if args.plot is not None:
-        from .pivots import check_plot_path
-
         check_plot_path(args.plot)
     if args.forces is not None and args.case != "custom":
         raise UsageError("--forces is for --case custom")
@@ -88,23 +91,16 @@ def run(args) -> int:
                        custom=args.forces, attitude=args.attitude)
         text = {"table": result.to_table, "json": result.to_json, "csv": result.to_csv}[output_format(args)]()
     if args.fea:
-        from ..fileio import atomic_write_text
-
         idx = [int(np.argmin(np.abs(result.stroke - s))) for s in fea]
         atomic_write_text(args.fea, result.fea_csv(idx))
     if args.plot:
-        from ..plot import off_screen, save_figure
-
-        off_screen()
-        save_figure(result.plot()[0], args.plot)
+        plot.off_screen()
+        plot.save_figure(result.plot()[0], args.plot)
     emit(text, args.out)
     return 0
 
 
 def _run_map(args, bike) -> int:
-    from ..pivots.regions import make_grid
-    from ..statics.maps import map_csv, map_json, map_table, pivot_load_map
-
     with about(bike):
         grid = make_grid(*args.map)
         m = pivot_load_map(bike, grid.points, stroke=args.map_stroke, case=args.case, mass=args.mass,
@@ -115,10 +111,7 @@ def _run_map(args, bike) -> int:
         text = {"table": lambda: map_table(m, bike.name, args.case), "csv": lambda: map_csv(m),
                 "json": lambda: map_json(m, bike.name, args.case)}[fmt]()
     if args.plot:
-        from ..plot import off_screen, save_figure
-        from ..statics.plot import plot_pivot_load_map
-
-        off_screen()
-        save_figure(plot_pivot_load_map(m, bike), args.plot)
+        plot.off_screen()
+        plot.save_figure(plot_pivot_load_map(m, bike), args.plot)
     emit(text, args.out)
     return 0

@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
+import tomllib
+from pathlib import Path
+
+from ..bike import Bike
 from ..errors import UsageError
+from ..fileio import atomic_write_text
+from ..levelling import warn_if_inclined
+from ..newbike import LAYOUTS, RearEnd, new_bike_text, parse_shock
+from .analyze import finite_float
 
 #: The chart options: (option, [chart] key, kind); kind "number" or "string".
 _CHART_OPTIONS = (
@@ -17,9 +25,6 @@ _STRINGS = {"front_wheel", "rear_wheel"}
 
 
 def register(sub) -> None:
-    from ..newbike import LAYOUTS
-    from .analyze import finite_float
-
     p = sub.add_parser("new", help="write a commented bike file for a layout, from a geometry chart",
                        description="Write a new bike file: the rear end of a layout (the bundled example of that "
                                    "name, rotated level, with the chainstay, shock and travel asked for) and a "
@@ -46,12 +51,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from ..bike import Bike
-    from ..fileio import atomic_write_text
-    from ..newbike import RearEnd, new_bike_text, parse_shock
-
     out = Path(args.out)
     if out.suffix.lower() != ".toml":
         raise UsageError(f"{out}: a bike file must end in .toml")
@@ -62,10 +61,6 @@ def run(args) -> int:
     e2e, stroke = parse_shock(args.shock) if args.shock else (None, None)
     text = new_bike_text(args.layout, chart, RearEnd(travel=args.travel, eye_to_eye=e2e, stroke=stroke,
                                                      chainstay=args.chainstay), name=args.name)
-    import tomllib
-
-    from ..levelling import warn_if_inclined
-
     warn_if_inclined(Bike.from_dict(tomllib.loads(text), source=out, text=text))  # it loads before it is written
     atomic_write_text(out, text)
     print(f"wrote {out}: layout {args.layout}; next: linkage geometry {out} --fork top, linkage analyze {out}")

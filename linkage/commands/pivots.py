@@ -7,9 +7,19 @@ are :mod:`linkage.pivots`'s.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
+from .. import budget, plot
 from ..errors import UsageError
-from .analyze import (add_attitude_argument, add_bike_argument, add_fork_argument, add_output_arguments,
+from ..kinematics.assembly import exact_rule
+from ..kinematics.topology import plan_for
+from ..pivots import drive_state, sensitivity_map, torque_map
+from ..pivots.candidates import candidate_grid, choose, clearance, default_target, packaging_region
+from ..pivots.plot import plot_sensitivity_map, plot_torque_map
+from ..pivots.regions import (DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES, DEFAULT_REGION_NODES_MOVE,
+                              DEFAULT_REGION_NODES_TORQUE, DEFAULT_TORQUE_GRID)
+from ..pivots.sensitivity import check_metric
+from .analyze import (about, add_attitude_argument, add_bike_argument, add_fork_argument, add_output_arguments,
                       add_yes_argument, emit, finite_float, load_bike_argument, output_format)
 
 #: Option ranges: crank torque (N*m; a sprinting rider peaks near 200) and tyre clearance (mm).
@@ -81,8 +91,6 @@ def _num(text, what):
 
 
 def _grid(args, bike, default, nodes):
-    from ..pivots.candidates import candidate_grid
-
     if args.feasible and args.move is None:
         raise UsageError("--feasible needs --move POINT (or give --region NAME)")
     lengths = {name: (_num(lo, f"--length {name} MIN"), _num(hi, f"--length {name} MAX"))
@@ -99,8 +107,6 @@ def _format(args) -> str:
 
 def _choice(args, bike, result, metric, fmt):
     """The best candidate: when asked for (--target, --max-kickback), or for a table when a default target exists."""
-    from ..pivots.candidates import choose, default_target
-
     asked = args.target is not None or args.max_kickback is not None
     if not asked:
         if fmt != "table":
@@ -111,31 +117,22 @@ def _choice(args, bike, result, metric, fmt):
             return None
     keep = None
     if not args.no_default_keep_out:
-        from ..pivots.candidates import packaging_region
-
         keep = packaging_region(bike, moved=args.move, min_spacing=args.min_spacing,
                                 tyre_clearance=args.tyre_clearance or 0.0)
     return choose(result, metric=metric, target=args.target, max_kickback=args.max_kickback, keep_out=keep)
 
 
 def check_plot_path(path):
-    from pathlib import Path
-
-
     if path is not None and Path(path).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"--plot {path}: the image must end in .png, .svg or .pdf")
 
 
 def _save_plot(ax, path):
-    from ..plot import save_figure
-
-    save_figure(ax, path)
+    plot.save_figure(ax, path)
 
 
 def _plot_backend():
-    from ..plot import off_screen
-
-    off_screen()
+    plot.off_screen()
 
 
 def _emit(args, result, choice, fmt, asked):
@@ -151,14 +148,10 @@ def run(args) -> int:
     if not 0.0 < args.crank_torque <= MAX_CRANK_TORQUE:
         raise UsageError(f"--crank-torque must be above 0 and at most {MAX_CRANK_TORQUE:g} N*m, "
                          f"not {args.crank_torque:g}")
-    from ..pivots.candidates import clearance
-
     if args.tyre_clearance is not None:
         clearance(args.tyre_clearance, "--tyre-clearance")
     clearance(args.min_spacing, "--min-spacing")  # the same rule as linkage optimize's
     bike = load_bike_argument(args.bike, size=args.size)
-    from .analyze import about
-
     with about(bike):
         if args.move is not None:
             return _run_move(args, bike)
@@ -171,14 +164,9 @@ def run(args) -> int:
 
 def _run_torque(args, bike, metric):
     """Torque map; ``metric`` (None: plot torque, target anti-squat) is plotted and targeted."""
-    from ..pivots import drive_state, torque_map
-    from ..pivots.regions import DEFAULT_REGION_NODES_TORQUE, DEFAULT_TORQUE_GRID
-
     state = drive_state(bike, stroke=args.stroke, gear=args.gear, crank_torque=args.crank_torque,
                         attitude=args.attitude, gearbox_ratio=args.gearbox_ratio, fork=args.fork)
     grid = _grid(args, bike, DEFAULT_TORQUE_GRID, DEFAULT_REGION_NODES_TORQUE)
-    from .. import budget
-
     budget.confirm(budget.torque_map(grid.x.size, grid.y.size), yes=args.yes)
     res = torque_map(bike, grid, state=state)
     fmt = _format(args)
@@ -186,18 +174,12 @@ def _run_torque(args, bike, metric):
     _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
-        from ..pivots.plot import plot_torque_map
-
         _save_plot(plot_torque_map(res, bike, field=metric or "torque",
                                    best=None if choice is None else choice.candidate), args.plot)
     return 0
 
 
 def _run_move(args, bike):
-    from ..pivots import sensitivity_map
-    from ..pivots.sensitivity import check_metric
-    from ..pivots.regions import DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES, DEFAULT_REGION_NODES_MOVE
-
     if args.move not in bike.point_names:
         raise UsageError(f"--move: unknown point {args.move!r} (the bike has {', '.join(bike.point_names)})")
     metric = args.metric or "anti_squat"
@@ -205,10 +187,6 @@ def _run_move(args, bike):
     px, py = bike.point(args.move)
     h, n = DEFAULT_MOVE_HALF, DEFAULT_MOVE_NODES
     grid = _grid(args, bike, (px - h, px + h, py - h, py + h, n, n), DEFAULT_REGION_NODES_MOVE)
-    from .. import budget
-    from ..kinematics.assembly import exact_rule
-    from ..kinematics.topology import plan_for
-
     plan = plan_for(bike)
     budget.confirm(budget.sensitivity_map(grid.x.size, grid.y.size, budget.check_steps(args.steps),
                                           shock_driven=plan.shock_driven, exact=exact_rule(plan) is not None),
@@ -224,7 +202,5 @@ def _run_move(args, bike):
     _emit(args, res, choice, fmt, args.target is not None or args.max_kickback is not None)
     if args.plot:
         _plot_backend()
-        from ..pivots.plot import plot_sensitivity_map
-
         _save_plot(plot_sensitivity_map(res, bike, best=None if choice is None else choice.candidate), args.plot)
     return 0

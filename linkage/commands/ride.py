@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import argparse
 
+from .. import budget, plot
 from ..errors import UsageError
 from ..jsonio import dumps
-from .analyze import add_output_arguments, finite_float, output_format
+from ..ride.plot import ride_figure
+from ..ride.result import run_ride
+from ..ride.roads import parse_road
+from .analyze import add_output_arguments, add_yes_argument, emit, finite_float, output_format
+from .spring import add_spring_arguments, build_setup
 
 
 def register(subparsers) -> None:
-    from .spring import add_spring_arguments
-
     p = subparsers.add_parser(
         "ride", help="ride comfort (ISO 2631-1) of the bike-rider model over a road",
         description="Size the rear spring and damper as `linkage spring` does, build the five-coordinate "
@@ -31,20 +34,11 @@ def register(subparsers) -> None:
     add_output_arguments(p, ("table", "json"))
     p.add_argument("--plot", metavar="FILE.png", help="write a figure of the time response and transmissibility "
                                                       "(.png, .svg or .pdf)")
-    from .analyze import add_yes_argument
-
     add_yes_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..ride.result import run_ride
-    from ..ride.roads import parse_road
-    from .analyze import emit
-    from .spring import build_setup
-
-    from .. import budget
-
     if args.plot is not None and not str(args.plot).lower().endswith((".png", ".svg", ".pdf")):
         raise UsageError(f"--plot {args.plot}: the figure must end in .png, .svg or .pdf")
     road = parse_road(args.road)
@@ -69,9 +63,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_plot(result, path) -> None:
-    from ..plot import off_screen, save_figure
-    from ..ride.plot import ride_figure
-
-    off_screen()
+    plot.off_screen()
     fig = ride_figure(result.response, result.frequency, modes=result.modes)
-    save_figure(fig.axes[0], path)
+    plot.save_figure(fig.axes[0], path)

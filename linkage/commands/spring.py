@@ -3,16 +3,23 @@
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+from pathlib import Path
 
+from .. import plot
 from ..errors import UsageError
 from ..jsonio import dumps
 from ..options import OutputFormat
-from .analyze import add_output_arguments, finite_float, output_format
+from ..ride.plot import plot_spring_curves
+from ..ride.setup import AirSpec, from_bike
+from ..ride.spring import AirSpring
+from ..ride.spring_curves import CURVES, parse_tokens, spring_curves, token_springs
+from .analyze import (about, add_bike_argument, add_output_arguments, emit, finite_float, load_bike_argument,
+                      output_format)
 
 
 def add_spring_arguments(p) -> None:
-    from .analyze import add_bike_argument
-
     add_bike_argument(p)
     p.add_argument("--rider-mass", type=finite_float, default=None, metavar="KG",
                    help="rider mass in kg (default [ride] rider_mass or 70)")
@@ -86,8 +93,6 @@ def check_options(args) -> None:
 
 def build_setup(args):
     """The :class:`~linkage.ride.setup.RideSetup` the spring options describe."""
-    from .analyze import about, load_bike_argument
-
     check_options(args)
     bike = load_bike_argument(args.bike, size=args.size)
     with about(bike):
@@ -95,8 +100,6 @@ def build_setup(args):
 
 
 def _setup(args, bike):
-    from ..ride.setup import AirSpec, from_bike
-
     section = dict(bike.sections.get("ride", {}) or {})
     air = None
     if args.air is not None:
@@ -150,9 +153,6 @@ def format_spring(summary: dict) -> str:
 
 def spring_curves_of(args, setup) -> list:
     """The sized spring through the travel, then (air, ``--tokens``) each token count's spring."""
-    from ..ride.spring import AirSpring
-    from ..ride.spring_curves import parse_tokens, spring_curves, token_springs
-
     sizing, load = setup.sizing, setup.split.rear_sprung_load
     spring = sizing.spring
     air = isinstance(spring, AirSpring)
@@ -174,17 +174,10 @@ def spring_curves_of(args, setup) -> list:
 
 def _ride_section(args) -> dict:
     """The bike file's ``[ride]`` table (defaults of the spring-only options)."""
-    from .analyze import load_bike_argument
-
     return dict(load_bike_argument(args.bike).sections.get("ride", {}) or {})
 
 
 def _csv(curves) -> str:
-    import csv
-    import io
-
-    from ..ride.spring_curves import CURVES
-
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["tokens", *(f"{k} ({u})" if u else k for k, u in CURVES.items())])
@@ -204,10 +197,6 @@ def _curves_table(curves) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from .analyze import emit
-
     if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"--plot {args.plot}: the figure must end in .png, .svg or .pdf")
     setup = build_setup(args)
@@ -225,11 +214,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         text = format_spring(summary) + _curves_table(curves)
     if args.plot:
-        from ..plot import off_screen, save_figure
-        from ..ride.plot import plot_spring_curves
-
-        off_screen()
-        save_figure(plot_spring_curves(curves, title=f"{summary['bike']}: the spring through the travel",
+        plot.off_screen()
+        plot.save_figure(plot_spring_curves(curves, title=f"{summary['bike']}: the spring through the travel",
                                        pyplot=False), args.plot)
     emit(text, args.out)
     return 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import UsageError
+from ..bikefile import load_bike
 
 __all__ = ["DEFAULT", "names", "path", "load"]
 
@@ -40,6 +41,4 @@ def path(name: str = DEFAULT) -> Path:
 
 def load(name: str = DEFAULT):
     """Load the bundled example ``name`` as a :class:`~linkage.bike.Bike`."""
-    from ..validate import load_bike
-
     return load_bike(path(name))

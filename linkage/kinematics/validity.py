@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..bike import TOPOUT_TOLERANCE
+from ..parts import TOPOUT_TOLERANCE
 from .assembly import exact_rule, exact_strokes, grid_strokes
 from .kernel import TOGGLE_TOLERANCE
 from .topology import Dyad, Plan

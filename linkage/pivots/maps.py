@@ -11,7 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from ..fileio import atomic_write_text
+from ..geometry import GEOMETRY_NAMES, UNITS
 from ..options import OutputFormat
+from . import output
+from .output import TORQUE_FIELDS, json_dict
 
 __all__ = ["METRICS", "TORQUE_FIELDS", "CHUNK", "MapOutputs", "sensitivity_metrics"]
 
@@ -30,14 +34,8 @@ def sensitivity_metrics(bike) -> dict[str, str]:
     """
     if getattr(bike, "geometry", None) is None:
         return dict(METRICS)
-    from ..geometry import GEOMETRY_NAMES, UNITS
-
     return {**METRICS, **{name: UNITS[name] for name in GEOMETRY_NAMES}}
 
-
-#: Units of the fields of a torque map.
-TORQUE_FIELDS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm",
-                 "kickback_end": "deg"}
 
 #: Candidates a sensitivity map solves per call of solve_batch (it chunks further inside);
 #: the progress bar advances by this much.
@@ -70,8 +68,6 @@ class MapOutputs:
         """Unit of every field."""
         if hasattr(self, "zero_line"):
             return dict(TORQUE_FIELDS)
-        from ..geometry import UNITS
-
         return {k: METRICS[k] if k in METRICS else UNITS[k] for k in self.metrics}
 
     def to_json_dict(self, *, choice=None) -> dict:
@@ -79,32 +75,22 @@ class MapOutputs:
 
         ``choice`` (a :class:`~linkage.pivots.candidates.Choice`) adds ``best``.
         """
-        from .output import json_dict
-
         return json_dict(self, choice)
 
     def to_json(self, *, choice=None) -> str:
         """:meth:`to_json_dict` as one line of JSON."""
-        from .output import to_json
-
-        return to_json(self, choice)
+        return output.to_json(self, choice)
 
     def to_csv(self) -> str:
         """One row per grid node: x, y and every field; undefined values empty."""
-        from .output import to_csv
-
-        return to_csv(self)
+        return output.to_csv(self)
 
     def to_table(self, *, choice=None) -> str:
         """A readable summary: state, grid, zero line, field ranges and the best candidate of ``choice``."""
-        from .output import to_table
-
-        return to_table(self, choice)
+        return output.to_table(self, choice)
 
     def write(self, path, *, format: str = "json", choice=None):
         """Write JSON, CSV or the table to ``path`` atomically."""
-        from ..fileio import atomic_write_text
-
         OutputFormat.parse(format, what="format")
         text = self.to_csv() if format == "csv" else getattr(self, f"to_{format}")(choice=choice)
         return atomic_write_text(path, text)

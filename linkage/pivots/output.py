@@ -14,8 +14,13 @@ import math
 import numpy as np
 
 from ..fileio import json_safe
+from ..jsonio import dumps
 
-__all__ = ["UNITS", "json_dict", "to_json", "to_csv", "to_table", "zero_segment"]
+#: Units of the fields of a torque map.
+TORQUE_FIELDS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm",
+                 "kickback_end": "deg"}
+
+__all__ = ["TORQUE_FIELDS", "UNITS", "json_dict", "to_json", "to_csv", "to_table", "zero_segment"]
 
 #: Units of every field of either map.
 UNITS = {"torque": "N*m", "anti_squat": "%", "anti_rise": "%", "chain_growth_end": "mm", "kickback_end": "deg",
@@ -41,8 +46,6 @@ def _document(m, choice, plain: bool) -> dict:
     """The document of map ``m``; ``plain``: arrays as lists (else numpy arrays, for :func:`linkage.jsonio.dumps`)."""
     def arr(a):
         return a.tolist() if plain else a
-
-    from .maps import TORQUE_FIELDS
 
     name = getattr(m.bike, "name", None)
     if _is_torque(m):
@@ -90,15 +93,11 @@ def json_dict(m, choice=None) -> dict:
 
 def to_json(m, choice=None) -> str:
     """:func:`json_dict` as one line of JSON (written by :func:`linkage.jsonio.dumps`)."""
-    from ..jsonio import dumps
-
     return dumps(_document(m, choice, False), indent=False)
 
 
 def to_csv(m) -> str:
     """One row per grid node: x, y and every field (units in the header); undefined values empty."""
-    from .maps import TORQUE_FIELDS
-
     if _is_torque(m):
         columns, units = {k: getattr(m, k) for k in TORQUE_FIELDS}, TORQUE_FIELDS
     else:
@@ -173,8 +172,6 @@ def _best(choice, fields, units: dict | None = None) -> list[str]:
 
 def to_table(m, choice=None) -> str:
     """A readable summary of map ``m``: state, grid, zero line (torque map), field ranges, best candidate."""
-    from .maps import TORQUE_FIELDS
-
     name = getattr(m.bike, "name", "bike")
     g = m.grid
     inside = int(np.count_nonzero(g.inside))

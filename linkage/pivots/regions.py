@@ -40,6 +40,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import UsageError
+from ..fileio import loads_nested, read_text
+from ..kinematics.solver import solve
 from ..options import BOUNDS
 from ..sanity import COORDINATE_BOUND
 
@@ -280,8 +282,6 @@ def tyre_envelope(bike, *, clearance: float = 0.0, steps: int = 101):
     """The area the rear tyre sweeps over the whole travel: the axle path buffered by ``R_rear + clearance``."""
     from shapely.geometry import LineString
 
-    from ..kinematics.solver import solve
-
     clearance = finite_number(clearance, "tyre clearance")
     if clearance < 0:
         raise UsageError(f"tyre clearance must not be negative, not {clearance:g}")
@@ -366,8 +366,6 @@ def load_region(path: str | Path):
     ``.toml`` (``polygon = [[x, y], ...]``), ``.csv`` (two columns x, y; an
     optional header row).
     """
-    from ..fileio import loads_nested, read_text
-
     path = Path(path)
     text = read_text(path, what="region file")
     ext = path.suffix.lower()
@@ -437,16 +435,3 @@ def _thaw(value):
     if isinstance(value, (list, tuple)):
         return [_thaw(v) for v in value]
     return value
-
-
-#: Names that moved to :mod:`linkage.pivots.candidates`, still served from here.
-_MOVED = ("Candidate", "Choice", "DEFAULT_MIN_SPACING", "candidate_region", "candidate_grid", "best_candidate",
-          "default_target", "choose", "packaging_region")
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        from . import candidates
-
-        return getattr(candidates, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,10 +15,11 @@ import numpy as np
 
 from ..curves import rear_curves, rear_state, state_bodies, state_points
 from ..errors import UsageError
-from ..geometry import fork_mode
+from ..geometry import GEOMETRY_NAMES, fork_mode
 from ..kinematics.solver import solve_batch, stroke_grid
 from .maps import CHUNK, MapOutputs, sensitivity_metrics
 from ..options import Attitude, check_count
+from .regions import Grid, grid_over
 from .torque import state_stroke
 from ..terminal import progress_bar
 
@@ -138,8 +139,6 @@ def check_metric(bike, metric: str) -> None:
     names = sensitivity_metrics(bike)
     if metric in names:
         return
-    from ..geometry import GEOMETRY_NAMES
-
     where = f"{bike.source}: " if bike.source else ""
     hint = "; geometry metrics need a [geometry] table in the bike file" if metric in GEOMETRY_NAMES else ""
     raise UsageError(f"{where}unknown metric {metric!r} (choose from {', '.join(names)}){hint}")
@@ -205,8 +204,6 @@ def sensitivity_map(bike, point: str, grid, metric: str = "anti_squat", *, strok
     >>> print(f"anti-squat at sag {m.values.min():.1f} to {m.values.max():.1f} %")
     anti-squat at sag 94.9 to 126.4 %
     """
-    from .regions import Grid, grid_over
-
     if point not in bike.point_names:
         where = f"{bike.source}: " if bike.source else ""
         raise UsageError(f"{where}unknown point {point!r} (the bike has {', '.join(bike.point_names)})")

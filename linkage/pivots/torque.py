@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from ..curves import RearState, rear_curves, rear_state
+from ..curves import CHUNK, RearState, rear_curves, rear_state
 from ..errors import UsageError
 from ..geometry import fork_compression, fork_mode
 from ..ground import Ground
@@ -438,8 +438,6 @@ def torque_map(bike, grid, **options) -> TorqueMap:
     nodes each) into the map's arrays, so time and memory grow linearly with
     the number of nodes.
     """
-    from ..curves import CHUNK
-
     P = grid.points
     state = options.pop("state", None)
     if state is None:

@@ -53,6 +53,7 @@ from .frequency import CriticalSpeeds, FrequencyResponse, critical_speeds, frequ
 from .response import RearSuspension, TimeResponse, simulate
 from .response_surface import (ResponseSurface, fit_response_surface, minimise_direct, minimise_surface,
                                bu2010_equation_5, bu2010_equation_6, study)
+from .result import run_ride
 from .roads import BumpRoad, ISO8608Road, RoadInput, SineRoad, parse_road, road_input
 from .setup import AirSpec, RideSetup, from_bike, ride_setup
 from .sizing import size_air, size_coil, size_damper, tesfaye_rear_sizing
@@ -76,7 +77,5 @@ __all__ = [
 def ride(setup: RideSetup, road, *, speed: float, duration: float = 10.0, fs: float = 1000.0,
          nonlinear: bool = True, discard: float | None = None, frequencies=None):
     """Simulate a ride of a :class:`RideSetup` and evaluate it (see :class:`RideResult`)."""
-    from .result import run_ride
-
     return run_ride(setup, road, speed=speed, duration=duration, fs=fs, nonlinear=nonlinear, discard=discard,
                     frequencies=frequencies)

@@ -7,11 +7,14 @@ shows one symbolic matrix.
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
 
+from ..codegen import check as check_module, numpy_printer, report, write_module
 from .derive import MATRICES, PARAMETERS, derive_equations, symbolic
+from .params import DEFAULTS
 
 __all__ = ["GENERATED", "generate_source", "regenerate", "reference_inputs", "check", "main"]
 
@@ -26,8 +29,6 @@ def generate_source() -> str:
     printer, whose term order does not depend on ``PYTHONHASHSEED``.
     """
     import sympy as sp
-
-    from ..codegen import numpy_printer
 
     printer = numpy_printer()
     mats = derive_equations().symbolic
@@ -73,8 +74,6 @@ def generate_source() -> str:
 
 def regenerate(path: str | Path | None = None) -> Path:
     """Rewrite the generated module (atomically); returns its path."""
-    from ..codegen import write_module
-
     return write_module(GENERATED if path is None else path, generate_source())
 
 
@@ -85,8 +84,6 @@ def reference_inputs(count: int = 16) -> list[tuple[float, ...]]:
     seeded draws: masses, stiffnesses and dampings log-uniform over
     ``1e-2 .. 1e5`` (SI), arms uniform over -1.5 .. 1.5 m.
     """
-    from .params import DEFAULTS
-
     p = DEFAULTS
     first = dict(m_r=p.rider_mass, m_b=p.frame_mass, J_b=p.frame_pitch_inertia, m_f=p.front_unsprung_mass,
                  m_u=p.rear_unsprung_mass, k_s=p.saddle_stiffness, c_s=p.saddle_damping,
@@ -112,16 +109,12 @@ def check(path: str | Path | None = None):
     -------
     linkage.codegen.Freshness
     """
-    from ..codegen import check as check_module
-
     return check_module(GENERATED if path is None else path, expected={"PARAMETERS": PARAMETERS, "OUTPUTS": MATRICES},
                         functions={"matrices": (derive_equations().numeric, reference_inputs(), MATRICES)})
 
 
 def main(argv=None) -> int:
     """``python -m linkage.ride [--regenerate | --check | --print MATRIX]``."""
-    import argparse
-
     parser = argparse.ArgumentParser(prog="python -m linkage.ride",
                                      description="Code generation of the ride model's matrices.")
     group = parser.add_mutually_exclusive_group(required=True)
@@ -135,8 +128,6 @@ def main(argv=None) -> int:
         print(regenerate())
         return 0
     if args.check:
-        from ..codegen import report
-
         return report(check())
     import sympy as sp
 

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import UsageError
+from ..kinematics.kernel import backend
 
 __all__ = ["WeightingParameters", "WEIGHTINGS", "weighting_zpk", "weighting_magnitude", "weighting_sos",
            "weight", "ComfortResult", "evaluate", "comfort_reaction", "vibration_total_value",
@@ -165,8 +166,6 @@ def weight(acceleration, fs: float, name: str = "Wk") -> np.ndarray:
     sos = weighting_sos(name, fs)
     x = np.asarray(acceleration, dtype=float)
     flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]) if x.ndim else x.reshape(1, 1))
-    from ..kinematics.kernel import backend
-
     if backend() == "numba":
         from ._fast import sosfilt
 

@@ -51,7 +51,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..codegen import load_generated
 from ..errors import UsageError
+from ._linalg import eigh_generalized
 from .derive import COORDINATES, MATRICES, PARAMETERS, derive_equations, symbolic
 from .generate import check, generate_source, main, reference_inputs, regenerate
 from .params import GRAVITY, RideParameters
@@ -74,8 +76,6 @@ def numeric():
         If that module is missing or does not match :data:`PARAMETERS` /
         :data:`MATRICES` (``python -m linkage.ride --regenerate`` rewrites it).
     """
-    from ..codegen import load_generated
-
     gen = load_generated("linkage.ride._generated_model", expected={"PARAMETERS": PARAMETERS, "OUTPUTS": MATRICES},
                          command="python -m linkage.ride")
     return gen.matrices
@@ -211,8 +211,6 @@ class RideModel:
 
     def modes(self) -> Modes:
         """Natural frequencies and mode shapes (see :class:`Modes`)."""
-        from ._linalg import eigh_generalized
-
         w2, phi = eigh_generalized(self.K, self.M)
         w2 = np.clip(w2, 0.0, None)
         freqs = np.sqrt(w2) / (2 * math.pi)

@@ -12,10 +12,14 @@ reference).  Called by :func:`linkage.ride.response.simulate` with a
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from ..errors import UsageError
-from .response import ride_outputs, rear_travel_row
+from ..kinematics.kernel import backend
+from ._linalg import expm
+from .time_response import rear_travel_row, ride_outputs
 
 
 def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
@@ -23,8 +27,6 @@ def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
 
     ``x[k+1] = Phi x[k] + G0 w[k] + G1 w[k+1]``.
     """
-    from ._linalg import expm
-
     n, m = B.shape
     blk = np.zeros((n + 2 * m, n + 2 * m))
     blk[:n, :n] = A * h
@@ -37,8 +39,6 @@ def _foh_matrices(A: np.ndarray, B: np.ndarray, h: float):
 
 def _piecewise_pair(x, y, z):
     """Scalar linear interpolation of two tables on one sorted grid (clamped): ``v -> (y(v), z(v))``."""
-    import bisect
-
     x, y, z = ([float(v) for v in a] for a in (x, y, z))
     right = bisect.bisect_right
     x0, x1 = x[0], x[-1]
@@ -153,8 +153,6 @@ def simulate_nonlinear(model, road, susp, x0, static, liftoff, rtol, atol, metho
         Pm[0, [1, 2, 4]] = 1.0, ar, -1.0
         Pm[1, [6, 7, 9]] = 1.0, ar, -1.0
         Pm[2, 3] = Pm[3, 4] = Pm[4, 8] = Pm[5, 9] = 1.0
-        from ..kinematics.kernel import backend
-
         if backend() == "numba":
             from ._fast import discrete
 

@@ -19,7 +19,7 @@ the ISO 2631 comfort of a ride is :mod:`linkage.ride.comfort`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib
 from typing import Any
 
 import numpy as np
@@ -28,101 +28,10 @@ from ..errors import UsageError
 from ..options import InitialState
 from .model import RideModel
 from .roads import RoadInput
+from .nonlinear import simulate_nonlinear
+from .time_response import RearSuspension, TimeResponse, rear_travel_row, ride_outputs
 
 __all__ = ["RearSuspension", "TimeResponse", "simulate"]
-
-
-@dataclass(frozen=True)
-class RearSuspension:
-    """The rear suspension as seen at the wheel, along the travel.
-
-    Attributes
-    ----------
-    travel : ndarray, shape (N,)
-        Vertical wheel travel from top-out (mm), increasing.
-    force : ndarray, shape (N,)
-        Wheel force (N), ``F_shock / LR``.
-    damping : ndarray, shape (N,)
-        Wheel damping (N s/m), ``c_shock / LR^2``.
-    stop_rate : float
-        End-stop stiffness (N/m) beyond 0 and the last travel.
-    """
-
-    travel: np.ndarray
-    force: np.ndarray
-    damping: np.ndarray
-    stop_rate: float = 2.0e6
-
-    @classmethod
-    def from_curve(cls, spring, curve, *, shock_damping: float, stop_rate: float = 2.0e6) -> "RearSuspension":
-        """From a spring (``.force(stroke)``), a :class:`~linkage.ride.spring.LeverageCurve` and ``c_shock`` (N s/m)."""
-        lr = curve.leverage_ratio
-        travel = curve.wheel_travel - curve.wheel_travel[0]
-        return cls(travel, spring.force(curve.stroke) / lr, shock_damping / lr**2, stop_rate)
-
-    def travel_at_force(self, force: float) -> float:
-        """Travel (mm) where the wheel force equals ``force`` (N)."""
-        if not self.force[0] <= force <= self.force[-1]:
-            raise UsageError(f"rear suspension cannot carry {force:.0f} N within its travel "
-                             f"({self.force[0]:.0f} to {self.force[-1]:.0f} N)")
-        return float(np.interp(force, self.force, self.travel))
-
-
-@dataclass(frozen=True)
-class TimeResponse:
-    """A simulated ride.
-
-    Attributes
-    ----------
-    t : ndarray, shape (N,)
-        s.
-    q, qd, qdd : ndarray, shape (N, 5)
-        Coordinates (m, rad), their rates and accelerations, in
-        :data:`~linkage.ride.model.COORDINATES` order.
-    road : RoadInput
-    saddle_acceleration, handlebar_acceleration : ndarray, shape (N,)
-        Vertical acceleration (m/s^2) of the frame at the saddle and bar.
-    saddle_horizontal, handlebar_horizontal : ndarray, shape (N,)
-        Fore-aft acceleration (m/s^2) from pitch at the saddle and bar heights.
-    rider_acceleration : ndarray, shape (N,)
-        m/s^2.
-    rear_travel : ndarray, shape (N,)
-        Rear wheel travel from top-out (mm); sag travel plus compression.
-    nonlinear : bool
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    road: RoadInput
-    saddle_acceleration: np.ndarray
-    handlebar_acceleration: np.ndarray
-    saddle_horizontal: np.ndarray
-    handlebar_horizontal: np.ndarray
-    rider_acceleration: np.ndarray
-    rear_travel: np.ndarray
-    nonlinear: bool
-
-    @property
-    def fs(self) -> float:
-        """Sample rate (Hz)."""
-        return 1.0 / (self.t[1] - self.t[0])
-
-
-def ride_outputs(model: RideModel, t, q, qd, qdd, road, rear_travel, nonlinear):
-    g = model.geometry
-    s_row, h_row = model.point_rows(g.saddle_x), model.point_rows(g.handlebar_x)
-    hs = -(g.saddle_y - g.frame_cg_y) / 1000.0
-    hh = -(g.handlebar_y - g.frame_cg_y) / 1000.0
-    return TimeResponse(t, q, qd, qdd, road, qdd @ s_row, qdd @ h_row, hs * qdd[:, 2], hh * qdd[:, 2],
-                        qdd[:, 0].copy(), rear_travel, nonlinear)
-
-
-def rear_travel_row(model):
-    b = np.zeros(5)
-    b[1], b[2], b[4] = 1.0, model.geometry.arms()["a_r"], -1.0
-    return b
 
 
 def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | None = None,
@@ -174,8 +83,6 @@ def simulate(model: RideModel, road: RoadInput, *, suspension: RearSuspension | 
         qdd = x @ A[5:].T + U @ B[5:].T
         travel = sag_travel - 1000.0 * (q @ b)
         return ride_outputs(model, t, q, qd, qdd, road, travel, False)
-    from .nonlinear import simulate_nonlinear
-
     return simulate_nonlinear(model, road, suspension, x0, static or model.static_forces(), tyre_liftoff,
                                rtol, atol, method)
 
@@ -198,7 +105,5 @@ _MOVED = {"FrequencyResponse": "frequency", "CriticalSpeeds": "frequency", "freq
 
 def __getattr__(name: str) -> Any:
     if name in _MOVED:
-        import importlib
-
         return getattr(importlib.import_module(f".{_MOVED[name]}", __package__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis import analyze
 from ..errors import UsageError
 from .model import RideGeometry, RideModel, build_model
 from .params import RideParameters, parameters_from_section
@@ -234,8 +235,6 @@ def from_bike(bike, *, rider_mass: float | None = None, sag: float | None = None
     >>> print(f"{s['spring']} spring, {s['spring_rate_N_per_mm']:.1f} N/mm, {s['sag_stroke_mm']:.1f} mm of sag")
     coil spring, 82.4 N/mm, 16.5 mm of sag
     """
-    from .. import analyze
-
     section = dict(bike.sections.get("ride", {}) or {})
     params = parameters_from_section(section, rider_mass=rider_mass, **overrides)
     if sag is None:

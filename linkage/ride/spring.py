@@ -24,8 +24,7 @@ Sizing a spring for a sag and a damper for a damping ratio is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -312,8 +311,6 @@ class AirSpring:
         The force is affine in the top-out absolute pressure (both chambers
         scale with it), so this is exact.
         """
-        from dataclasses import replace
-
         f0 = float(replace(self, pressure=0.0).force(stroke))
         f1 = float(replace(self, pressure=1.0).force(stroke))
         return (float(force) - f0) / (f1 - f0)
@@ -337,16 +334,3 @@ def wheel_rate(spring, curve: LeverageCurve, *, tangent: bool = False) -> np.nda
         return k
     dlr = np.gradient(lr, curve.stroke)
     return k - spring.force(curve.stroke) * dlr / lr**3
-
-
-# names that moved to linkage.ride.sizing, still served from here
-_MOVED = frozenset({"SpringSizing", "DamperSizing", "TesfayeSizing", "size_coil", "size_air", "size_damper",
-                    "natural_frequency", "tesfaye_rear_sizing"})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        from . import sizing
-
-        return getattr(sizing, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from ..errors import UsageError
+from ..fileio import loads_nested, read_text
+from ..kinematics.solver import solve, solve_batch
 from ..options import Attitude
 from .bearings import body_angles, relative_rotation, to_body_frame
 from .cases import DEFAULT_FACTORS, DEFAULT_MASS, Case, CaseOptions, case_loads
@@ -33,10 +36,6 @@ def _number(name, value, *, positive=False, low=None, high=None, unit=""):
 
 def read_custom(path: str | Path) -> Mapping[str, Any]:
     """Read a custom load case's TOML file (``[[force]]`` and ``[[couple]]`` tables)."""
-    import tomllib
-
-    from ..fileio import loads_nested, read_text
-
     text = read_text(path, what="custom loads file")
     try:
         return loads_nested(tomllib.loads, text, where=path)
@@ -120,8 +119,6 @@ def loads(bike, case="static", *, steps: int = 201, strokes=(), mass=None, crank
     >>> bool(r.shock[r.sag_index] > 0)  # the weight compresses the shock
     True
     """
-    from ..kinematics.solver import solve
-
     opts = case_options(bike, case, mass=mass, crank_torque=crank_torque, gear=gear, gearbox_ratio=gearbox_ratio,
                         decel=decel, rear_share=rear_share, factor=factor, angle=angle, custom=custom,
                         attitude=attitude)
@@ -148,8 +145,6 @@ def loads_batch(bike, coords, case="static", *, steps: int = 201, **options) -> 
     (Statics, ndarray of bool)
         Forces of shape (G, N, ...) (NaN for geometries that do not assemble) and the validity mask (G,).
     """
-    from ..kinematics.solver import solve_batch
-
     opts = case_options(bike, case, **options)
     s, isag = _strokes(bike, steps)
     sol = solve_batch(bike, coords, s)

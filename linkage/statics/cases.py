@@ -15,8 +15,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..chain import sprocket_radius
 from ..errors import UsageError
+from ..ground import ground
+from ..routing import chain_run, signed_radii
 from ..vector2d import cross, perp
+from .bearings import body_angles
 from .solver import ExternalLoads, Structure
 
 __all__ = ["Case", "BrakeModel", "CaseOptions", "WheelLoads", "case_loads", "GRAVITY", "DEFAULT_MASS"]
@@ -147,17 +151,12 @@ class WheelLoads:
 
 
 def _ground(bike, axle, front, attitude):
-    from ..ground import ground
-
     return ground(axle, front, bike.wheels.rear_radius, bike.wheels.front_radius, bike.mass_centre,
                   attitude=attitude)
 
 
 def _chain(bike, sol, ring, cog, invalid="raise"):
     """The tension run at each stroke: (cog point, unit tension direction on the cog, idler names, forces/T)."""
-    from ..chain import sprocket_radius
-    from ..routing import chain_run, signed_radii
-
     d = bike.drivetrain
     axle = sol[bike.wheels.rear_axle]
     shape = axle.shape[:-1]
@@ -268,8 +267,6 @@ def case_loads(bike, sol, st: Structure, opts: CaseOptions, *, sag_index: int,
 
 def _custom(bike, sol, st: Structure, opts: CaseOptions, loads: ExternalLoads) -> None:
     """Forces and couples of a custom case's table (``[[force]]``, ``[[couple]]``)."""
-    from .bearings import body_angles
-
     where = opts.custom_source
     data = dict(opts.custom)
     unknown = set(data) - {"force", "couple"}

@@ -16,8 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import jsonio
 from ..errors import UsageError
+from ..fileio import json_safe
+from ..kinematics.solver import solve
 from ..vector2d import cross
+from .api import case_options
+from .cases import case_loads
 from .solver import structure
 
 __all__ = ["PivotLoadMap", "pivot_load_map", "swingarm_loads", "map_table", "map_csv", "map_json"]
@@ -61,10 +66,6 @@ class _SwingarmLoads:
 
 def swingarm_loads(bike, *, stroke=None, case="pedal", **options) -> _SwingarmLoads:
     """The loads of a case at one stroke (default sag) on a swingarm carrying the axle body's loads."""
-    from ..kinematics.solver import solve
-    from .api import case_options
-    from .cases import case_loads
-
     full = bike.shock.stroke
     s = bike.shock.sag_stroke if stroke is None else stroke
     try:
@@ -166,9 +167,6 @@ def map_csv(m: PivotLoadMap) -> str:
 
 def map_json(m: PivotLoadMap, bike_name: str, case: str) -> str:
     """The map as JSON: the case, the stroke and the grids (rows along y)."""
-    from .. import jsonio
-    from ..fileio import json_safe
-
     return jsonio.dumps(json_safe({"bike": bike_name, "case": case, "stroke": m.stroke,
                                    "x": m.pivots[..., 0].tolist(), "y": m.pivots[..., 1].tolist(),
                                    "fx": m.force[..., 0].tolist(), "fy": m.force[..., 1].tolist(),

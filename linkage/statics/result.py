@@ -9,8 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import jsonio
 from ..errors import UsageError
+from ..fileio import atomic_write_text, json_safe
 from .cases import BrakeModel, CaseOptions, WheelLoads
+from .plot import plot_loads
 
 __all__ = ["JointLoad", "Loads"]
 
@@ -214,15 +217,11 @@ class Loads:
 
     def to_json_dict(self) -> dict:
         """Plain data: the case, the summary rows and every curve."""
-        from ..fileio import json_safe
-
         return json_safe({**self._meta(), "summary": self.rows(),
                           "curves": {k: v.tolist() for k, v in self.curves().items()}})
 
     def to_json(self) -> str:
         """:meth:`to_json_dict` as JSON text."""
-        from .. import jsonio
-
         return jsonio.dumps(self.to_json_dict())
 
     def to_csv(self) -> str:
@@ -257,13 +256,9 @@ class Loads:
 
     def write(self, path: str | Path, *, format: str = "json") -> Path:
         """Write the result atomically as ``json``, ``csv`` or ``table``."""
-        from ..fileio import atomic_write_text
-
         text = {"json": self.to_json, "csv": self.to_csv, "table": self.to_table}[format]()
         return atomic_write_text(path, text)
 
     def plot(self, *, axes=None):
         """Force magnitude against wheel travel per joint, and the polar traces; returns the axes."""
-        from .plot import plot_loads
-
         return plot_loads(self, axes=axes)

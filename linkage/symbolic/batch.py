@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
@@ -10,6 +11,8 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import GeometryError, UsageError
+from ..kinematics.instant_centre import AT_INFINITY
+from ..kinematics.solver import TOGGLE_TOLERANCE, stroke_grid
 from .adapter import parameters, topology
 from .runtime import kernels
 from .spec import KERNEL_OUTPUTS, PARAMETERS
@@ -67,8 +70,6 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
     -------
     FourBarBatch
     """
-    from ..kinematics.solver import TOGGLE_TOLERANCE, stroke_grid
-
     topo = topology(bike)
     if topo.kind != "four_bar":
         raise UsageError(f"bike {bike.name!r} is a {topo.kind.replace('_', ' ')}, not a four-bar")
@@ -89,8 +90,6 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
     cols = min(N, _BLOCK)
     blocks = [(r, k) for r in range(0, G, rows) for k in range(0, N, cols)]
     tol = TOGGLE_TOLERANCE ** 2
-    from ..kinematics.instant_centre import AT_INFINITY
-
     def work(block):
         r0, k0 = block
         r1, k1 = min(G, r0 + rows), min(N, k0 + cols)
@@ -110,8 +109,6 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
             ok[r0:r1, k0:k1] = (out["disc_1"] > tol) & (out["disc_2"] > tol * rmin * rmin)
 
     if len(blocks) > 1 and _THREADS > 1:
-        from concurrent.futures import ThreadPoolExecutor
-
         with ThreadPoolExecutor(min(_THREADS, len(blocks))) as pool:
             list(pool.map(work, blocks))
     else:

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from ..codegen import report
+from . import generate
+from .derive import model
 from .spec import PARAMETERS
 
 __all__ = ["main"]
@@ -19,17 +22,11 @@ def main(argv: list[str] | None = None) -> int:
                        help="exit 1 if the generated module does not give the numbers of the derivation")
     group.add_argument("--latex", choices=sorted(PARAMETERS), help="print a model's LaTeX")
     args = parser.parse_args(argv)
-    from . import generate
-
     if args.regenerate:
         print(generate.regenerate())
         return 0
     if args.check:
-        from ..codegen import report
-
         return report(generate.check())
-    from .derive import model
-
     for key, text in model(args.latex).latex().items():
         print(f"% {key}\n{text}\n")
     return 0

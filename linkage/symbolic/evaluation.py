@@ -9,6 +9,9 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import AssemblyError, GeometryError
+from ..kinematics.instant_centre import AT_INFINITY
+from ..kinematics.solver import CHECK_STEPS, TOGGLE_TOLERANCE, check_strokes, stroke_grid
+from ..kinematics.topology import plan_for
 from .adapter import drive_parameters, parameters, topology
 from .runtime import call
 
@@ -52,8 +55,6 @@ class SymbolicCurves:
 
 
 def _ic(out, topo, coords):
-    from ..kinematics.instant_centre import AT_INFINITY
-
     w = out["ic_w"]
     with np.errstate(invalid="ignore", divide="ignore"):
         ic = np.stack([out["ic_x"] / w, out["ic_y"] / w], axis=-1)
@@ -67,9 +68,6 @@ def _ic(out, topo, coords):
 
 def _toggle_check(bike, topo, params, full, where):
     """AssemblyError (bodies, stroke) if the closure fails or toggles anywhere in 0..full."""
-    from ..kinematics.solver import CHECK_STEPS, TOGGLE_TOLERANCE, check_strokes
-    from ..kinematics.topology import plan_for
-
     # the uniform grid and the validity rule's own strokes (the closed-form extremes)
     grid = np.linspace(0.0, full, CHECK_STEPS)
     rule = check_strokes(plan_for(bike), bike.coords[None], bike.shock.eye_to_eye, full, grid)
@@ -128,8 +126,6 @@ def evaluate(bike, stroke=None, *, steps: int = 201, gear=None) -> SymbolicCurve
     >>> [f"{v:.3f}" for v in r.leverage_ratio]
     ['3.006', '2.589', '2.615']
     """
-    from ..kinematics.solver import stroke_grid
-
     where = f"{bike.source}: " if bike.source else ""
     topo = topology(bike)
     ring, cog = bike.gear(gear)

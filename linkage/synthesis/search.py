@@ -587,7 +587,7 @@ PLAUSIBLE_ROUNDS = 7
 def _distinct_best(problem, bands, objective, X, F, top, *, workers, client, refusals=None) -> tuple:
     """The ``top`` best archive entries at least 0.5 mm apart, rounded to 0.01 mm and measured again.
 
-    A design :func:`linkage.plausibility.check_design` refuses is never
+    A design :func:`linkage.design_check.check_design` refuses is never
     returned (:func:`_refusal`): while fewer than ``top`` are kept, the next
     distinct entries of the archive are measured, twice as many each round
     (at most :data:`PLAUSIBLE_ROUNDS` rounds); the refusals met are appended
@@ -651,11 +651,11 @@ def _refusal(problem: Problem, design: Design) -> str | None:
     :mod:`linkage.plausibility`; the design-stage ones (anti-squat, anti-rise,
     chain growth and kickback in every gear, the geometry at top-out) are
     checked here, on each design returned, exactly as every command checks a
-    bike it loads (:func:`linkage.plausibility.check_design`).
+    bike it loads (:func:`linkage.design_check.check_design`).
     """
     import warnings
 
-    from ..plausibility import check_design
+    from ..design_check import check_design
 
     try:
         with warnings.catch_warnings():

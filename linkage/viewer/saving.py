@@ -135,7 +135,7 @@ class Saving:
 
     def reload(self) -> None:
         """Read the Save file again (edits are dropped; the loaded design becomes it)."""
-        from ..validate import load_bike
+        from ..bikefile import load_bike
         from .tomlsave import read_raw_text, text_hash
 
         with self.lock:

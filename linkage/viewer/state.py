@@ -104,7 +104,7 @@ class EditorState(Saving):
         return bike if math.isclose(bike.shock.sag, self.sag) else bike.with_shock(sag=self.sag)
 
     def _analyze(self, bike: Bike) -> Analysis:
-        from ..plausibility import check_design
+        from ..design_check import check_design
 
         with _Caught() as caught:
             bike = self._with_sag(bike)

@@ -234,7 +234,7 @@ def _check_with_loader(text: str, path: Path, bike: Bike) -> None:
     """Refuse ``text`` unless the bike loader accepts it as exactly ``bike``'s geometry."""
     import tempfile
 
-    from ..validate import load_bike
+    from ..bikefile import load_bike
 
     with tempfile.TemporaryDirectory(prefix="linkage-save-") as tmp:
         probe = Path(tmp) / path.name
