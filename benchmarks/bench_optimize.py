@@ -33,7 +33,8 @@ spread one large solve over the machine's cores (numba below
 worker solves on its own thread alone, so "one worker" is the same sweep
 in this process on one thread (``evaluators.single_threaded``), and the
 all-cores figure is printed beside it.  The heap is tuned as the command
-line tunes it (``heap.keep_freed_memory``): the figures are the commands'.
+line tunes it (``heap.keep_freed_memory``; ``LINKAGE_MALLOC=default`` leaves
+glibc's own): the figures are the commands'.
 
 The machine these figures come from may be shared: quote them with the floor
 measured in the same run and the load average printed with them.
@@ -46,7 +47,11 @@ import contextlib
 import os
 import time
 
-import _common  # noqa: F401  (the heap as the command line tunes it)
+from linkage import options as _options
+from linkage.kinematics import heap
+
+if not _options.wants_default("LINKAGE_MALLOC"):  # the heap as the command line tunes it (LINKAGE_MALLOC=default:
+    heap.keep_freed_memory()                        # glibc's own, as the library alone leaves it)
 
 TARGETS = ["anti_squat@sag=105:125", "anti_squat@gear=30x45=100:115", "progression=18:28", "kickback_end=:16"]
 MOVES = ["horst_pivot", "main_pivot", "rocker_pivot"]

@@ -36,7 +36,7 @@ __all__ = ["Outputs", "Solved", "Evaluator", "NumpyEvaluator", "NumbaEvaluator",
 
 #: Below this many samples (geometries x driver values) a compiled pass runs on one thread: starting numba's
 #: threads costs more than they save there (and, on a loaded machine, a parallel region waits for its slowest
-#: thread to be scheduled: several ms).  Measured with ``benchmarks/bench_optimize.py`` (issue 27).
+#: thread to be scheduled: several ms).  Measured with ``benchmarks/bench_optimize.py``.
 SERIAL_SAMPLES = 1 << 19
 
 #: The most threads a solve of this thread may use (None: the machine's cores); see :func:`single_threaded`.
