@@ -112,6 +112,20 @@ def test_the_written_design_remembers_and_check_detects_a_broken_band(tmp_path):
     assert none.returncode == 2 and "no [design] table" in none.stderr
 
 
+def test_a_second_design_replaces_the_first_without_stale_keys():
+    """Writing a ``[design]`` over a file that has one: the old table's keys the new one lacks are gone,
+    its comments stay."""
+    from linkage.viewer.tomlsave import edited_text
+
+    bike = examples.load("horst")
+    text = bike.source.read_text() + ('\n[design]  # what optimize found\n# the first run\n'
+                                      'targets = ["anti_squat@sag=90:110"]\n'
+                                      'target_curves = ["leverage_ratio=lr.csv:0.05"]\nseed = 1\n')
+    new = edited_text(text, bike, tables={"design": {"targets": ["anti_squat@sag=95:105"], "seed": 2}})
+    assert tomllib.loads(new)["design"] == {"targets": ["anti_squat@sag=95:105"], "seed": 2}
+    assert "# what optimize found" in new and "# the first run" in new
+
+
 # ------------------------------------------------------------------ (5) discoverable
 def test_list_metrics_and_help_list_every_metric_and_qualifier_with_its_unit():
     from linkage.curves import CURVE_NAMES, UNITS

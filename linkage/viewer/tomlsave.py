@@ -123,7 +123,8 @@ def edited_text(text: str, bike: Bike, *, source: str = "bike file", tables: dic
     source : str
         Named in error messages.
     tables : dict, optional
-        Top-level tables to write (replacing any of the same name), e.g. ``[photo]``.
+        Top-level tables to write, e.g. ``[photo]`` or ``[design]``: each replaces the table of the same
+        name key by key (its comments kept), and the keys it does not have are removed.
 
     Returns
     -------
@@ -167,6 +168,8 @@ def edited_text(text: str, bike: Bike, *, source: str = "bike file", tables: dic
             for key, value in table.items():  # key by key: the table's comments and layout stay
                 if key not in old_table or old_table[key] != value:
                     old_table[key] = value
+            for key in [k for k in old_table if k not in table]:  # a key the new table no longer has
+                del old_table[key]
         elif name in doc:
             doc[name] = table
         else:
