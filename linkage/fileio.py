@@ -55,13 +55,12 @@ def _size_text(n: int) -> str:
 
 
 # ------------------------------------------------------------------ reading
-def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageError,
-              limit: int = MAX_READ_BYTES) -> str:
-    """The UTF-8 text of the regular file ``path``, at most ``limit`` bytes.
+def check_regular(path: str | Path, *, what: str, error: type[Exception] = UsageError,
+                  limit: int = MAX_READ_BYTES) -> os.stat_result:
+    """The ``stat`` of ``path``, a regular file of at most ``limit`` bytes, or ``error`` naming it as ``what``.
 
-    A missing, unreadable, special (device, FIFO, folder) or oversized file
-    raises ``error`` naming it as ``what``; nothing blocks and nothing larger
-    than ``limit`` is read into memory.
+    A missing, unreadable, special (device, FIFO, folder) or oversized file is
+    refused without opening it.
     """
     path = Path(path)
     try:
@@ -74,6 +73,20 @@ def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageErro
         raise error(f"{path}: is {file_kind(st.st_mode)}, not a {what}")
     if st.st_size > limit:
         raise error(f"{path}: {what} is larger than {_size_text(limit)} ({st.st_size} bytes)")
+    return st
+
+
+def read_bytes(path: str | Path, *, what: str, error: type[Exception] = UsageError,
+               limit: int = MAX_READ_BYTES, head: int | None = None) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` bytes (only the first ``head``, if given).
+
+    A missing, unreadable, special (device, FIFO, folder) or oversized file
+    raises ``error`` naming it as ``what``; nothing blocks and nothing larger
+    than ``limit`` is read into memory.
+    """
+    path = Path(path)
+    check_regular(path, what=what, error=error, limit=limit)
+    want = limit if head is None else min(head, limit)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
@@ -82,8 +95,8 @@ def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageErro
         if not stat.S_ISREG(os.fstat(fd).st_mode):  # swapped after the stat
             raise error(f"{path}: is not a regular file, not a {what}")
         chunks, size = [], 0
-        while size <= limit:
-            chunk = os.read(fd, min(1 << 16, limit + 1 - size))
+        while size <= want:
+            chunk = os.read(fd, min(1 << 16, want + 1 - size))
             if not chunk:
                 break
             chunks.append(chunk)
@@ -92,12 +105,21 @@ def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageErro
         raise error(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
-    if size > limit:
+    if head is not None:
+        return b"".join(chunks)[:want]
+    if size > limit:  # grown since the stat
         raise error(f"{path}: {what} is larger than {_size_text(limit)}")
+    return b"".join(chunks)
+
+
+def read_text(path: str | Path, *, what: str, error: type[Exception] = UsageError,
+              limit: int = MAX_READ_BYTES) -> str:
+    """The UTF-8 text of the regular file ``path``, at most ``limit`` bytes (see :func:`read_bytes`)."""
+    data = read_bytes(path, what=what, error=error, limit=limit)
     try:
-        return b"".join(chunks).decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise error(f"{path}: cannot read {what} (not UTF-8 text: {exc.reason} at byte {exc.start})") from None
+        raise error(f"{Path(path)}: cannot read {what} (not UTF-8 text: {exc.reason} at byte {exc.start})") from None
 
 
 def loads_nested(loads, text: str, *, where, error: type[Exception] = UsageError, limit: int = MAX_NESTING):

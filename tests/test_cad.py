@@ -278,7 +278,7 @@ def test_files_that_are_not_sketches(tmp_path, capsys):
     big = tmp_path / "big.dxf"
     with open(big, "wb") as f:
         f.truncate(100 << 20)  # a sparse 100 MB file: refused from its size, never read
-    _error(["import", big, "--template", "horst", "--out", tmp_path / "o.toml"], capsys, "too large")
+    _error(["import", big, "--template", "horst", "--out", tmp_path / "o.toml"], capsys, "sketch is larger than 64 MiB")
     junk = tmp_path / "junk.dxf"
     junk.write_text("this is not a DXF file\n")
     _error(["import", junk, "--template", "horst", "--out", tmp_path / "o.toml"], capsys, "not a readable DXF")

@@ -19,15 +19,13 @@ refused, as is a block reference whose name attribute is empty.
 from __future__ import annotations
 
 import io
-import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UsageError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_regular
 from .drawing import Drawing
 
 __all__ = ["write_dxf", "dxf_text", "read_sketch", "Sketch", "SketchPoint", "MAX_SKETCH_BYTES", "INSUNITS_MM",
@@ -125,17 +123,7 @@ class Sketch:
 
 
 def _check_file(path: Path) -> None:
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such sketch") from None
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise UsageError(f"{path}: not a regular file")
-    if st.st_size > MAX_SKETCH_BYTES:
-        raise UsageError(f"{path}: {st.st_size / (1 << 20):.0f} MiB is too large for a sketch "
-                         f"(at most {MAX_SKETCH_BYTES >> 20} MiB)")
+    check_regular(path, what="sketch", limit=MAX_SKETCH_BYTES)
 
 
 def _xy(v) -> np.ndarray:

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BikeFileError, UsageError
+from ..fileio import read_bytes
 
 __all__ = ["Photo", "read_photo", "check_photo", "photo_from_table", "photo_table", "scale_from_points", "TABLE",
            "MAX_PIXELS", "MAX_PHOTO_BYTES"]
@@ -201,32 +202,8 @@ def check_photo(path) -> tuple[int, int]:
     UsageError
         Naming the file.
     """
-    import os
-    import stat
-
-    from ..fileio import file_kind
-
     path = Path(path).expanduser()
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such photo") from None
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"{path}: cannot read the photo ({getattr(exc, 'strerror', None) or exc})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise UsageError(f"{path}: is {file_kind(st.st_mode)}, not a photo")
-    if st.st_size > MAX_PHOTO_BYTES:
-        raise UsageError(f"{path}: {st.st_size:,} bytes is larger than a photo may be ({MAX_PHOTO_BYTES:,})")
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
-        try:
-            if not stat.S_ISREG(os.fstat(fd).st_mode):  # swapped after the stat
-                raise UsageError(f"{path}: is not a regular file, not a photo")
-            head = os.read(fd, 1 << 16)
-        finally:
-            os.close(fd)
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read the photo ({exc.strerror or exc})") from None
+    head = read_bytes(path, what="photo", limit=MAX_PHOTO_BYTES, head=1 << 16)
     found = _header_size(head)
     if found is None:
         raise UsageError(f"{path}: not a PNG or JPEG image")
