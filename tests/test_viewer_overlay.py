@@ -160,13 +160,17 @@ def _still_shot(page, shot, box, *, timeout=20.0):
 def _dark_markers(img, box):
     """Centroids (u, v) of the round dark markers drawn in the canvas (pivots, BB, mass centre).
 
-    Dark (every channel under 40: the bodies' darkest colour renders at 46) and round: a patch 4 to 14 px
-    wide and tall, about as wide as tall, with a solid 3 x 3 core (no text stroke has one).
+    Darker than the frame's lines (the commonest dark grey of the drawing; the markers' colour is darker)
+    and round: a patch 4 to 14 px wide and tall, about as wide as tall, with a solid 3 x 3 core (no text
+    stroke has one).
     """
     from scipy import ndimage
 
-    dark = img.max(axis=-1) < 40
     x0, x1 = int(box["x"]) + 2, int(box["x"] + box["width"]) - 2
+    drawing = img[:, x0:x1].reshape(-1, 3)
+    grey = drawing[(np.ptp(drawing, axis=1) <= 3) & (drawing.max(axis=1) < 160)].max(axis=1)
+    frame = int(np.bincount(grey).argmax())
+    dark = img.max(axis=-1) < frame - 5
     dark[:, :x0] = dark[:, x1:] = False
     core = ndimage.binary_erosion(dark, structure=np.ones((3, 3), bool))
     lab, n = ndimage.label(dark)
