@@ -315,6 +315,10 @@ def test_a_second_bike_in_the_plots_and_the_drawing(browser, tmp_path):
         assert faint.sum() > 1000, faint.sum()
         assert COMPARE_COLOUR[1] - COMPARE_COLOUR[0] > 30 and COMPARE_COLOUR[2] - COMPARE_COLOUR[0] > 30
         assert set(app.scene.controls) == set(app.state.bike.point_names)
+        named = [lab for lab in page.evaluate(LABELS_JS) if lab["shown"] and lab["text"] == "single.toml (compared)"]
+        assert len(named) == 1, page.evaluate(LABELS_JS)  # named in the drawing, too
+        l, _, r, bottom = (int(round(c)) for c in named[0]["box"])
+        assert faint[bottom + 1:bottom + 40, l:r].any()  # just above its (faint) front tyre
         # the edited bike changes; the compared one never does
         lever = PLOTS[0][0]
         before = plots()[lever]

@@ -251,6 +251,12 @@ class BikeScene:
                                                                                    w.rear_radius),
                                             circle_segments(other.point(w.front_axle), w.front_radius)])
         segments[..., 2] = -0.001
+        front = other.point(w.front_axle) + np.array([0.0, w.front_radius + 10.0])
+        name = other.source.name if other.source is not None else other.name
+        #: The compared bike's name, above its front tyre.
+        self.compare_label = add_page_label(self.scene, "/bike/compared/label", f"{name} (compared)",
+                                            position=tuple(map(float, _xyz(front))), anchor="bottom-center",
+                                            font_screen_scale=0.8)
         return self.scene.add_line_segments("/compare/bike", segments, COMPARE_COLOUR, thickness=4.0,
                                             thickness_units="screen")
 
