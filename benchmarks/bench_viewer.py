@@ -73,16 +73,26 @@ def main(argv=None) -> int:
     ok = statistics.median(total) < 30.0
     print(f"  target < 30 ms (median): {'met' if ok else 'NOT met'}")
     if args.browser:
-        release = browser_release_ms(args.example, args.point, args.steps, args.browser)
+        print(f"  load average before the browser run: {_load()}")
+        release, sent = browser_release_ms(args.example, args.point, args.steps, args.browser)
         if not release:
             print("  release -> page updated: no drag reached the page")
             return 1
         v = sorted(release)
         p95 = v[int(0.95 * (len(v) - 1))]
         print(f"  release -> every plot and the read-out updated (chromium 1280x720, {len(v)} drags): {fmt(v)}")
+        print(f"    websocket messages sent from the release to the page updated: median "
+              f"{statistics.median(n for n, _ in sent):.0f}, {statistics.median(b for _, b in sent) / 1e3:.1f} kB")
         print(f"  target median < 150 ms and p95 < 300 ms: "
               f"{'met' if statistics.median(v) < 150 and p95 < 300 else 'NOT met'}")
+        print(f"  load average after: {_load()} (2 cores shared: the figures are noisy)")
     return 0
+
+
+def _load() -> str:
+    import os
+
+    return ", ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
 #: In the page: a signature of every plot's data and of the read-out, and the time it last changed.
@@ -107,10 +117,15 @@ _WATCH_JS = """
 """
 
 
-def browser_release_ms(example: str, point: str, steps: int, n: int) -> list[float]:
-    """Release-to-updated times (ms) of ``n`` small drags of ``point``'s x arrow, measured in chromium."""
+def browser_release_ms(example: str, point: str, steps: int, n: int) -> tuple[list[float], list[tuple[int, int]]]:
+    """Release-to-updated times (ms) of ``n`` small drags of ``point``'s x arrow, measured in chromium.
+
+    Also, per counted drag, the websocket messages the server sent from the
+    release to the page updated: (how many, bytes).
+    """
     import math
 
+    import websockets.asyncio.connection as ws_connection
     from playwright.sync_api import sync_playwright
 
     from linkage import examples
@@ -118,8 +133,16 @@ def browser_release_ms(example: str, point: str, steps: int, n: int) -> list[flo
     from linkage.viewer.scene import SCALE
     from linkage.viewer.screenshot import CHROMIUM, CHROMIUM_ARGS
 
+    log: list[int] = []
+    real_send = ws_connection.Connection.send
+
+    async def send(self, message, *args, **kwargs):  # the server's outgoing messages, counted (this process only)
+        log.append(len(message) if hasattr(message, "__len__") else 0)
+        return await real_send(self, message, *args, **kwargs)
+
+    ws_connection.Connection.send = send  # type: ignore[method-assign]
     app = ViewerApp(examples.load(example), port=0, steps=steps, read_only=True)
-    out = []
+    out, sent = [], []
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS, headless=True)
@@ -152,18 +175,21 @@ def browser_release_ms(example: str, point: str, steps: int, n: int) -> list[flo
                 page.mouse.down()
                 page.mouse.move(u + 40 + (3 if k % 2 == 0 else -3), v, steps=2)
                 page.evaluate("() => { window.__bench.up = performance.now(); }")
+                del log[:]
                 page.mouse.up()
                 try:
                     page.wait_for_function("() => window.__bench.done !== null", timeout=10_000)
                 except Exception:  # playwright's TimeoutError: a press that missed the handle
                     print("  (a drag that did not reach the page: not counted)")
                     continue
+                sent.append((len(log), sum(log)))
                 out.append(page.evaluate("() => window.__bench.done - window.__bench.up"))
                 page.wait_for_timeout(200)
             browser.close()
     finally:
         app.stop()
-    return out
+        ws_connection.Connection.send = real_send  # type: ignore[method-assign]
+    return out, sent
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ pytest.importorskip("viser")
 
 from linkage import examples, load_bike  # noqa: E402
 from linkage.viewer.app import ViewerApp  # noqa: E402
+from linkage.viewer.page import FINE_LABEL  # noqa: E402
 from linkage.viewer.scene import camera_for  # noqa: E402
 from linkage.viewer.screenshot import CHROMIUM_ARGS  # noqa: E402
 
@@ -226,6 +227,59 @@ def test_a_drag_a_refusal_and_undo_keep_every_plot_fitted_and_typed_numbers_are_
         app.stop()
 
 
+def test_shift_held_drags_a_pivot_a_tenth_as_far(browser, tmp_path):
+    """The same 10 px drag of main_pivot's x arrow (found in the pixels) without and with Shift: the x field
+    shows the point moved by the mouse's motion in mm (the camera's own scale), then by a tenth of it."""
+    path = tmp_path / "horst.toml"
+    shutil.copy(examples.path("horst"), path)
+    app = ViewerApp(load_bike(path), port=0)
+    try:
+        context, page, client = open_page(browser, app, (1280, 720))
+        name, px = "main_pivot", 10.0
+        (cu, cv), (x0, x1), _ = select_and_find_handle(page, app, client, name)
+        box = page.locator("canvas").first.bounding_box()
+        mm_per_px = 1e3 / Projector(client.camera, box).px_per_m
+        page.get_by_text("Points (mm, as drawn)").click()
+        x_field = field(page, f"{name} x (mm)")
+        x_field.scroll_into_view_if_needed()
+        start = float(x_field.input_value())
+        assert start == float(load_bike(path).point(name)[0])
+        fine_box = page.get_by_label(FINE_LABEL)
+
+        def drag(shift):
+            revision = app.state.revision
+            xu, xv = (cu + x1) / 2.0, cv  # the middle of the x arrow, as drawn
+            page.mouse.move(xu, xv - 20)
+            page.mouse.move(xu, xv, steps=3)  # hovered: the handle takes the press
+            page.wait_for_timeout(300)
+            if shift:
+                page.keyboard.down("Shift")
+                wait_for(lambda: fine_box.is_checked() and app.fine_box.value, what="the fine drag on")
+            page.mouse.down()
+            for k in range(1, 7):
+                page.mouse.move(xu + px * k / 6, xv, steps=2)
+                page.wait_for_timeout(30)
+            page.mouse.up()
+            if shift:
+                page.keyboard.up("Shift")
+                wait_for(lambda: not fine_box.is_checked() and not app.fine_box.value, what="the fine drag off")
+            wait_for(lambda: app._dragging is None and app.state.revision != revision, what="the end of the drag")
+            assert app.state.error is None, app.state.error
+            wait_for(lambda: float(x_field.input_value()) != start, what="the field showing the moved point")
+            return float(x_field.input_value()) - start
+
+        full = drag(shift=False)
+        assert abs(full - px * mm_per_px) < 0.1 * px * mm_per_px, (full, px * mm_per_px)
+        page.get_by_role("button", name="Undo", exact=True).click()
+        wait_for(lambda: float(x_field.input_value()) == start, what="the undo shown in the field")
+        page.wait_for_timeout(500)
+        fine = drag(shift=True)
+        assert abs(fine - 0.1 * full) <= 0.05 * 0.1 * full + 0.02, (fine, full)
+        context.close()
+    finally:
+        app.stop()
+
+
 def test_saving_keeps_comments_in_photo_names_the_file_and_asks_before_replacing(browser, tmp_path):
     from PIL import Image
 
@@ -376,9 +430,6 @@ def test_a_photo_is_shown_upright_and_traced_where_it_is_shown(browser, tmp_path
         app.stop()
 
 
-@pytest.mark.skip(reason="not reliable yet: the background pan (a page script on viser's camera controls) is "
-                         "missed in some headless runs, and the plots' height at 1920x1080 depends on when the panel "
-                         "takes its size; the 2-D workspace is still open work")
 @pytest.mark.parametrize("size", [(1280, 720), (1920, 1080)])
 def test_a_2d_workspace_pan_zoom_fit_and_plots_in_view(browser, size):
     app = ViewerApp(examples.load("horst"), port=0, read_only=True)

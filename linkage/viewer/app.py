@@ -35,6 +35,8 @@ FIELD_IDLE_S = 4.0
 SELECT_PX = 60.0
 #: A fine drag (Shift, or the checkbox) moves a point by this fraction of the mouse's motion.
 FINE = 0.1
+#: Seconds the pushing thread yields after sending the panels' update, so that it leaves alone.
+SEND_S = 0.002
 
 
 def _mm_per_px(client) -> float:
@@ -96,6 +98,8 @@ class ViewerApp(Panels, PhotoTracing):
         self.input_gate = InputGate(self.server, on_refused=self._tell_refused)
         self.lock = self.state.lock
         self._pending: dict[str, tuple] = {}
+        #: The positions the current drag last solved (an end at one of them is not solved again).
+        self._solved: dict[str, tuple] = {}
         self._pending_lock = threading.Lock()
         self._busy = False
         self._dragging: str | None = None
@@ -112,6 +116,10 @@ class ViewerApp(Panels, PhotoTracing):
         self.server.gui.configure_theme(control_width="large", show_share_button=False)
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(PANEL_WIDTH)
+        # a flat drawing: no environment map and no shadow maps (with software WebGL each drawn frame
+        # cost about 4x as much with them, and every update waits for frames)
+        self.server.scene.configure_environment_map(None)
+        self.server.scene.configure_default_lights(enabled=True, cast_shadow=False)
         self.scene = BikeScene(self.server.scene, self.state)
         self.photo_image: Any = None
         self._click_mode: tuple | None = None
@@ -173,10 +181,11 @@ class ViewerApp(Panels, PhotoTracing):
         """What a transform control's callback does: move ``name`` to ``position`` (scene units).
 
         ``phase`` is viser's drag phase: ``"start"`` opens an undo group,
-        ``"update"`` re-solves, ``"end"`` re-solves and snaps the gizmo to the
-        solved point.  Updates arriving while one is being solved are
-        coalesced: only the latest position is solved.  Returns the error of
-        the last solve (None when it was accepted, or when coalesced).
+        ``"update"`` re-solves, ``"end"`` re-solves (unless the last update
+        already solved this very position) and snaps the gizmo to the solved
+        point.  Updates arriving while one is being solved are coalesced:
+        only the latest position is solved.  Returns the error of the last
+        solve (None when it was accepted, or when coalesced).
         """
         xy = (float(position[0]) / SCALE, float(position[1]) / SCALE)
         if phase == "start":
@@ -184,18 +193,22 @@ class ViewerApp(Panels, PhotoTracing):
                 self.state.begin_edit()
                 self._dragging = name
                 self._drag_origin = np.asarray(xy, dtype=float)
+                self._solved = {}
             return None
         if self._drag_origin is not None and self.fine_box.value:  # fine drag: a tenth of the mouse's motion
             xy = tuple(self._drag_origin + FINE * (np.asarray(xy, dtype=float) - self._drag_origin))
-        with self._pending_lock:
-            self._pending[name] = xy
-            if self._busy:
-                if phase != "end":
-                    return None
-            self._busy = True
         error = None
+        with self._pending_lock:
+            if phase == "end" and not self._busy and not self._pending and self._solved.get(name) == xy:
+                error = self.state.error  # released where the last update was solved: nothing new to solve
+            else:
+                self._pending[name] = xy
+                if self._busy:
+                    if phase != "end":
+                        return None
+                self._busy = True
         try:
-            while True:
+            while self._busy:
                 with self._pending_lock:
                     if not self._pending:
                         self._busy = False
@@ -204,6 +217,7 @@ class ViewerApp(Panels, PhotoTracing):
                     self._pending.clear()
                 with self.lock:
                     error = self.move_points(moved, dragging=None if phase == "end" else name)
+                    self._solved.update(moved)
         except BaseException:
             with self._pending_lock:
                 self._busy = False
@@ -515,9 +529,17 @@ class ViewerApp(Panels, PhotoTracing):
 
     # ------------------------------------------------------------------ push
     def push(self, *, dragging: str | None = None, plots: bool = True, message: str | None = None) -> None:
-        """Push the state to the scene, the plots, the read-out and the status line."""
+        """Push the state to the plots, the read-out and the status line, then to the scene.
+
+        The panels go first, as one websocket message: a page applies a batch
+        of panel updates at once, while a batch with scene updates waits for
+        the next drawn frame.  The scene follows, then is sent at once.
+        """
         with self.lock:
             st = self.state
+            with self.server.atomic():
+                self._push_panels(plots=plots, message=message)
+            self._send_now()
             self.scene.update(st, dragging=dragging or self._dragging)
             try:
                 self.push_torque_map()
@@ -527,6 +549,21 @@ class ViewerApp(Panels, PhotoTracing):
                 self.torque_map = None
                 self.torque_bar.visible = self.torque_scale.visible = False
                 self.torque_readout.content = f"**No heatmap:** {exc}"
+            for hook in self.push_hooks:  # extra drawings (for example pivot force arrows)
+                hook(self)
+            self.server.flush()
+            #: What the scene handles now show: (stroke, revision) of the last push.
+            self.shown = (st.pose.stroke, st.revision)
+
+    def _send_now(self) -> None:
+        """Send the queued messages now, as one websocket message, before any queued later joins them."""
+        self.server.flush()
+        time.sleep(SEND_S)  # the server's event loop takes the window (it needs the GIL)
+
+    def _push_panels(self, *, plots: bool, message: str | None) -> None:
+        """The panels' part of :meth:`push`: plots, read-out, typed fields, warnings, notes, status."""
+        with self.lock:
+            st = self.state
             if plots:
                 for handle, data in zip(self.plots, plot_data(st.analysis, st.original_analysis, self._marks(),
                                                               compare=st.compare_analysis)):
@@ -552,10 +589,6 @@ class ViewerApp(Panels, PhotoTracing):
                 moved = st.moved_points
                 _put(self.status, "content", f"Moved: {', '.join(moved)}." if moved
                      else "Click a point to select it, then drag its arrows (Shift: fine).")
-            for hook in self.push_hooks:  # extra drawings (for example pivot force arrows)
-                hook(self)
-            #: What the scene handles now show: (stroke, revision) of the last push.
-            self.shown = (st.pose.stroke, st.revision)
 
     def _show_notes(self, warnings: list[str]) -> None:
         """Refusals and warnings next to the field and the handle of the point concerned, and as toasts.
@@ -587,12 +620,14 @@ class ViewerApp(Panels, PhotoTracing):
 
     @staticmethod
     def show_plot(handle, data) -> None:
-        """Send one plot its data, and its scales and axes when they change (each change redraws it)."""
+        """Send one plot its data, scales and axes, each only when it changes (each change redraws it)."""
         scales = plot_scales(data, keep=handle.scales)
         if scales != handle.scales:
             handle.scales = scales
             handle.axes = plot_axes(scales)
-        handle.data = data
+        old = handle.data
+        if len(old) != len(data) or not all(np.array_equal(a, b, equal_nan=True) for a, b in zip(old, data)):
+            handle.data = data
 
     def push_torque_map(self):
         """Recompute and draw the pivot-torque heatmap when it is switched on; returns it (or None)."""

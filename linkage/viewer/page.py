@@ -12,7 +12,10 @@ which turn viser's camera, do nothing on the drawing).  It also
   the field's text with :data:`COMMIT` appended (the server applies only
   committed text, so a half-typed ``-4`` never moves a point),
 * holds the "Fine drag" checkbox while Shift is down (a drag moves the point
-  by 0.1 of the mouse's motion), and
+  by 0.1 of the mouse's motion),
+* holds the canvas's resolution at the screen's (viser lowers it after slow
+  frames, which changed the canvas's size in pixels as a window resize does:
+  the server refitted the bike, undoing a pan, and resized the plots), and
 * draws the drawing's labels (every label node under ``/bike``: the points'
   names, the ground captions, notes) as page text over the canvas, at their
   nodes' projected positions: a point's name also while the pointer is
@@ -45,6 +48,12 @@ _SCRIPT = r"""
   const COMMIT = "\u2063";
   function lock() {
     if (view.paused) return;
+    // viser lowers the canvas's resolution after slow frames: its size in pixels then changes as if
+    // the window were resized (the server would refit the bike, undoing a pan or a zoom, and resize
+    // the plots); the resolution is held at the screen's
+    const dev = window.__viserTestpoints && window.__viserTestpoints.devSettings;
+    if (dev && dev.get && dev.get().fixedDpr !== window.devicePixelRatio) dev.set({fixedDpr: window.devicePixelRatio});
+    view.dpr = dev && dev.get ? dev.get().fixedDpr : null;
     const m = window.__viserMutable, cc = m && m.cameraControl;
     if (!cc || !cc.constructor || !cc.constructor.ACTION) return;
     const A = cc.constructor.ACTION, mb = cc.mouseButtons, t = cc.touches;

@@ -286,10 +286,11 @@ class EditorState(Saving):
                     if self.snap:
                         xy = np.round(np.asarray(xy) / self.snap) * self.snap
                     target[name] = [round(float(v), SNAP) for v in xy]
-                data = self.bike.with_points(target).to_dict()
+                data = self.bike.to_dict()  # the moved bike validated once (not by with_points, then again)
+                data["points"].update(target)
                 if self.eye_to_eye_from_drawing:
                     data["shock"].pop("eye_to_eye", None)  # as the file says: the drawn length
-                # re-validate (shock eyes inside the stroke, bodies not collapsed ...); its warnings are kept
+                # validate (shock eyes inside the stroke, bodies not collapsed ...); its warnings are kept
                 with _Caught() as caught:
                     candidate = Bike.from_dict(data, source=self.bike.source)
                 analysis = self._analyze(candidate)
