@@ -5,6 +5,7 @@ Every function takes ``ax=None`` (or ``axes=None``) and returns what it drew on.
 
 from __future__ import annotations
 
+import functools
 import io
 import sys
 from pathlib import Path
@@ -15,7 +16,7 @@ from .fileio import atomic_write_bytes
 from .png import encode_png
 
 __all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "sheet_axes", "analysis_label",
-           "tyre_envelope", "save_figure", "SAVE_DPI", "off_screen"]
+           "tyre_envelope", "ticks_in_view", "save_figure", "SAVE_DPI", "off_screen"]
 
 _CURVE_LABELS = {
     "leverage_ratio": "leverage ratio (-)",
@@ -450,6 +451,7 @@ def _finish_sheet(axes, analyses, gears):
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.grid(True, alpha=0.3)
+    ticks_in_view(ax)
     handles, names = ax.get_legend_handles_labels()
     poses = [Line2D([], [], color="0.3", alpha=0.3, lw=2), Line2D([], [], color="0.3", lw=2),
              Line2D([], [], color="0.3", ls="--", lw=2), Line2D([], [], color="0.3", lw=0.8)]
@@ -458,7 +460,7 @@ def _finish_sheet(axes, analyses, gears):
     if "axle_path" in axes:
         ax = axes["axle_path"]
         ax.set_aspect("equal", adjustable="datalim")
-        ax.locator_params(nbins=5)
+        ticks_in_view(ax, nbins=5)
         ax.set_title("axle path from top-out", fontsize="medium", y=1.0)
         ax.set_xlabel("axle x from top-out (mm, + forward)")
         ax.set_ylabel("axle y from top-out (mm, + up)")
@@ -485,9 +487,51 @@ def _finish_sheet(axes, analyses, gears):
             title += f" on level ground, fork {'/'.join(forks)}"
         ax.set_title(title, fontsize="medium", y=1.0)
         ax.set_xlabel("wheel travel (mm)")
-        ax.locator_params(nbins=4)  # readable ticks on a small panel (and fewer to draw)
+        ticks_in_view(ax, nbins=4)  # readable ticks on a small panel (and fewer to draw)
         handles, names = ax.get_legend_handles_labels()
         ax.legend(handles + [_marker_key("o")], names + ["sag"], fontsize="x-small", loc="best")
+
+
+def ticks_in_view(ax, **params):
+    """Give both axes of ``ax`` matplotlib's default tick locator, returning only the ticks inside the view.
+
+    matplotlib makes a tick (two lines, a grid line and two labels) for every location its locator returns,
+    also the one or two beyond each end of the view that are never drawn; those are not made.  The ticks
+    drawn and their labels are the default locator's: with two or more inside, the label format and offset
+    do not depend on the ones outside; with fewer, every location is returned.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    **params
+        As :meth:`matplotlib.axes.Axes.locator_params` takes (``nbins=4``).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    for axis in (ax.xaxis, ax.yaxis):
+        locator = _in_view_locator()()
+        if params:
+            locator.set_params(**params)
+        axis.set_major_locator(locator)
+    return ax
+
+
+@functools.cache
+def _in_view_locator():
+    """The class of :func:`ticks_in_view`'s locator (made once, when matplotlib is imported)."""
+    from matplotlib.ticker import AutoLocator
+
+    class InViewLocator(AutoLocator):
+        def __call__(self):
+            vmin, vmax = sorted(self.axis.get_view_interval())
+            locs = self.tick_values(vmin, vmax)
+            tol = 1e-10 * (vmax - vmin)  # the closeness matplotlib gives a tick at the view's edge
+            inside = locs[(locs >= vmin - tol) & (locs <= vmax + tol)]
+            return inside if len(inside) >= 2 else locs
+
+    return InViewLocator
 
 
 def _marker_key(marker):

@@ -8,12 +8,18 @@ import os
 import subprocess
 import sys
 
+import matplotlib
+
+matplotlib.use("Agg")
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from linkage import examples
-from linkage.plot import tyre_envelope
+from linkage.plot import ticks_in_view, tyre_envelope
 
 
 def _brute_envelope(centres, radius, n=241):
@@ -48,6 +54,51 @@ def test_envelope_of_an_axle_path_keeps_the_outer_arcs():
     d = np.hypot(kept[:, None, 0] - centres[None, :, 0], kept[:, None, 1] - centres[None, :, 1])
     assert np.all(d.min(axis=1) > 50.0 * (1 - 1e-6))  # on or outside every tyre
     assert np.any(np.isclose(kept, [-50.0, 0.0]).all(axis=1)) and np.any(np.isclose(kept, [150.0, 0.0]).all(axis=1))
+
+
+def _drawn_ticks(lo, hi, nbins, in_view):
+    """(locations, labels, offset text) of the ticks drawn on both axes of a small panel showing lo..hi."""
+    fig = Figure(figsize=(3.0, 2.4))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.plot([lo, hi], [hi, lo])
+    params = {} if nbins is None else {"nbins": nbins}
+    if in_view:
+        ticks_in_view(ax, **params)
+    elif params:
+        ax.locator_params(**params)
+    fig.canvas.draw()
+    out = []
+    for axis in (ax.xaxis, ax.yaxis):
+        lo, hi = sorted(axis.get_view_interval())
+        tol = 1e-10 * (hi - lo)
+        drawn = [t for t in axis.get_major_ticks() if lo - tol <= t.get_loc() <= hi + tol]
+        out.append(([float(t.get_loc()) for t in drawn], [t.label1.get_text() for t in drawn],
+                    axis.get_offset_text().get_text()))
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-1e4, 1e4), st.floats(-3.0, 4.0), st.sampled_from([None, 4, 5]))
+def testticks_in_view_are_the_default_ticks_drawn(lo, log_span, nbins):
+    """The same ticks, labels and offset as matplotlib's default locator, for spans from 1e-3 to 1e4."""
+    hi = lo + 10.0**log_span
+    assert _drawn_ticks(lo, hi, nbins, True) == _drawn_ticks(lo, hi, nbins, False)
+
+
+def test_ticks_beyond_the_view_are_not_made():
+    fig = Figure(figsize=(3.0, 2.4))
+    FigureCanvasAgg(fig)
+    a, b = fig.add_subplot(121), fig.add_subplot(122)
+    for ax in (a, b):
+        ax.plot([0.0, 170.0], [2.3, 3.0])
+    a.locator_params(nbins=4)
+    assert ticks_in_view(b, nbins=4) is b
+    fig.canvas.draw()
+    for axis_a, axis_b in ((a.xaxis, b.xaxis), (a.yaxis, b.yaxis)):
+        lo, hi = axis_b.get_view_interval()
+        assert all(lo <= t.get_loc() <= hi for t in axis_b.get_major_ticks())
+        assert len(axis_b.get_major_ticks()) < len(axis_a.get_major_ticks())
 
 
 def test_the_command_draws_without_pyplot(tmp_path):
