@@ -83,6 +83,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="skip the time-to-target runs")
     ap.add_argument("--part", choices=("all", "throughput", "cluster"), default="all",
                     help="only the evaluations/s figures, or only the cluster's (default: all)")
+    ap.add_argument("--one-thread", action="store_true",
+                    help="evaluations/s with every solve on one thread (then the per-CPU-second figures, which a "
+                         "shared machine's load hardly moves, compare like with like)")
     args = ap.parse_args(argv)
 
     def load() -> str:
@@ -144,6 +147,8 @@ def main(argv=None) -> int:
             return time.perf_counter() - t, out
         return run
 
+    cpu: dict = {}  # the fewest CPU seconds (every thread of this process) of each run
+
     def interleaved(runs: dict) -> dict:
         """Best-of-``--repeat`` seconds (and the output) of each run, the runs taking turns (a shared machine's
         load drifts: each figure sees the same)."""
@@ -152,7 +157,9 @@ def main(argv=None) -> int:
         out = {k: (float("inf"), None) for k in runs}
         for _ in range(args.repeat):
             for k, run in runs.items():
+                c = time.process_time()
                 t, res = run()
+                cpu[k] = min(cpu.get(k, float("inf")), time.process_time() - c)
                 if t < out[k][0]:
                     out[k] = (t, res)
         return out
@@ -166,8 +173,16 @@ def main(argv=None) -> int:
     # (popsize, generations): the default population over 10 and over the default 60 generations, a large one
     pops = {"optimize": (24, 10), "optimize, popsize 200": (200, 10), "optimize, 60 generations": (24, 60)}
     rates: dict = {}
+    per_cpu: dict = {}
+
+    def one_thread():
+        from linkage.kinematics.evaluators import single_threaded
+
+        return single_threaded()
+
     for kernel in _kernels() if args.part != "cluster" else ():
-        with options.using(kernel=kernel):
+        with options.using(kernel=kernel), (one_thread() if args.one_thread else contextlib.nullcontext()):
+            cpu.clear()
             got = interleaved({"floor": timed(lambda: solve_batch(bike, problem.coords(xy), strokes,
                                                                   points=state_points(bike),
                                                                   bodies=state_bodies(bike))),
@@ -188,11 +203,20 @@ def main(argv=None) -> int:
                       f"evaluated as one sweep batch: {archive.shape[0] / same:,.0f}/s "
                       f"(optimize at {row[label] * same / archive.shape[0]:.0%} of that)")
             rates[kernel] = row
+            # per CPU-second: the optimize runs' CPU includes building their problem (a few solves of the bike)
+            per_cpu[kernel] = {k: (xy.shape[0] if k in ("floor", "sweep") else got[k][1][0].evaluations) / v
+                               for k, v in cpu.items()}
+            pc = per_cpu[kernel]
+            print(f"[{kernel}] per CPU-second{' (one thread)' if args.one_thread else ''}: floor {pc['floor']:,.0f}, "
+                  f"sweep {pc['sweep']:,.0f}, " + ", ".join(f"{k} {pc[k]:,.0f} ({pc[k] / pc['sweep']:.0%} of sweep's)"
+                                                          for k in pops))
             print(f"[{kernel}] {load()}")
     if "numba" in rates:
         for key in rates["numpy"]:
             print(f"numba / numpy, {key}: {rates['numba'][key] / rates['numpy'][key]:.2f}x"
                   + (" (target >= 3x)" if key in ("sweep", "optimize") else ""))
+        print("numba / numpy per CPU-second: " + ", ".join(f"{k} {per_cpu['numba'][k] / per_cpu['numpy'][k]:.2f}x"
+                                                          for k in per_cpu["numpy"]))
 
     if not args.quick and args.part == "all":
         for polish in (True, False):
