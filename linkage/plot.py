@@ -597,7 +597,7 @@ def save_figure(axes, path) -> None:
 
     Its text is drawn as typed (a ``$`` in a bike name or title is never
     mathtext).  A PNG is drawn by matplotlib and encoded by
-    :func:`linkage.png.encode_png` (the same pixels as matplotlib's own PNG,
+    ``linkage.png.encode_png`` (the same pixels as matplotlib's own PNG,
     written in a third of the time).
     """
     fig = next(iter(axes.values())).figure if isinstance(axes, dict) else axes.figure
