@@ -9,10 +9,12 @@ inside the command that needs them, so ``linkage analyze`` starts fast.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import re
 import sys
 import warnings
+from typing import NoReturn
 
 from . import __version__, options
 from .errors import InclinedDrawingWarning, LinkageError, LinkageWarning
@@ -42,6 +44,11 @@ COMMAND_MODULES = {
     "export": "linkage.commands.export",
 }
 
+
+#: Commands that leave nothing for the interpreter's teardown to finish once they return (their files written
+#: and closed, no child process or thread): :func:`console` freezes the garbage collector before the process
+#: exits after one, sparing the teardown's passes over every object (a plot's matplotlib objects: 0.1 s of CPU).
+QUICK_EXIT = frozenset({"plot"})
 
 #: What argparse must take as a negative number, not an option: -1, -.5, -2.5e3, -1E-6.
 _NEGATIVE_NUMBER = re.compile(r"^-(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?$")
@@ -138,5 +145,20 @@ def main(argv: list[str] | None = None) -> int:
     return int(status or 0)
 
 
+def console() -> NoReturn:
+    """The ``linkage`` program (the console script and ``python -m linkage``): :func:`main`, then exit.
+
+    After a command of :data:`QUICK_EXIT` the garbage collector is frozen (:func:`gc.freeze`) first: the
+    process is ending, its files are written, and the collections of the interpreter's teardown would only
+    walk every object once more.  Exit handlers run as before; objects kept alive only by reference cycles
+    are left to the operating system (hence the short list of commands that leave nothing open).
+    """
+    argv = sys.argv[1:]
+    status = main(argv)
+    if argv and argv[0] in QUICK_EXIT:
+        gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

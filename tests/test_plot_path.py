@@ -1,5 +1,5 @@
-"""What ``linkage plot`` does on its way to the file: the tyre envelope's fast form against brute force, and
-the command's imports (matplotlib's figure and Agg canvas, never pyplot).
+"""What ``linkage plot`` does on its way to the file: the tyre envelope's fast form against brute force, the
+ticks it makes, the command's imports (matplotlib's figure and Agg canvas, never pyplot) and its exit.
 """
 
 from __future__ import annotations
@@ -111,3 +111,28 @@ def test_the_command_draws_without_pyplot(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert res.stdout.split()[-3:] == ["0", "False", "True"], res.stdout + res.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _console(args, tmp_path):
+    """Run ``python -m linkage ARGS``; an exit handler reports whether the garbage collector was frozen."""
+    code = ("import atexit, gc, runpy, sys; "
+            "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0)); "
+            f"sys.argv = ['linkage', *{args!r}]; runpy.run_module('linkage', run_name='__main__')")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, "MPLBACKEND": "Agg"})
+
+
+def test_the_program_exits_after_a_plot_with_the_collector_frozen(tmp_path):
+    out = tmp_path / "sheet.png"
+    res = _console(["plot", str(examples.path("single_pivot")), "--steps", "21", "-o", str(out)], tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines() == [f"wrote {out}", "frozen True"]  # its output, then the exit handlers
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_other_commands_and_errors_exit_as_before(tmp_path):
+    res = _console(["analyze", str(examples.path("single_pivot")), "--steps", "11", "--format", "json"], tmp_path)
+    assert res.returncode == 0 and res.stdout.splitlines()[-1] == "frozen False", res.stderr
+    res = _console(["plot", str(tmp_path / "missing.toml"), "-o", str(tmp_path / "x.png")], tmp_path)
+    assert res.returncode == 2 and res.stderr.startswith("linkage: error: ") and len(res.stderr.splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()
