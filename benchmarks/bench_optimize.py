@@ -83,6 +83,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="skip the time-to-target runs")
     ap.add_argument("--part", choices=("all", "throughput", "cluster"), default="all",
                     help="only the evaluations/s figures, or only the cluster's (default: all)")
+    ap.add_argument("--kernel", choices=("numpy", "numba"), action="append",
+                    help="only this kernel's evaluations/s (repeatable; default: every kernel installed)")
     ap.add_argument("--one-thread", action="store_true",
                     help="evaluations/s with every solve on one thread (then the per-CPU-second figures, which a "
                          "shared machine's load hardly moves, compare like with like)")
@@ -180,7 +182,7 @@ def main(argv=None) -> int:
 
         return single_threaded()
 
-    for kernel in _kernels() if args.part != "cluster" else ():
+    for kernel in (args.kernel or _kernels()) if args.part != "cluster" else ():
         with options.using(kernel=kernel), (one_thread() if args.one_thread else contextlib.nullcontext()):
             cpu.clear()
             got = interleaved({"floor": timed(lambda: solve_batch(bike, problem.coords(xy), strokes,
