@@ -337,7 +337,7 @@ def _draw_poses(ax, a, color, label):
     from matplotlib.patches import Circle
 
     ax.add_artist(Circle((float(c.axle_x[-1]), float(c.axle_y[-1])), w.rear_radius, fill=False, ec=color,
-                        ls="--", lw=1.2, zorder=2))
+                         ls="--", lw=1.2, zorder=2))  # the tyre at bottom-out (add_artist: as above)
     ax.plot(c.axle_x, c.axle_y, "-", color=color, lw=1)
     ok = np.isfinite(c.ic_x) & (np.hypot(c.ic_x, c.ic_y) < 5000)
     ax.plot(c.ic_x[ok], c.ic_y[ok], ":", color=color, lw=1.5)
@@ -520,7 +520,7 @@ def ticks_in_view(ax, **params):
 
 @functools.cache
 def _in_view_locator():
-    """The class of :func:`ticks_in_view`'s locator (made once, when matplotlib is imported)."""
+    """The class of :func:`ticks_in_view`'s locator (made on first use: matplotlib is imported only then)."""
     from matplotlib.ticker import AutoLocator
 
     class InViewLocator(AutoLocator):
