@@ -79,7 +79,8 @@ def timed(f, key):  # a probe of this measuring process only
     return g
 RendererAgg.draw_text = timed(RendererAgg.draw_text, "text")
 RendererAgg.get_text_width_height_descent = timed(RendererAgg.get_text_width_height_descent, "text")
-linkage.plot.encode_png = timed(linkage.plot.encode_png, "png")
+import PIL.Image
+PIL.Image.Image.save = timed(PIL.Image.Image.save, "png")
 axes = plot_analyses(a, gears=GEARS, pyplot=False)
 print(f"  build the figure     {cpu() - t:6.3f} s"); t = cpu()
 save_figure(axes, sys.argv[1])

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_write_bytes
-from .png import encode_png
 
 __all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "sheet_axes", "analysis_label",
            "tyre_envelope", "ticks_in_view", "save_figure", "SAVE_DPI", "off_screen"]
@@ -596,9 +595,8 @@ def save_figure(axes, path) -> None:
     """Save the figure of ``axes`` to ``path`` atomically (format from the suffix).
 
     Its text is drawn as typed (a ``$`` in a bike name or title is never
-    mathtext).  A PNG is drawn by matplotlib and encoded by
-    ``linkage.png.encode_png`` (the same pixels as matplotlib's own PNG,
-    written in a third of the time).
+    mathtext).  A PNG is written by matplotlib, at a low zlib level
+    (:func:`_png`).
     """
     fig = next(iter(axes.values())).figure if isinstance(axes, dict) else axes.figure
     _plain_text(fig)
@@ -617,19 +615,12 @@ def save_figure(axes, path) -> None:
 
 
 def _png(fig) -> bytes:
-    """The PNG file of ``fig`` at :data:`SAVE_DPI`: matplotlib draws it (savefig's settings apply), we encode it."""
-    import matplotlib
+    """The PNG file of ``fig`` at :data:`SAVE_DPI`, as matplotlib writes it.
 
+    Pillow's encoder at zlib level 1: a slightly larger file, written in half the time of the default level.
+    """
     buf = io.BytesIO()
-    if matplotlib.rcParams["savefig.bbox"] != "tight":  # a cropped figure's size is known only to savefig
-        fig.savefig(buf, format="rgba", dpi=SAVE_DPI)
-        width, height = int(fig.get_figwidth() * SAVE_DPI), int(fig.get_figheight() * SAVE_DPI)
-        if buf.tell() == 4 * width * height:
-            rgba = np.frombuffer(buf.getbuffer(), dtype=np.uint8).reshape(height, width, 4)
-            return encode_png(rgba, dpi=SAVE_DPI,
-                              text={"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"})
-        buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=SAVE_DPI, pil_kwargs={"compress_level": 3})
+    fig.savefig(buf, format="png", dpi=SAVE_DPI, pil_kwargs={"compress_level": 1})
     return buf.getvalue()
 
 

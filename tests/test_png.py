@@ -1,8 +1,7 @@
-"""``linkage.png.encode_png`` and the PNG files ``save_figure`` writes, read back by Pillow's decoder.
+"""The PNG files ``save_figure`` writes, read back by Pillow's decoder.
 
-The reference is independent of the encoder: Pillow decodes every file, and
-the pixels of a saved figure are compared with matplotlib's own PNG of the
-same figure (drawn by matplotlib, encoded by Pillow).
+The pixels of a saved figure are compared with matplotlib's own PNG of the
+same figure at its default settings.
 """
 
 from __future__ import annotations
@@ -16,58 +15,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from PIL import Image
 
 from linkage import examples
 from linkage.analysis import analyze
 from linkage.plot import SAVE_DPI, plot_analyses, save_figure
-from linkage.png import encode_png
 
 
 def _decode(data: bytes) -> Image.Image:
     im = Image.open(io.BytesIO(data))
     im.load()
     return im
-
-
-@settings(max_examples=40, deadline=None)
-@given(st.integers(1, 40), st.integers(1, 40), st.integers(0, 2**32 - 1), st.sampled_from(["noise", "flat", "bands"]))
-def test_pixels_round_trip_through_pillow(height, width, seed, kind):
-    rng = np.random.default_rng(seed)
-    if kind == "noise":
-        rgba = rng.integers(0, 256, size=(height, width, 4), dtype=np.uint8)
-    elif kind == "flat":
-        rgba = np.full((height, width, 4), rng.integers(0, 256, size=4, dtype=np.uint8), dtype=np.uint8)
-    else:  # rows that differ from the row above by wrapping amounts (the Up filter's modulo 256)
-        rgba = np.repeat(rng.integers(0, 256, size=(height, 1, 4), dtype=np.uint8), width, axis=1)
-    im = _decode(encode_png(rgba))
-    assert im.format == "PNG" and im.mode == "RGBA" and im.size == (width, height)
-    np.testing.assert_array_equal(np.asarray(im), rgba)
-
-
-def test_resolution_and_text_are_written():
-    rgba = np.zeros((3, 5, 4), dtype=np.uint8)
-    im = _decode(encode_png(rgba, dpi=100, text={"Software": "linkage test"}))
-    assert im.info["Software"] == "linkage test"
-    assert im.info["dpi"] == pytest.approx((100, 100), abs=0.01)  # 3937 pixels per metre
-    assert "dpi" not in _decode(encode_png(rgba)).info
-
-
-def test_many_data_chunks():
-    """A file of several IDAT chunks (incompressible pixels) decodes to the same pixels."""
-    rgba = np.random.default_rng(0).integers(0, 256, size=(300, 300, 4), dtype=np.uint8)
-    data = encode_png(rgba, level=0)
-    assert data.count(b"IDAT") > 1
-    np.testing.assert_array_equal(np.asarray(_decode(data)), rgba)
-
-
-@pytest.mark.parametrize("bad", [np.zeros((2, 2, 3), np.uint8), np.zeros((2, 2, 4), np.float64),
-                                 np.zeros((0, 2, 4), np.uint8), np.zeros((4, 4), np.uint8)])
-def test_refuses_what_is_not_rgba_bytes(bad):
-    with pytest.raises(ValueError, match="uint8"):
-        encode_png(bad)
 
 
 @pytest.fixture(scope="module")
