@@ -166,6 +166,10 @@ class SweepResult:
         return f"SweepResult({self.points.shape[0]} combinations, {int(self.feasible.sum())} feasible)"
 
 
+#: The fewest chunks of a sweep each of several workers gets.
+CHUNKS_PER_WORKER = 4
+
+
 def sweep_designs(problem: Problem, candidates, *, workers: int = 1, client=None, chunk: int = 20_000) -> SweepResult:
     """Every combination of the candidate positions of each moved point (a list of (c_i, 2) arrays)."""
     cands = [np.asarray(c, dtype=float).reshape(-1, 2) for c in candidates]
@@ -173,9 +177,11 @@ def sweep_designs(problem: Problem, candidates, *, workers: int = 1, client=None
         raise UsageError(f"give candidate positions for each of {', '.join(problem.moves)}")
     mesh = np.meshgrid(*[np.arange(c.shape[0]) for c in cands], indexing="ij")
     xy = np.stack([c[m.ravel()] for c, m in zip(cands, mesh)], axis=1)
-    # a whole number of chunks per worker (none idle while another finishes a last chunk), each at most ``chunk``
+    # a whole number of chunks per worker, each at most ``chunk``, and with several workers at least
+    # CHUNKS_PER_WORKER each: the next chunk goes to whichever worker is free (chunks of a grid differ in cost,
+    # and on a shared machine one worker's core may be busier than another's)
     n = max(1, workers if client is None else len(client.scheduler_info().get("workers", {})) or 1)
-    count = n * math.ceil(xy.shape[0] / (n * chunk))
+    count = n * max(CHUNKS_PER_WORKER if n > 1 else 1, math.ceil(xy.shape[0] / (n * chunk)))
     size = max(1, math.ceil(xy.shape[0] / count))
     chunks = [xy[a:a + size] for a in range(0, xy.shape[0], size)]
     parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
