@@ -8,7 +8,14 @@ and pushes every scene handle, the four uPlot plots and the read-out
 a click, its x arrow is pressed, moved a few px and released, and the time
 from the release to the moment every plot's data and the read-out show the
 new design is measured in the page (targets: median under 150 ms, p95 under
-300 ms).  The machine's load makes the figures noisy.
+300 ms), with the websocket messages the server sent meanwhile.  The machine's
+load makes the figures noisy.
+
+Where the browser's time goes (Chrome traces of these drags): not the server
+(one ~10 kB message after a release) and hardly the page's scripts, but
+drawn frames: with software WebGL (SwiftShader) the GPU process spends about
+100-500 ms of CPU per frame of the page, depending on the load, and every
+update is shown only after the frames queued before it.
 
     python benchmarks/bench_viewer.py [--example horst] [--steps 201] [--repeat 60] [--browser 30]
 """
@@ -157,9 +164,9 @@ def browser_release_ms(example: str, point: str, steps: int, n: int) -> tuple[li
             page.wait_for_timeout(3000)  # the bike fitted to the canvas, at rest
             box = page.locator("canvas").first.bounding_box()
 
-            def project(xy):
+            def project(xy):  # the side-on camera's picture of the bike's plane (z = 0)
                 cam = client.camera
-                half_h = (cam.position[2] - cam.look_at[2]) * math.tan(cam.fov / 2.0)
+                half_h = cam.position[2] * math.tan(cam.fov / 2.0)
                 half_w = half_h * box["width"] / box["height"]
                 return (box["x"] + (1 + (xy[0] * SCALE - cam.position[0]) / half_w) / 2 * box["width"],
                         box["y"] + (1 - (xy[1] * SCALE - cam.position[1]) / half_h) / 2 * box["height"])

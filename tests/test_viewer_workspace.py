@@ -473,11 +473,24 @@ def test_a_2d_workspace_pan_zoom_fit_and_plots_in_view(browser, size):
         wait_for(side_on, timeout=8.0, what=f"the view side-on after the pan (it tilted: {view()}, {size})")
         pos, look = view()
         assert look[0] > look0[0]  # the drawing followed the mouse to the left
-        # --- the wheel zooms in; still side-on
-        page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        # --- the wheel zooms in about the cursor (off the centre): the drawing's point under it stays there
+        def under(uv):  # the bike's plane (z = 0) under page pixel uv, for the camera the page reports
+            p = view()[0]
+            half_h = p[2] * np.tan(client.camera.fov / 2.0)
+            half_w = half_h * box["width"] / box["height"]
+            return np.array([p[0] + ((uv[0] - box["x"]) / box["width"] * 2.0 - 1.0) * half_w,
+                             p[1] + (1.0 - (uv[1] - box["y"]) / box["height"] * 2.0) * half_h]), half_h
+
+        at = (box["x"] + 0.3 * box["width"], box["y"] + 0.7 * box["height"])
+        point, _ = under(at)
+        page.mouse.move(*at)
         page.mouse.wheel(0, -400)
-        wait_for(lambda: np.linalg.norm(view()[0] - view()[1]) < 0.95 * np.linalg.norm(pos - look), what="the zoom")
+        wait_for(lambda: view()[0][2] < 0.95 * pos[2], what="the zoom")
+        wait_for(lambda: steady() is not None, what="the camera at rest after the zoom")
         wait_for(side_on, timeout=8.0, what="the view side-on after the zoom (it tilted)")
+        now, half_h = under(at)
+        px = np.linalg.norm(now - point) * box["height"] / (2.0 * half_h)
+        assert px < 2.0, f"the point under the cursor moved {px:.1f} px in the zoom"
         # --- Fit frames the bike again
         page.get_by_role("button", name="Fit", exact=True).click()
         cam = client.camera
