@@ -23,7 +23,7 @@ def test_the_plain_install_is_the_cli_and_the_library():
     base = {_name(r) for r in PYPROJECT["project"]["dependencies"]}
     assert {"numpy", "scipy", "shapely", "matplotlib", "tomlkit", "orjson", "tqdm"} <= base
     assert not base & {"viser", "numba", "distributed", "ezdxf", "playwright", "sphinx", "pytest", "jupyterlab"}
-    assert PYPROJECT["project"]["scripts"]["linkage"] == "linkage.cli:main"
+    assert PYPROJECT["project"]["scripts"]["linkage"] == "linkage.cli:console"
 
 
 def test_dev_is_the_union_of_the_extras():
