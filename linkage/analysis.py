@@ -25,7 +25,7 @@ from .jsonio import dumps
 from .kinematics.solution import Solution
 from .options import Attitude, SprocketRadius, check_count
 from .kinematics.solver import solve, stroke_grid
-from .plot import draw_bike, plot_analyses
+from .plot import draw_bike, plot_analyses, plot_curve
 from .report import summary_table
 
 if TYPE_CHECKING:
@@ -190,8 +190,6 @@ class Analysis:
         """Plot curve ``name`` against wheel travel on ``ax`` (new axes if None); returns the axes."""
         if name not in self.curves:
             raise UsageError(f"unknown curve {name!r} (choose from {', '.join(self.curves)})")
-        from .plot import plot_curve
-
         return plot_curve(self, name, ax=ax, **kwargs)
 
     def draw(self, *, k: int = 0, ax=None, **kwargs):

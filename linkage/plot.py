@@ -7,12 +7,17 @@ from __future__ import annotations
 
 import functools
 import io
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from .fileio import atomic_write_bytes
+from .gears import gear_curves, parse_gears
+from .geometry import compressed_front_axle
+from .kinematics.solver import solve
+from .routing import chain_run, signed_radii
 
 __all__ = ["axes_for", "joint_names", "draw_bike", "plot_curve", "plot_analyses", "sheet_axes", "analysis_label",
            "tyre_envelope", "ticks_in_view", "save_figure", "SAVE_DPI", "off_screen"]
@@ -99,8 +104,6 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
     if points is None and stroke is None:
         points = np.asarray(bike.coords, dtype=float)
     elif points is None:
-        from .kinematics.solver import solve
-
         points = solve(bike, [stroke]).points[0]
     idx = {n: i for i, n in enumerate(bike.point_names)}
     for k, body in enumerate(bike.bodies):
@@ -135,8 +138,6 @@ def draw_bike(bike, points=None, *, stroke=None, ax=None, color="C0", alpha=1.0,
 
 def chain_run_at(bike, points, gear=None):
     """The tension run (:class:`linkage.routing.Run`, batch shape ()) of ``bike`` with its points at ``points``."""
-    from .routing import chain_run, signed_radii
-
     d = bike.drivetrain
     ring, cog = bike.gear(gear)
     idx = {n: i for i, n in enumerate(bike.point_names)}
@@ -285,8 +286,6 @@ def plot_analyses(analyses, *, axes=None, title=None, labels=None, gears=None, p
     if axes is None:
         count = 0
         if gears is not None:
-            from .gears import parse_gears
-
             count = len({g for a in analyses for g in parse_gears(a.bike, gears)})
         axes = sheet_axes(geometry=geometry, title=title, gears=count, pyplot=pyplot)
     bounds = []
@@ -387,8 +386,6 @@ def _draw_axle_path(ax, a, color, label):
 def _draw_gears(axes, analyses, labels, gears, *, own_figure: bool):
     """Anti-squat, chain growth and kickback in each gear: one colour per gear, one line style per bike."""
     from matplotlib import colormaps
-
-    from .gears import gear_curves
 
     per_bike = [gear_curves(a, gears) for a in analyses]
     # colours in order of the gear ratio (ring / cog, lowest first), the same gear the same colour on every bike
@@ -546,8 +543,6 @@ def _fork_points(analysis, k):
     c = analysis.curves
     if "fork_compression" not in c or c.fork_compression[k] == 0.0:
         return pts
-    from .geometry import compressed_front_axle
-
     bike = analysis.bike
     pts = pts.copy()
     i = bike.index(bike.wheels.front_axle)
@@ -630,6 +625,4 @@ def off_screen() -> None:
     Sets ``MPLBACKEND=Agg`` unless the user chose a backend; it takes effect
     when matplotlib is first imported and never switches one already in use.
     """
-    import os
-
     os.environ.setdefault("MPLBACKEND", "Agg")

@@ -38,6 +38,7 @@ True
 from __future__ import annotations
 
 import csv
+import difflib
 import io
 import math
 import warnings
@@ -50,9 +51,12 @@ import numpy as np
 
 from .curves import UNITS, rear_curves, rear_state, state_bodies, state_points
 from .errors import AssemblyError, GeometryError, LinkageWarning, UsageError
+from .fileio import atomic_write_text, json_safe
 from .geometry import GEOMETRY_NAMES, fork_mode
+from .jsonio import dumps
 from .kinematics.solver import solve, solve_batch, stroke_grid
 from .options import Attitude, ToleranceDistribution, check_count
+from .plot import joint_names
 from .terminal import progress_bar
 
 if TYPE_CHECKING:
@@ -201,8 +205,6 @@ class ToleranceResult:
     # -- outputs (edges)
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage tolerance --format json`` (NaN as None)."""
-        from .fileio import json_safe
-
         metrics = {}
         for name, unit in self.units.items():
             p = self.percentiles[name]
@@ -220,8 +222,6 @@ class ToleranceResult:
 
     def to_json(self) -> str:
         """The JSON text of :meth:`to_json_dict`."""
-        from .jsonio import dumps
-
         return dumps(self.to_json_dict())
 
     def to_csv(self) -> str:
@@ -270,8 +270,6 @@ class ToleranceResult:
 
     def write(self, path: str | Path, *, format: str = "json") -> Path:
         """Write JSON, CSV or the table to ``path`` atomically."""
-        from .fileio import atomic_write_text
-
         text = {"json": self.to_json, "csv": self.to_csv, "table": self.to_table}[format]()
         return atomic_write_text(path, text)
 
@@ -306,8 +304,6 @@ def _check_seed(seed) -> int:
 
 
 def _check_pivots(bike, pivots) -> tuple[str, ...]:
-    from .plot import joint_names
-
     joints = joint_names(bike)
     if pivots is None:
         return tuple(joints)
@@ -319,8 +315,6 @@ def _check_pivots(bike, pivots) -> tuple[str, ...]:
     where = f"{bike.source}: " if bike.source else ""
     for name in names:
         if name not in bike.point_names:
-            import difflib
-
             close = difflib.get_close_matches(name, bike.point_names, n=1, cutoff=0.5)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise UsageError(f"{where}unknown pivot {name!r}{hint} (the pivots are {', '.join(joints)}; "

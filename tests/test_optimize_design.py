@@ -115,7 +115,7 @@ def test_the_written_design_remembers_and_check_detects_a_broken_band(tmp_path):
 def test_a_second_design_replaces_the_first_without_stale_keys():
     """Writing a ``[design]`` over a file that has one: the old table's keys the new one lacks are gone,
     its comments stay."""
-    from linkage.viewer.tomlsave import edited_text
+    from linkage.tomledit import edited_text
 
     bike = examples.load("horst")
     text = bike.source.read_text() + ('\n[design]  # what optimize found\n# the first run\n'
@@ -158,7 +158,7 @@ def test_did_you_mean_for_metrics_and_points(args, want, tmp_path):
 
 
 def test_values_are_shown_to_the_precision_that_tells_them_from_the_band_edge():
-    from linkage.synthesis.checking import shown
+    from linkage.synthesis.search import shown
 
     for v, edge in [(148.0205, 148.0), (147.9999, 148.0), (110.035, 110.0), (2.5001, 2.5), (12.0, 12.0)]:
         text = shown(v, edge)

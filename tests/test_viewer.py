@@ -284,7 +284,7 @@ def test_shock_eye_with_a_given_eye_to_eye_keeps_the_shock(tmp_path):
 
 
 def test_save_adds_eye_to_eye_only_when_the_text_would_change_the_shock(horst_file):
-    from linkage.viewer.tomlsave import edited_text
+    from linkage.tomledit import edited_text
 
     bike = load_bike(horst_file)
     # a bike whose shock is not the drawn length, written into a file that leaves it to the drawing

@@ -425,7 +425,6 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
             page = open_viewer(browser, app, VIEWPORT)
             client = next(iter(app.server.get_clients().values()))
             wait_for(lambda: client.camera.image_height > 0, what="the camera")
-            project = Projector(client.camera, page.locator("canvas").first.bounding_box())
             page.get_by_text("Photo tracing").click()
             field = page.get_by_text("Photo file", exact=True).locator(
                 "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
@@ -435,9 +434,19 @@ def test_photo_tracing_with_the_mouse_recovers_the_points_within_2_mm(tmp_path):
             wait_for(lambda: app.state.photo is not None, what="the photo")
             page.wait_for_timeout(1500)
 
+            def settled_projector():  # the camera as the client reports it once it stops moving (a fit glides)
+                last = None
+                for _ in range(50):
+                    now = (tuple(client.camera.position), float(client.camera.fov))
+                    if now == last:
+                        break
+                    last = now
+                    page.wait_for_timeout(200)
+                return Projector(client.camera, page.locator("canvas").first.bounding_box())
+
             def click_true(xy):  # click where the photo now shows the true point xy
                 n = len(app._click_mode[1]) if app._click_mode else None
-                u, v = project(app.state.photo.to_mm(true_px(xy)))
+                u, v = settled_projector()(app.state.photo.to_mm(true_px(xy)))
                 for _ in range(3):  # a click the page sends before it has entered click mode is not taken
                     page.mouse.click(u, v)
                     try:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from viewing import marker_photo
 from linkage import analyze, examples, load_bike
 from linkage.cli import main as cli_main
 
@@ -346,15 +347,9 @@ def test_undo_after_levelling_turns_the_photo_back_in_chromium(browser, tmp_path
     """Trace a photo (one point clicked off its place, so the bike needs levelling), level, Undo: the photo's
     markers, found in the screenshot, turn by the printed angle, then come back to where they were."""
     open_page, shot, blob, field, wait_for = _page_helpers()
-    from PIL import Image, ImageDraw
-
     from linkage.viewer.app import ViewerApp
 
-    im = Image.new("RGB", (1200, 800), (255, 255, 255))
-    draw = ImageDraw.Draw(im)
-    for (u, v), colour in MARKERS.values():
-        draw.ellipse([u - 22, v - 22, u + 22, v + 22], fill=colour)
-    im.save(tmp_path / "markers.png")
+    marker_photo(tmp_path / "markers.png", MARKERS)
     path = tmp_path / "horst.toml"
     shutil.copy(examples.path("horst"), path)
     app = ViewerApp(load_bike(path), port=0)

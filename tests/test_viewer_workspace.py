@@ -24,6 +24,7 @@ if not CHROMIUM.exists():
 playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("viser")
 
+from viewing import marker_photo  # noqa: E402
 from linkage import examples, load_bike  # noqa: E402
 from linkage.viewer.app import ViewerApp  # noqa: E402
 from linkage.viewer.page import FINE_LABEL  # noqa: E402
@@ -335,13 +336,7 @@ def test_a_photo_is_shown_upright_and_traced_where_it_is_shown(browser, tmp_path
     """A photo with three coloured markers at known pixels: the page shows red top-left of green, blue at the
     bottom right; scaling and placing by clicking the markers *found in the screenshot* gives the exact
     placement; two clicks under 20 px apart are refused."""
-    from PIL import Image, ImageDraw
-
-    im = Image.new("RGB", (1200, 800), (255, 255, 255))
-    draw = ImageDraw.Draw(im)
-    for (u, v), colour in MARKERS.values():
-        draw.ellipse([u - 22, v - 22, u + 22, v + 22], fill=colour)
-    im.save(tmp_path / "markers.png")
+    marker_photo(tmp_path / "markers.png", MARKERS)
     path = tmp_path / "horst.toml"
     shutil.copy(examples.path("horst"), path)
     app = ViewerApp(load_bike(path), port=0)

@@ -11,3 +11,15 @@ def drag(app, name, xy_mm):
     app.drag(name, pos, "start")
     app.drag(name, pos, "update")
     return app.drag(name, pos, "end")
+
+
+def marker_photo(path, markers: dict):
+    """A 1200 x 800 white PNG at ``path`` with a 44 px disc per marker, ``{name: ((u, v), (r, g, b))}``."""
+    from PIL import Image, ImageDraw
+
+    im = Image.new("RGB", (1200, 800), (255, 255, 255))
+    draw = ImageDraw.Draw(im)
+    for (u, v), colour in markers.values():
+        draw.ellipse([u - 22, v - 22, u + 22, v + 22], fill=colour)
+    im.save(path)
+    return path

@@ -10,7 +10,7 @@ from ..cad import import_sketch
 from ..errors import UsageError
 from ..options import SketchUnit
 from ..bikefile import load_bike
-from ..viewer.tomlsave import read_raw_text, write_bike
+from ..tomledit import read_raw_text, write_bike
 from .analyze import about
 
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from ..jsonio import dumps
 from ..options import OutputFormat
+from ..synthesis.checking import check_design
 from .analyze import add_bike_argument, emit, load_bike_argument
 
 
@@ -20,13 +22,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..synthesis.checking import check_design
-
     bike = load_bike_argument(args.bike, size=args.size)
     res = check_design(bike)
     if args.format == "json":
-        from ..jsonio import dumps
-
         emit(dumps(res.to_json_dict()), None)
     else:
         emit(res.to_table(), None)

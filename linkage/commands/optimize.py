@@ -2,8 +2,21 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
+from .. import budget, plot, synthesis
+from ..cad import export_drawing
 from ..errors import UsageError
+from ..jsonio import dumps
+from ..kinematics.topology import plan_for
 from ..options import OutputFormat, check_count
+from ..pivots.candidates import clearance
+from ..pivots.regions import load_region
+from ..synthesis.cluster import check_address, identify
+from ..synthesis.designs import check_workers
+from ..synthesis.metrics import metrics_help
+from ..tomledit import read_raw_text, write_bike
 from .analyze import (add_attitude_argument, add_bike_argument, add_fork_argument, add_yes_argument, emit,
                       finite_float, load_bike_argument)
 
@@ -19,8 +32,6 @@ def register(sub) -> None:
     plain = p.format_help
 
     def format_help():  # the metrics are listed lazily: building the parser imports nothing of the package
-        from ..synthesis.metrics import metrics_help
-
         return plain() + "\n" + metrics_help() + "\n"
 
     p.format_help = format_help
@@ -133,16 +144,10 @@ def _lengths(args) -> list:
 
 
 def _write_designs(result, bike, out) -> list:
-    from pathlib import Path
-
     import tomlkit
-
-    from ..viewer.tomlsave import read_raw_text, write_bike
 
     path = Path(out)
     if path.suffix.lower() in (".dxf", ".svg"):  # the designs as CAD drawings (linkage export's layers)
-        from ..cad import export_drawing
-
         written = []
         for k, design in enumerate(result.designs, 1):
             target = path if k == 1 else path.with_name(f"{path.stem}-{k}{path.suffix}")
@@ -164,24 +169,11 @@ def _write_designs(result, bike, out) -> list:
 
 
 def run(args) -> int:
-    import sys
-
-    from .. import synthesis
-
-    from .. import budget
-    from ..kinematics.topology import plan_for
-
-    from ..pivots.candidates import clearance
-
     clearance(args.min_spacing, "--min-spacing")  # the same rule as linkage pivots'
     clearance(args.tyre_clearance, "--tyre-clearance")
     if args.dask is not None and args.dask != "local":
-        from ..synthesis.cluster import check_address, identify
-
         identify(check_address(args.dask))  # a one-line error within seconds, before any work
     if args.list_metrics:
-        from ..synthesis.metrics import metrics_help
-
         print(metrics_help())
         return 0
     if not args.move:
@@ -202,11 +194,7 @@ def run(args) -> int:
                    default_keep_out=not args.no_default_keep_out, shock=args.shock, shock_sizes=args.shock_sizes,
                    road=args.road, speed=args.speed, ride_duration=args.ride_duration)
     if args.keep_out:
-        from ..pivots.regions import load_region
-
         options["keep_out"] = [load_region(f) for f in args.keep_out]
-    from ..synthesis.designs import check_workers
-
     local_workers = check_workers(2 if args.workers is None else args.workers)
     if args.dask is not None and args.dask != "local" and args.workers is not None:
         raise UsageError("--workers sizes a local cluster (--dask local) or the threads; a remote scheduler "
@@ -223,10 +211,8 @@ def run(args) -> int:
                                          samples=args.samples, seed=args.seed, workers=threads, client=client,
                                          **options)
             if args.plot:
-                from ..plot import off_screen, save_figure
-
-                off_screen()
-                save_figure(res.plot(), args.plot)
+                plot.off_screen()
+                plot.save_figure(res.plot(), args.plot)
         else:
             if args.plot:
                 raise UsageError("--plot draws a Pareto front: give --pareto M1,M2")
@@ -244,8 +230,6 @@ def run(args) -> int:
         if client is not None:
             client.close()
     if args.format == "json":
-        from ..jsonio import dumps
-
         emit(dumps(res.to_json_dict()), None)
     else:
         emit(res.to_table(), None)

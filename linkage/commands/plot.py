@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from .. import budget, plot
+from ..analysis import analyze
 from ..errors import UsageError
+from ..gears import parse_gears
 from ..options import ImageFormat
-from .analyze import add_attitude_argument, add_bike_argument, add_fork_argument, add_yes_argument
+from .analyze import (add_attitude_argument, add_bike_argument, add_fork_argument, add_yes_argument, load_bike_argument,
+                      load_sizes_argument)
 
 _FORMATS = ImageFormat.values()
 
@@ -37,20 +43,11 @@ def _fork(mode, bike):
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from ..analysis import analyze
-    from .analyze import load_bike_argument
-
     suffix = Path(args.out).suffix.lstrip(".").lower()
     if suffix not in _FORMATS:
         raise UsageError(f"{args.out}: output must end in .png, .svg or .pdf")
-    from .. import budget
-
     budget.confirm(budget.analysis(budget.check_steps(args.steps), bikes=len(args.bike or [None])), yes=args.yes)
     if args.sizes:
-        from .analyze import load_sizes_argument
-
         if args.size is not None:
             raise UsageError("give --sizes (every size) or --size NAME (one), not both")
         bikes = [s for b in (args.bike or [None]) for s in load_sizes_argument(b).values()]
@@ -59,14 +56,10 @@ def run(args) -> int:
     results = [analyze(b, gear=args.gear, steps=args.steps, attitude=args.attitude,
                        fork=_fork(args.fork, b)) for b in bikes]
     if args.gears is not None:  # a gear a bike lacks is refused before matplotlib is imported
-        from ..gears import parse_gears
-
         for b in bikes:
             parse_gears(b, args.gears)
-    from ..plot import off_screen, plot_analyses, save_figure
+    plot.off_screen()
 
-    off_screen()
-
-    save_figure(plot_analyses(results, title=args.title, gears=args.gears, pyplot=False), args.out)
+    plot.save_figure(plot.plot_analyses(results, title=args.title, gears=args.gears, pyplot=False), args.out)
     print(f"wrote {args.out}")
     return 0

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..options import OutputFormat, ToleranceDistribution
+from ..options import OutputFormat, ToleranceDistribution, check_count
+from ..tolerances import check_tolerance, tolerance
 from .analyze import (about, add_attitude_argument, add_bike_argument, add_fork_argument, add_output_arguments,
                       emit, finite_float, load_bike_argument, output_format)
 
@@ -34,9 +35,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..options import check_count
-    from ..tolerances import check_tolerance, tolerance
-
     check_tolerance(args.pivot_tolerance, "--pivot-tolerance")
     check_count("tolerance_samples", args.samples, "--samples")
     bike = load_bike_argument(args.bike, size=args.size)

@@ -6,7 +6,10 @@ from pathlib import Path
 
 from ..errors import UsageError
 from ..extras import require
+from ..geometry import fork_mode
 from ..options import check_count
+from ..viewer.app import run as serve
+from ..viewer.photo import check_photo
 from .analyze import add_bike_argument, add_fork_argument, load_bike_argument
 
 
@@ -38,15 +41,9 @@ def run(args) -> int:
     require("viewer", "linkage view")
     bike = load_bike_argument(args.bike, size=args.size)
     compare = None if args.compare is None else load_bike_argument(args.compare)  # a bad file: said here
-    from ..geometry import fork_mode
-
     fork_mode(bike, args.fork)  # a one-line error before the server starts
     if args.photo is not None:
-        from ..viewer.photo import check_photo
-
         check_photo(args.photo)  # missing, a FIFO, not PNG/JPEG, too many pixels: said here, not in the browser
-    from ..viewer.app import run as serve
-
     try:
         serve(bike, host=args.host, port=args.port, steps=args.steps, read_only=args.read_only, fork=args.fork,
               save_dir=args.save_dir, photo=None if args.photo is None else str(Path(args.photo).resolve()),

@@ -11,11 +11,15 @@ from a bike file.
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
 import re
+import sys
 
 import numpy as np
 
 from .._jit import numba
+from ..fileio import atomic_write_text
 from ..options import current, default_cache
 from .kernel import (A_MOVES, A_SHOCK, AT_INFINITY, C_MOVES, C_SHOCK, DYAD, FIXED, OMEGA, PLACE, PLACE_R, POS,
                      RIGID, ROTATE, TOGGLE_TOLERANCE, VEL, Program)
@@ -334,10 +338,6 @@ def _specialised(prog: Program, parallel: bool = True, eyes: bool = False, check
     machine code (``cache=True``); without a writable folder it is compiled
     in memory for this process.
     """
-    import hashlib
-    import importlib.util
-    import sys
-
     key = prog.table.tobytes() + repr((prog.points, prog.velocities, prog.bodies, prog.ic, prog.fixed,
                                        parallel, eyes, check)).encode()
     if key in _SPECIALISED:
@@ -351,8 +351,6 @@ def _specialised(prog: Program, parallel: bool = True, eyes: bool = False, check
     name = f"_linkage_dyads_{digest}"
     try:
         if not path.exists():
-            from ..fileio import atomic_write_text
-
             root.mkdir(parents=True, exist_ok=True)
             atomic_write_text(path, source)
         spec = importlib.util.spec_from_file_location(name, path)

@@ -17,6 +17,7 @@ the allocator as it is; on a C library other than glibc it does nothing.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
 import threading
@@ -55,8 +56,6 @@ def keep_freed_memory() -> bool:
 def _tune() -> bool:
     if not sys.platform.startswith("linux") or not _glibc():
         return False
-    import ctypes
-
     try:
         libc = ctypes.CDLL(None)
         mallopt = libc.mallopt

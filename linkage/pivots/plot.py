@@ -11,8 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import UsageError
+from ..kinematics.solver import solve
 from ..plot import axes_for as _axes
 from ..plot import draw_bike, joint_names
+from .maps import TORQUE_FIELDS
+from .output import UNITS
 
 __all__ = ["draw_bike", "draw_region", "plot_torque_map", "plot_sensitivity_map", "joint_names"]
 
@@ -51,8 +54,6 @@ def _centred_mesh(ax, x, y, values, centre, label):
 
 def best_label(best) -> str:
     """Legend text of a best candidate: its metric value with units and its coordinates (mm)."""
-    from .output import UNITS
-
     unit = UNITS.get(best.metric, "")
     value = f"{best.value:.1f}{' ' + unit if unit else ''}" if abs(best.value) >= 10 else \
         f"{best.value:.3g}{' ' + unit if unit else ''}"
@@ -120,13 +121,9 @@ def plot_torque_map(result, bike, *, field: str = "torque", ax=None, best=None, 
     extent : {"bike", "map"}
         Show the whole bike, or zoom on the map.
     """
-    from .maps import TORQUE_FIELDS
-
     if field not in TORQUE_FIELDS:
         raise UsageError(f"unknown torque-map field {field!r} (choose from {', '.join(TORQUE_FIELDS)})")
     st = result.state
-    from ..kinematics.solver import solve
-
     pts = solve(bike, [st.stroke]).points[0]
     limits = _limits(bike, pts, result.grid, extent)
     ax = _axes(ax, limits)

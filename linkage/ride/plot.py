@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plot import axes_for as _axes
+from ..plot import axes_for as _axes, new_figure
+from .spring import wheel_rate
 
 __all__ = ["plot_time_response", "plot_transmissibility", "plot_wheel_rate", "ride_figure", "plot_spring_curves"]
 
@@ -44,8 +45,6 @@ def plot_transmissibility(freq_response, *, ax=None, modes=None):
 
 def plot_wheel_rate(curve, spring, *, ax=None):
     """Wheel rate (N/mm) ``k/LR^2`` and the tangent rate along the wheel travel."""
-    from .spring import wheel_rate
-
     ax = _axes(ax)
     w = curve.wheel_travel - curve.wheel_travel[0]
     ax.plot(w, wheel_rate(spring, curve), label="k / LR²")
@@ -77,8 +76,6 @@ def plot_spring_curves(curves, *, axes=None, title=None, pyplot=True):
     dict of Axes
     """
     if axes is None:
-        from ..plot import new_figure
-
         fig = new_figure((15, 5.2), pyplot=pyplot)
         grid = fig.add_gridspec(1, 3, left=0.06, right=0.99, bottom=0.12, top=0.86 if title else 0.9, wspace=0.28)
         axes = {k: fig.add_subplot(grid[0, i]) for i, k in enumerate(("shock_force", "wheel_force", "wheel_rate"))}

@@ -28,15 +28,22 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from .. import budget
 from ..errors import UsageError
 from ..extras import install_hint
+from ..geometry import fork_mode
 from ..options import BOUNDS, Attitude, check_count
 from ..pivots.candidates import clearance
+from ..pivots.regions import load_region, rectangle, region_from_bike, region_names
+from ..ride.roads import parse_road
+from .cluster import IDENTIFY_SECONDS, check_address, identify
 from .packaging import CHAIN_CLEARANCE, CHAINRING_CLEARANCE
-from .designs import DEFAULT_MIN_SPACING, Evaluation, Problem, evaluate_designs
-from .metrics import Metric, parse_metric
+from .designs import DEFAULT_MIN_SPACING, RIDE_DEFAULTS, Evaluation, Problem, check_workers, evaluate_designs
+from .metrics import Metric, did_you_mean, parse_metric
 from .fronts import ParetoResult, SweepResult, pareto, sweep_designs
 from .search import Band, Design, InfeasibleError, OptimizeResult, parse_band, search
+from .shocks import load_sizes, parse_size
+from .targets import parse_curve_target
 
 __all__ = ["optimize", "pareto_front", "sweep", "make_problem", "Problem", "Band", "Design", "Metric",
            "OptimizeResult", "ParetoResult", "SweepResult", "Evaluation", "InfeasibleError", "evaluate_designs",
@@ -106,16 +113,12 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
     -------
     Problem
     """
-    from ..pivots.regions import load_region, rectangle, region_from_bike, region_names
-
     moves = tuple(dict.fromkeys(moves))
     if not moves:
         raise UsageError("give at least one point to move")
     for name in moves:
         check_point(bike, name)
     Attitude.parse(attitude)
-    from ..geometry import fork_mode
-
     fork = fork_mode(bike, fork)
     steps = check_count("search_steps", steps, "steps")
     span = _positive(span, "span")
@@ -167,10 +170,6 @@ def make_problem(bike, moves: Sequence[str], metrics: Sequence[str | Metric], *,
 
 
 def _ride(road, speed, duration) -> tuple:
-    from .. import budget
-    from ..ride.roads import parse_road
-    from .designs import RIDE_DEFAULTS
-
     spec = RIDE_DEFAULTS[0] if road is None else str(road)
     if len(spec) == 1 and spec.upper() in "ABCDEFGH":
         spec = f"iso8608:{spec.upper()}"
@@ -185,8 +184,6 @@ def _ride(road, speed, duration) -> tuple:
 
 
 def _shock_sizes(shock, sizes) -> tuple:
-    from .shocks import load_sizes, parse_size
-
     if shock is not None and sizes is not None:
         raise UsageError("give either a shock size or shock sizes to choose from, not both")
     if shock is not None:
@@ -201,8 +198,6 @@ def _shock_sizes(shock, sizes) -> tuple:
 def check_point(bike, name: str) -> None:
     """A one-line error naming the closest point and listing the bike's points, for an unknown ``name``."""
     if name not in bike.point_names:
-        from .metrics import did_you_mean
-
         where = f"{bike.source}: " if bike.source else ""
         raise UsageError(f"{where}unknown point {name!r}{did_you_mean(name, bike.point_names)} "
                          f"(the points are {', '.join(bike.point_names)})")
@@ -276,14 +271,10 @@ def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minim
     InfeasibleError
         No candidate met every band: the message names the band and the closest value found.
     """
-    from .designs import check_workers
-
     if not targets and not target_curves:
         raise UsageError("give at least one target band METRIC=LO:HI (or a curve target)")
     bands = [t if isinstance(t, Band) else parse_band(t, bike) for t in targets]
     if target_curves:
-        from .targets import parse_curve_target
-
         bands += [t if isinstance(t, Band) else parse_curve_target(t, bike) for t in target_curves]
     objective, extra = _objective(minimize, maximize, bike)
     for name, value, lo in (("top", top, 1), ("popsize", popsize, 4), ("maxiter", maxiter, 1)):
@@ -306,8 +297,6 @@ def pareto_front(bike, *, moves: Sequence[str], axes: Sequence[str], targets: Se
     regions are evaluated; those that are feasible and meet every band in
     ``targets`` are reduced to their non-dominated set.
     """
-    from .designs import check_workers
-
     if len(axes) != 2:
         raise UsageError("a Pareto front needs exactly two metrics, M1,M2")
     check_count("samples", samples)
@@ -347,8 +336,6 @@ def sweep(bike, points: Sequence[str], grid, metrics: Sequence[str], *, client=N
     -------
     SweepResult
     """
-    from .designs import check_workers
-
     cands = []
     for name in points:
         if name not in grid:
@@ -374,8 +361,6 @@ def connect(address: str, *, workers: int = 2):
     :mod:`linkage.synthesis.cluster`: a refused port fails at once, a port
     that accepts but is not a scheduler within that deadline).
     """
-    from .cluster import IDENTIFY_SECONDS, check_address, identify
-
     where = None if address == "local" else check_address(address)
     if where is not None:
         identify(where)  # before dask is imported: a refused port fails at once

@@ -10,32 +10,20 @@ inside, negative outside).
 
 from __future__ import annotations
 
-import math
+import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import BikeFileError
+from ..fileio import json_safe
+from . import make_problem
+from .designs import REASONS, evaluate_designs
+from .search import parse_band, shown
+from .shocks import format_size
+from .targets import parse_curve_target
 
-__all__ = ["BandCheck", "CheckResult", "check_design", "read_design_table", "margin", "shown"]
-
-
-def margin(value: float, lo: float, hi: float) -> float:
-    """Distance of ``value`` to the nearer band edge (its unit): positive inside, negative outside."""
-    if not math.isfinite(value):
-        return -math.inf
-    return min(value - lo, hi - value)
-
-
-def shown(value: float, *edges: float) -> str:
-    """``value`` with the decimals that tell it from each finite edge (at least 2 significant digits)."""
-    if value is None or not math.isfinite(value):
-        return "-" if value is None or math.isnan(value) else ("inf" if value > 0 else "-inf")
-    gaps = [abs(value - e) for e in edges if e is not None and math.isfinite(e) and value != e]
-    decimals = 1 if abs(value) >= 10 else 2
-    for g in gaps:
-        decimals = max(decimals, min(9, math.ceil(-math.log10(g)) + 1) if g > 0 else decimals)
-    return f"{value:.{decimals}f}"
+__all__ = ["BandCheck", "CheckResult", "check_design", "read_design_table"]
 
 
 @dataclass(frozen=True)
@@ -97,8 +85,6 @@ class CheckResult:
 
     def to_json_dict(self) -> dict:
         """Plain data."""
-        from ..fileio import json_safe
-
         return json_safe({"bike": self.name, "holds": self.holds, "reason": self.reason, "shock": self.shock,
                           "recorded_shock": self.recorded_shock,
                           "bands": [{"band": b.band, "value": b.value, "lo": b.lo, "hi": b.hi, "unit": b.unit,
@@ -107,8 +93,6 @@ class CheckResult:
 
 def read_design_table(bike) -> dict:
     """The ``[design]`` table of ``bike``'s file (a one-line error when it has none)."""
-    import tomllib
-
     if bike.source is None:
         raise BikeFileError("this bike was not read from a file: no [design] table to check")
     try:
@@ -124,16 +108,9 @@ def read_design_table(bike) -> dict:
 
 def check_design(bike, table: dict | None = None) -> CheckResult:
     """Re-evaluate ``bike`` against the bands of its ``[design]`` table (read from its file by default)."""
-    from . import make_problem
-    from .designs import REASONS, evaluate_designs
-    from .search import parse_band
-    from .shocks import format_size
-
     table = read_design_table(bike) if table is None else table
     bands = [parse_band(t, bike) for t in table.get("targets", [])]
     if table.get("target_curves"):
-        from .targets import parse_curve_target
-
         bands += [parse_curve_target(t, bike, base=bike.source.parent if bike.source else None)
                   for t in table["target_curves"]]
     moves = [m for m in table.get("moves", []) if m in bike.point_names] or [bike.shock.eyes[0]]

@@ -32,20 +32,26 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 import weakref
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..bike import TOPOUT_TOLERANCE, Bike
 from ..curves import state_bodies, state_points
 from .. import options
 from ..errors import LinkageError
 from ..kinematics.evaluators import single_threaded
 from ..kinematics.kernel import backend
-from ..kinematics.solver import solve_batch, stroke_grid
+from ..kinematics.solver import solve, solve_batch, stroke_grid
+from ..plausibility import feasible
+from ..ride import from_bike, parse_road, ride
 from .metrics import Metric, evaluate
+from .packaging import keep_out_distances, ring_radius, too_close
 
 if TYPE_CHECKING:
     from ..bike import Bike
@@ -133,8 +139,6 @@ class Problem:
         shock = self.bike.shock
         own = (float(shock.eye_to_eye), float(shock.stroke))
         if not shock.eye_to_eye_given:  # the drawn length, to the 0.1 mm shock sizes are quoted in
-            from ..bike import TOPOUT_TOLERANCE
-
             if abs(round(own[0], 1) - own[0]) <= TOPOUT_TOLERANCE:
                 own = (round(own[0], 1), own[1])
         object.__setattr__(self, "_own", own)
@@ -151,8 +155,6 @@ class Problem:
         anchor = shock.eyes[0] if other == shock.eyes[1] else shock.eyes[1]
         object.__setattr__(self, "_slide", (self.bike.index(anchor), self.bike.index(other), bool(moved_eyes)))
         if self.tyre_clearance is not None:
-            from ..kinematics.solver import solve
-
             w = self.bike.wheels
             path = solve(self.bike, stroke_grid(self.bike, self.steps))[w.rear_axle]
             reach = w.rear_radius + self.tyre_clearance
@@ -167,9 +169,6 @@ class Problem:
 
         A point the drawing already puts closer than the margin may come no closer than drawn.
         """
-        from ..kinematics.solver import solve
-        from .packaging import keep_out_distances, ring_radius
-
         bike, d = self.bike, self.bike.drivetrain
         own = {bike.wheels.rear_axle, *(i.point for i in d.idlers), *((d.output,) if d.output else ())}
         slides = self._slide[2] or any(size != self._own for size in self.shock_sizes)
@@ -196,8 +195,6 @@ class Problem:
         return state
 
     def __setstate__(self, state):
-        from ..bike import Bike
-
         data, source = state["bike"]
         state = dict(state, bike=Bike.from_dict(data, source=source))
         self.__dict__.update(state)
@@ -262,8 +259,6 @@ class Problem:
     def variant(self, k: int):
         """The bike with shock size ``k`` (the slid eye drawn accordingly), or None if it is not a bike."""
         if k not in self._variants:
-            from ..bike import Bike
-
             e2e, stroke = self.shock_sizes[k]
             if (e2e, stroke) == (float(self.bike.shock.eye_to_eye), float(self.bike.shock.stroke)) \
                     or (not self._slide[2] and (e2e, stroke) == self._own):  # the bike as drawn
@@ -283,8 +278,6 @@ class Problem:
 
     def design_bike(self, points: dict, shock: tuple[float, float] | None = None):
         """A validated bike with ``points`` moved and the shock of size ``shock`` (eye-to-eye, stroke)."""
-        from ..bike import Bike
-
         data = self.bike.to_dict()
         for name, xy in points.items():
             self.bike.index(name)
@@ -407,8 +400,6 @@ def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
                     dy = ay - held[:, f, 1:2]
                     hit |= np.any(dx ** 2 + dy ** 2 < reach * reach, axis=1)
                 sub[live[hit]] = 5
-        from ..plausibility import feasible  # the refuse bounds of linkage.plausibility.TABLE, vectorised
-
         live = np.flatnonzero(sub == 0)
         if live.size:
             plausible = feasible(bike, coords[todo[live]], strokes[:-1], sol.points[live, :-1, 0],
@@ -453,12 +444,6 @@ def _setup(problem: Problem, bike) -> dict:
 
 def _ride_metrics(problem: Problem, bike, coords, todo, values, metrics) -> None:
     """``comfort_av`` of each candidate ``todo``: its bike ridden as ``linkage ride`` does (one simulation each)."""
-    import warnings
-
-    from ..bike import Bike
-    from ..errors import LinkageError
-    from ..ride import from_bike, parse_road, ride
-
     road, speed, duration, fs = problem.ride or RIDE_DEFAULTS
     surface = parse_road(road)
     data = bike.to_dict()
@@ -498,8 +483,6 @@ def evaluate_drawn(problem: Problem) -> Evaluation:
 
 def _keep_out(problem: Problem, bike, sol, sub) -> None:
     """Refuse (codes 7, 8) candidates whose held points come too near the chainring or the chain run."""
-    from .packaging import too_close
-
     names, ring_limit, chain_limit = problem._pack
     pts = sol.point_names
     d = bike.drivetrain
@@ -567,8 +550,6 @@ def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
         return client.gather(futures)
     if workers is None or workers <= 1 or len(chunks) <= 1:
         return [fn(c) for c in chunks]
-    from concurrent.futures import ThreadPoolExecutor
-
     with ThreadPoolExecutor(int(workers)) as pool:
         return list(pool.map(partial(_alone, fn), chunks))
 

@@ -9,7 +9,10 @@ from functools import partial
 import numpy as np
 
 from ..errors import UsageError
+from ..fileio import json_safe
+from ..plot import axes_for
 from .designs import Evaluation, Problem, evaluate_designs, evaluate_population, join, map_chunks
+from .metrics import parse_metric
 from .search import InfeasibleError, closest_miss
 
 __all__ = ["ParetoResult", "SweepResult", "non_dominated", "pareto", "sweep_designs"]
@@ -42,8 +45,6 @@ class ParetoResult:
 
     def to_json_dict(self) -> dict:
         """Plain data (NaN as None)."""
-        from ..fileio import json_safe
-
         return json_safe({"bike": self.problem.bike.name, "moves": list(self.problem.moves), "axes": list(self.axes),
                           "evaluations": self.evaluations,
                           "designs": [{"points": {n: self.points[i, k].tolist()
@@ -64,10 +65,6 @@ class ParetoResult:
 
     def plot(self, *, ax=None):
         """The front: one metric against the other; returns the axes."""
-        from ..plot import axes_for
-
-        from .metrics import parse_metric
-
         ax = axes_for(ax)
         a, b = (t.partition(":")[2] for t in self.axes)
         ax.plot(self.values[a], self.values[b], "o-", ms=4, label=f"non-dominated designs ({self.points.shape[0]})")

@@ -24,6 +24,7 @@ pass of the curve pipeline (:func:`linkage.curves.rear_curves`) per gear.
 
 from __future__ import annotations
 
+import difflib
 import re
 from dataclasses import dataclass
 
@@ -33,8 +34,8 @@ from ..curves import CURVE_NAMES, UNITS, rear_curves, rear_state
 from ..errors import UsageError
 from ..geometry import GEOMETRY_NAMES
 
-__all__ = ["Metric", "parse_metric", "evaluate", "WHOLE_STROKE", "metric_unit", "metrics_help", "did_you_mean",
-           "QUALIFIERS"]
+__all__ = ["Metric", "parse_metric", "evaluate", "deviation", "WHOLE_STROKE", "metric_unit", "metrics_help",
+           "did_you_mean", "QUALIFIERS"]
 
 #: Whole-stroke metrics and their units.
 WHOLE_STROKE = {"travel": "mm", "progression": "%", "progression_end_ref": "%", "kickback_end": "deg",
@@ -114,8 +115,6 @@ def metrics_help() -> str:
 
 def did_you_mean(name: str, options) -> str:
     """`` (did you mean 'x'?)`` for the closest of ``options``, or ""."""
-    import difflib
-
     options = list(options)
     close = difflib.get_close_matches(name, options, n=1, cutoff=0.5)
     if not close:
@@ -203,8 +202,6 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
     out = {}
     whole: dict = {}
     for m in [m for m in metrics if m.where == "curve"]:  # curve targets: every stroke sample but the state
-        from .targets import deviation
-
         g = m.gear or gear
         if g not in whole:
             every = rear_state(bike, sol, index=slice(0, -1), front=front, fork=fork, front_points=front_points)
@@ -232,3 +229,22 @@ def _one(m: Metric, c, sol, ia) -> np.ndarray:
             whole = sol.velocities[:, :-1, ia, 1]  # every stroke sample but the state
             return whole.min(axis=1) if m.name.endswith("min") else whole.max(axis=1)
     return np.asarray(c[m.name])[:, _WHERE[m.where]]
+
+
+def deviation(m: Metric, curves) -> np.ndarray:
+    """The design's curve minus the target at each target travel, shape (G, M); NaN past the design's travel."""
+    wt = np.asarray(curves.wheel_travel)  # (G, N), increasing along the stroke
+    v = np.asarray(curves[m.name])
+    travel, target = (np.asarray(a) for a in m.target)
+    G, N = wt.shape
+    out = np.full((G, travel.size), np.nan)
+    rows = np.arange(G)
+    for j, t in enumerate(travel):
+        k = np.clip(np.sum(wt < t, axis=1), 1, N - 1)  # the sample pair (k - 1, k) around t
+        w0, w1 = wt[rows, k - 1], wt[rows, k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = (t - w0) / (w1 - w0)
+            val = v[rows, k - 1] + f * (v[rows, k] - v[rows, k - 1])
+        inside = (t >= wt[:, 0] - 1e-9) & (t <= wt[:, -1] + 1e-9)
+        out[:, j] = np.where(inside, val - target[j], np.nan)
+    return out

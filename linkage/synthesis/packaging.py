@@ -27,6 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..chain import chain_line, sprocket_radius
+from ..kinematics.kernel import backend
+from ..kinematics.solver import solve, stroke_grid
+from ..routing import chain_run, signed_radii
+
 __all__ = ["CHAINRING_CLEARANCE", "CHAIN_CLEARANCE", "ring_radius", "chain_segments", "point_segment_distance",
            "keep_out_distances", "too_close", "Clearances", "clearance_report"]
 
@@ -38,8 +43,6 @@ CHAIN_CLEARANCE = 5.0
 
 def ring_radius(bike) -> float:
     """Pitch radius (mm) of the bike's largest chainring."""
-    from ..chain import sprocket_radius
-
     d = bike.drivetrain
     return float(sprocket_radius(max(d.chainrings), d.pitch))
 
@@ -56,9 +59,6 @@ def chain_segments(bike, axle: np.ndarray, idlers=(), front=None) -> np.ndarray:
     idler centres in order, ``front`` (..., 2) the front sprocket's centre
     (default: the origin).  A sample whose run does not exist holds NaN.
     """
-    from ..chain import chain_line, sprocket_radius
-    from ..routing import chain_run, signed_radii
-
     d = bike.drivetrain
     axle = np.asarray(axle, dtype=float)
     ring = float(sprocket_radius(max(d.chainrings), d.pitch))
@@ -150,15 +150,11 @@ def _too_close(bike, paths, axle, ring_limit, chain_limit, idlers, front, ring_f
         ring, chain = keep_out_distances(bike, paths, axle, idlers, front)
         with np.errstate(invalid="ignore"):
             return np.any(ring < ring_limit, axis=1), np.any(~(chain >= chain_limit), axis=1)
-    from ..chain import sprocket_radius
-
     d = bike.drivetrain
     r_ring = float(sprocket_radius(max(d.chainrings), d.pitch))
     cogs = [float(sprocket_radius(c, d.pitch)) for c in sorted({min(d.cogs), max(d.cogs)})]
     G = paths.shape[0]
     check_chain = bool(np.any(chain_limit > 0))
-    from ..kinematics.kernel import backend
-
     if backend() == "numba":  # the same test compiled (linkage.synthesis._fast)
         from ._fast import too_close_plain
 
@@ -250,8 +246,6 @@ class Clearances:
 
 def clearance_report(bike, *, steps: int = 101) -> Clearances:
     """Tyre to seat tube and to every frame point, chainring to every pivot, over the travel of ``bike``."""
-    from ..kinematics.solver import solve, stroke_grid
-
     sol = solve(bike, stroke_grid(bike, steps))
     w = bike.wheels
     axle = sol[w.rear_axle]

@@ -24,23 +24,42 @@ The score a search minimises, per candidate:
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
+import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import __version__
+from ..design_check import check_design
 from ..errors import LinkageError, UsageError
+from ..fileio import json_safe
 from .designs import REASONS, Evaluation, Problem, evaluate_designs, evaluate_drawn, evaluate_population, join
-from .metrics import Metric
+from .metrics import Metric, parse_metric
+from .packaging import clearance_report
+from .shocks import format_size
 
-__all__ = ["Band", "parse_band", "Design", "OptimizeResult", "search", "scores", "closest_miss", "InfeasibleError",
-           "INFEASIBLE", "BAND_MISSED"]
+__all__ = ["Band", "parse_band", "shown", "Design", "OptimizeResult", "search", "scores", "closest_miss",
+           "InfeasibleError", "INFEASIBLE", "BAND_MISSED"]
 
 INFEASIBLE = 1e12
 BAND_MISSED = 1e9
 #: Designs are reported and written rounded to this many decimals of a mm.
 DECIMALS = 2
+
+
+def shown(value: float, *edges: float) -> str:
+    """``value`` with the decimals that tell it from each finite edge (at least 2 significant digits)."""
+    if value is None or not math.isfinite(value):
+        return "-" if value is None or math.isnan(value) else ("inf" if value > 0 else "-inf")
+    gaps = [abs(value - e) for e in edges if e is not None and math.isfinite(e) and value != e]
+    decimals = 1 if abs(value) >= 10 else 2
+    for g in gaps:
+        decimals = max(decimals, min(9, math.ceil(-math.log10(g)) + 1) if g > 0 else decimals)
+    return f"{value:.{decimals}f}"
 
 
 @dataclass(frozen=True)
@@ -94,8 +113,6 @@ class Band:
 
 def parse_band(text: str, bike=None) -> Band:
     """``METRIC=LO:HI`` (either end may be empty: ``kickback_end=:12``)."""
-    from .metrics import parse_metric
-
     name, eq, rng = str(text).rpartition("=")  # a metric may hold "gear=RxC"; LO:HI holds no "="
     lo_s, colon, hi_s = rng.partition(":")
     if not eq or not colon:
@@ -143,8 +160,6 @@ class Design:
 
     def clearances(self, problem: Problem):
         """The clearance report of the design (:func:`linkage.synthesis.packaging.clearance_report`)."""
-        from .packaging import clearance_report
-
         return clearance_report(self.bike(problem), steps=problem.steps)
 
 
@@ -181,9 +196,6 @@ class OptimizeResult:
 
     def design_table(self, design: Design | None = None) -> dict:
         """The ``[design]`` table a written design carries: what was asked, so ``linkage check`` can re-ask it."""
-        from .. import __version__
-        from .shocks import format_size
-
         p = self.problem
         d = design if design is not None else self.best
         out: dict = {"moves": list(p.moves), "targets": [str(b) for b in self.bands if not b.curve]}
@@ -216,8 +228,6 @@ class OptimizeResult:
 
     def to_json_dict(self) -> dict:
         """Plain data: bands, objective and every design (NaN as None)."""
-        from ..fileio import json_safe
-
         return json_safe({"bike": self.problem.bike.name, "moves": list(self.problem.moves),
                           "bands": [{"metric": b.metric.text, "lo": b.lo, "hi": b.hi, "unit": b.metric.unit}
                                     for b in self.bands],
@@ -231,8 +241,6 @@ class OptimizeResult:
 
     def to_table(self) -> str:
         """Each band's start and result values with units and margins, each point's move, each design's shock."""
-        from .checking import shown
-
         p = self.problem
         lines = [f"{p.bike.name}: {len(self.designs)} design{'s' if len(self.designs) != 1 else ''}, "
                  f"{self.evaluations} evaluations in {self.seconds:.1f} s"]
@@ -251,8 +259,6 @@ class OptimizeResult:
         others = [k for k in (self.designs[0].values if self.designs else {}) if k not in
                   {b.metric.text for b in self.bands}]
         for k in others:
-            from .metrics import parse_metric
-
             unit = parse_metric(k).unit or "-"
             v0 = start.get(k, math.nan)
             cells = [f"{shown(_scalar(d.values[k])):>10} {'':>8}" for d in self.designs]
@@ -327,8 +333,6 @@ def scores(ev: Evaluation, bands, objective: str | None) -> np.ndarray:
 
 def worst_miss(bands, ev: Evaluation, i: int) -> str:
     """The band candidate ``i`` misses most (in band widths), and by how much in its unit; "" if none."""
-    from .checking import shown
-
     if not ev.feasible[i]:
         return f"infeasible: {REASONS[int(ev.reason[i])]}"
     worst, text = 0.0, ""
@@ -384,8 +388,6 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
            popsize: int = 24, maxiter: int = 60, workers: int = 1, client=None, polish: bool = True,
            progress: bool | None = None) -> OptimizeResult:
     """Differential evolution over the moved points' bounds (see :func:`linkage.optimize`)."""
-    import time
-
     from scipy.optimize import differential_evolution
 
     bounds = [tuple(problem.bounds[k, axis]) for k in range(len(problem.moves)) for axis in (0, 1)]
@@ -521,8 +523,6 @@ def smallest_conflict(problem: Problem, bands, archive: Evaluation, *, seed: int
     first subset still unmet is returned; with many bands, when the budget of
     :data:`CONFLICT_RUNS` re-runs is spent, every band.
     """
-    import itertools
-
     bands = tuple(bands)
     met = _met(bands, archive)
     runs = 0
@@ -563,8 +563,6 @@ def _search_subset(problem, bands, *, seed, workers, client) -> Evaluation | Non
 
 def explain(conflict, bands, compromise: Design, archive: Evaluation) -> str:
     """One line: the conflicting bands, and the best compromise with each band's miss in its unit."""
-    from .checking import shown
-
     if len(conflict) == 1:
         head = closest_miss(conflict, archive)
     else:
@@ -653,10 +651,6 @@ def _refusal(problem: Problem, design: Design) -> str | None:
     checked here, on each design returned, exactly as every command checks a
     bike it loads (:func:`linkage.design_check.check_design`).
     """
-    import warnings
-
-    from ..design_check import check_design
-
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a warning about a candidate is the written file's, not the search's

@@ -20,6 +20,7 @@ import tomllib
 from pathlib import Path
 
 from ..errors import UsageError
+from ..fileio import loads_nested, read_text
 
 __all__ = ["parse_size", "load_sizes", "SIZES_FILE", "STANDARDS", "format_size"]
 
@@ -54,8 +55,6 @@ def load_sizes(spec: str) -> tuple[tuple[float, float], ...]:
     A file holds one or more tables each with ``sizes = [[eye_to_eye, stroke], ...]``
     (mm), as the shipped ``shock_sizes.toml`` does; every table's sizes are used.
     """
-    from ..fileio import loads_nested, read_text
-
     path = SIZES_FILE if spec in STANDARDS else Path(spec)
     if not path.exists() and not path.is_symlink():
         raise UsageError(f"--shock-sizes {spec}: neither {' nor '.join(STANDARDS)} nor a file")

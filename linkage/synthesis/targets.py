@@ -22,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..curves import CURVE_NAMES, UNITS
 from ..errors import UsageError
-from .metrics import Metric
+from ..fileio import read_text
+from .metrics import Metric, deviation, did_you_mean
 from .search import Band
 
 __all__ = ["CurveBand", "parse_curve_target", "read_curve", "deviation", "CURVE_ALIASES"]
@@ -34,8 +36,6 @@ CURVE_ALIASES = {"kickback": "pedal_kickback"}
 
 def read_curve(path) -> tuple[np.ndarray, np.ndarray]:
     """Wheel travel (mm) and values of a two-column CSV file; one-line errors naming the file and line."""
-    from ..fileio import read_text
-
     path = Path(path)
     lines = read_text(path, what="curve file").splitlines()  # a regular file only: a FIFO is refused at once
     rows: list[list[float]] = []
@@ -80,9 +80,6 @@ class CurveBand(Band):
 
 def parse_curve_target(text: str, bike=None, *, base=None) -> CurveBand:
     """``CURVE=FILE.csv:TOL`` as a :class:`CurveBand` (``base``: the folder a relative FILE is read from)."""
-    from ..curves import CURVE_NAMES, UNITS
-    from .metrics import did_you_mean
-
     name, eq, rest = str(text).partition("=")
     file, colon, tol_s = rest.rpartition(":")
     if not eq or not colon or not file:
@@ -106,22 +103,3 @@ def parse_curve_target(text: str, bike=None, *, base=None) -> CurveBand:
     metric = Metric(f"curve:{spec}", name, "curve", target=(tuple(travel.tolist()), tuple(values.tolist())))
     assert UNITS.get(name) is not None
     return CurveBand(metric, -tol, tol, curve=spec)
-
-
-def deviation(m: Metric, curves) -> np.ndarray:
-    """The design's curve minus the target at each target travel, shape (G, M); NaN past the design's travel."""
-    wt = np.asarray(curves.wheel_travel)  # (G, N), increasing along the stroke
-    v = np.asarray(curves[m.name])
-    travel, target = (np.asarray(a) for a in m.target)
-    G, N = wt.shape
-    out = np.full((G, travel.size), np.nan)
-    rows = np.arange(G)
-    for j, t in enumerate(travel):
-        k = np.clip(np.sum(wt < t, axis=1), 1, N - 1)  # the sample pair (k - 1, k) around t
-        w0, w1 = wt[rows, k - 1], wt[rows, k]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            f = (t - w0) / (w1 - w0)
-            val = v[rows, k - 1] + f * (v[rows, k] - v[rows, k - 1])
-        inside = (t >= wt[:, 0] - 1e-9) & (t <= wt[:, -1] + 1e-9)
-        out[:, j] = np.where(inside, val - target[j], np.nan)
-    return out

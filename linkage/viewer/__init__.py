@@ -7,6 +7,7 @@ to viser scene handles, :mod:`.app` wires the GUI: its panels are built by
 :mod:`.tracing`.  viser is imported only by :mod:`.scene` and :mod:`.app`.
 """
 
+from .app import run as _run
 from .pose import Pose
 from .state import EditorState
 
@@ -15,6 +16,4 @@ __all__ = ["EditorState", "Pose", "run"]
 
 def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, **options):
     """Serve the viewer for ``bike``; see :func:`linkage.viewer.app.run` (``read_only``, ``save_dir``, ``steps``)."""
-    from .app import run as _run
-
     return _run(bike, host=host, port=port, block=block, **options)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import sys
 import threading
 import time
 from pathlib import Path
@@ -19,8 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from ..cli import main as cli_main
 from ..errors import LinkageError, UsageError
-from .panels import CURVES_WIDTH, LEGEND_PX, PANEL_WIDTH, Panels, header_markdown
+from .forces import attach
+from .guard import AccessGate, InputGate, PortError, check_port, gated_serve, is_loopback
+from .numbers import parse_number
+from .page import COMMIT
+from .panels import CURVES_WIDTH, LEGEND_PX, PANEL_WIDTH, Panels, curves_width, header_markdown, plot_height
 from .readout import PLOTS, plot_axes, plot_data, plot_scales, readout_markdown
 from .scene import SCALE, BikeScene, camera_for
 from .state import EditorState
@@ -79,8 +85,6 @@ class ViewerApp(Panels, PhotoTracing):
                  verbose: bool = False, read_only: bool = False, save_dir=None, photo=None,
                  fork: str | None = None, compare=None):
         import viser
-
-        from .guard import AccessGate, InputGate, PortError, check_port, gated_serve
 
         self.state = EditorState(bike, steps=steps, read_only=read_only, save_dir=save_dir, fork=fork, compare=compare)
         check_port(host, port)
@@ -146,8 +150,6 @@ class ViewerApp(Panels, PhotoTracing):
             self._wire_control(name, handle)
         self._hook_clicks()
         self.server.on_client_connect(self._on_connect)
-        from .forces import attach  # pivot force arrows of a chosen load case (a push hook; off until chosen)
-
         attach(self)
         self.push()
 
@@ -237,8 +239,6 @@ class ViewerApp(Panels, PhotoTracing):
 
         A field left uncommitted for :data:`FIELD_IDLE_S` is applied too (a page without the page script).
         """
-        from .page import COMMIT
-
         if event.client is None or self._syncing:
             return  # the server's own update of the field
         old = self._field_timers.pop(name, None)
@@ -259,9 +259,6 @@ class ViewerApp(Panels, PhotoTracing):
         point's coordinates again; so does a move the library refuses.
         Returns the refusal, or None.
         """
-        from .numbers import parse_number
-        from .page import COMMIT
-
         with self.lock:
             timer = self._field_timers.pop(name, None)
             if timer is not None:
@@ -368,8 +365,6 @@ class ViewerApp(Panels, PhotoTracing):
 
     def _size_plots(self, size: tuple[int, int]) -> None:
         """Plots as tall as four fit in the page's height, the curves panel wider on a wide page."""
-        from .panels import curves_width, plot_height
-
         legend = LEGEND_PX if self.state.compare is not None else 0  # the compared bike's legend line
         height, width = plot_height(size[1] - legend), curves_width(size[0])
         with self.lock:
@@ -663,10 +658,6 @@ class ViewerApp(Panels, PhotoTracing):
 def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, steps: int = 201,
         read_only: bool = False, save_dir=None, photo=None, fork: str | None = None, compare=None) -> ViewerApp:
     """Serve the viewer for ``bike`` and print its address; with ``block``, until Ctrl-C."""
-    import sys
-
-    from .guard import is_loopback
-
     app = ViewerApp(bike, host=host, port=port, steps=steps, read_only=read_only, save_dir=save_dir, photo=photo,
                     fork=fork, compare=compare)
     if not is_loopback(host):
@@ -688,6 +679,4 @@ def run(bike, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, 
 
 def main(argv=None) -> int:
     """``python -m linkage.viewer.app [BIKE.toml]`` (same as ``linkage view``)."""
-    from ..cli import main as cli_main
-
     return cli_main(["view", *(argv or [])])

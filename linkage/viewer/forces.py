@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import LinkageError
+from ..statics import loads
+from ..statics.arrows import auto_scale, force_arrows
 from .scene import SCALE
 
 __all__ = ["ForceArrows", "FORCE_COLOUR", "CASE_CHOICES", "arrow_points", "attach"]
@@ -85,9 +87,6 @@ class ForceArrows:
         if self.case is None:
             self.handle.visible = False
             return
-        from ..statics import loads
-        from ..statics.arrows import auto_scale, force_arrows
-
         bike = state.bike
         stroke = min(max(float(state.stroke), 0.0), bike.shock.stroke)
         try:

@@ -14,9 +14,12 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
+from .numbers import format_number, parse_number
+from .page import FINE_LABEL, page_script_html
 from .readout import MARK_STYLE, MARKS, PLOT_CURSOR, PLOT_PADDING, PLOTS, plot_axes, plot_data, plot_scales
 from ..errors import LinkageError
 from ..options import Attitude, ForkMode
+from .scene import colour_bar
 from .state import EditorState
 
 if TYPE_CHECKING:
@@ -105,8 +108,6 @@ class PointField:
     """
 
     def __init__(self, gui, name: str, xy, apply: Callable[..., Any]):
-        from .numbers import format_number
-
         self.name = name
         self._apply = apply
         hint = "type or paste a number (decimal point or comma), then Enter: moves the point as a drag does"
@@ -117,8 +118,6 @@ class PointField:
     @property
     def value(self) -> tuple[float, float]:
         """The coordinates the two fields show (NaN for a field that does not hold a number)."""
-        from .numbers import parse_number
-
         out = []
         for handle in (self.x, self.y):
             try:
@@ -129,14 +128,10 @@ class PointField:
 
     @value.setter
     def value(self, xy) -> None:
-        from .numbers import format_number
-
         self._apply(self.name, texts=(format_number(xy[0]), format_number(xy[1])))
 
     def show(self, xy) -> None:
         """Show the coordinates ``xy`` (the server's own update: no move)."""
-        from .numbers import format_number
-
         for handle, v in zip((self.x, self.y), xy):
             text = format_number(v)
             if handle.value != text:
@@ -179,8 +174,6 @@ class Panels:
     def _build_gui(self) -> None:
         gui, st = self.server.gui, self.state
         bike = st.bike
-        from .page import FINE_LABEL, page_script_html
-
         self.page_script = gui.add_html(page_script_html())
         self.header = gui.add_markdown(header_markdown(bike.name, st.save_path or bike.source))
         self.status = gui.add_markdown("Click a point to select it, then drag its arrows.")
@@ -228,8 +221,6 @@ class Panels:
             self.torque_point = gui.add_dropdown("Around point", list(bike.point_names),
                                                  initial_value=bike.point_names[0])
             self.torque_readout = gui.add_markdown("")
-            from .scene import colour_bar
-
             self.torque_bar = gui.add_image(colour_bar(), label="M (N·m)", visible=False)
             self.torque_scale = gui.add_markdown("", visible=False)
         with gui.add_folder("Photo tracing", expand_by_default=False):

@@ -24,6 +24,8 @@ Every key of the bike file's ``[photo]`` table is read and written here::
 from __future__ import annotations
 
 import math
+import struct
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -163,8 +165,6 @@ _SOF = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
 
 def _header_size(head: bytes):
     """(format, width, height) from the first bytes of a PNG or JPEG file, or None when it is neither."""
-    import struct
-
     if head.startswith(_PNG) and len(head) >= 24 and head[12:16] == b"IHDR":
         w, h = struct.unpack(">II", head[16:24])
         return "PNG", int(w), int(h)
@@ -234,8 +234,6 @@ def read_photo(path, *, scale: float | None = None, offset=None, fit_to=None) ->
     UsageError
         Naming the file: missing, unreadable, not a PNG/JPEG or too large.
     """
-    import warnings
-
     from PIL import Image, UnidentifiedImageError
 
     path = Path(path).expanduser()

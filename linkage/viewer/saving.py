@@ -2,7 +2,7 @@
 
 :class:`Saving` is the part of :class:`~linkage.viewer.state.EditorState` that
 deals with the bike file on disk; the comment-preserving TOML writing itself
-is :mod:`linkage.viewer.tomlsave`.
+is :mod:`linkage.tomledit`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,11 @@ import numpy as np
 
 from ..analysis import Analysis
 from ..bike import Bike
+from ..bikefile import load_bike
 from ..errors import UsageError
+from .photo import TABLE, photo_table
 from .pose import Pose
+from ..tomledit import FileChangedError, is_bundled, read_raw_text, resolve_save_as, text_hash, write_bike
 
 __all__ = ["Saving"]
 
@@ -41,8 +44,6 @@ class Saving:
 
     def _init_saving(self, bike: Bike, *, save_dir: str | Path | None, read_only: bool) -> None:
         """Where Save and Save as write for ``bike`` as loaded, and the text they edit."""
-        from .tomlsave import is_bundled, text_hash
-
         src = bike.source
         #: Where Save writes (None for a bundled example: only Save as).
         self.save_path: Path | None = Path(src) if src is not None and not is_bundled(src) else None
@@ -64,21 +65,15 @@ class Saving:
         self.template_text: str | None = None
         self.disk_hash: str | None = None
         if src is not None:
-            from .tomlsave import read_raw_text
-
             self.template_text = read_raw_text(src)
             self.disk_hash = text_hash(self.template_text)
 
     def save_as_target(self, name: str | Path) -> Path:
-        """The absolute path Save as would write for ``name`` (see :func:`~linkage.viewer.tomlsave.resolve_save_as`)."""
-        from .tomlsave import resolve_save_as
-
+        """The absolute path Save as would write for ``name`` (see :func:`~linkage.tomledit.resolve_save_as`)."""
         return resolve_save_as(str(name), self.save_dir)
 
     def disk_state(self) -> str:
         """``"same"``, ``"changed"`` or ``"missing"``: the Save file now, against the text loaded or last saved."""
-        from .tomlsave import text_hash
-
         if self.save_path is None:
             return "missing"
         try:
@@ -96,7 +91,7 @@ class Saving:
         """Save (``path`` None) or Save as ``path``; returns the absolute path written.
 
         Save writes the file loaded or last saved, and refuses (a
-        :class:`~linkage.viewer.tomlsave.FileChangedError`) when that file
+        :class:`~linkage.tomledit.FileChangedError`) when that file
         changed on disk since: use Save as, or :meth:`reload`.  A file that
         disappeared is written anew.  Save as writes only a ``.toml`` file
         under :attr:`save_dir` (see :meth:`save_as_target`).  Only the moved
@@ -104,8 +99,6 @@ class Saving:
         kept; the text is read back through the loader before it replaces
         anything, atomically.
         """
-        from .tomlsave import FileChangedError, text_hash, write_bike
-
         with self.lock:
             if self.read_only:
                 raise UsageError("read-only viewer (--read-only): nothing is saved")
@@ -124,8 +117,6 @@ class Saving:
                 target = self.save_as_target(path)
             tables = None
             if self.photo is not None:
-                from .photo import TABLE, photo_table
-
                 tables = {TABLE: photo_table(self.photo, folder=target.parent)}
             new = write_bike(self.bike, self.template_text, target, source=str(target), tables=tables)
             self.template_text, self.disk_hash = new, text_hash(new)
@@ -135,9 +126,6 @@ class Saving:
 
     def reload(self) -> None:
         """Read the Save file again (edits are dropped; the loaded design becomes it)."""
-        from ..bikefile import load_bike
-        from .tomlsave import read_raw_text, text_hash
-
         with self.lock:
             if self.save_path is None:
                 raise UsageError("nothing to reload: this bike was not read from a file you can save")

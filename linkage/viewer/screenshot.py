@@ -14,6 +14,9 @@ import argparse
 import time
 from pathlib import Path
 
+from .. import examples
+from .app import ViewerApp
+
 __all__ = ["CHROMIUM", "CHROMIUM_ARGS", "take", "main"]
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -72,9 +75,6 @@ def main(argv=None) -> int:
     parser.add_argument("--example", default="horst", help="bundled example (default horst)")
     parser.add_argument("--size", default="1280x720", help="browser viewport WIDTHxHEIGHT (default 1280x720)")
     args = parser.parse_args(argv)
-    from .. import examples
-    from .app import ViewerApp
-
     width, height = (int(v) for v in args.size.lower().split("x"))
     app = ViewerApp(examples.load(args.example), port=0, read_only=True)
     try:

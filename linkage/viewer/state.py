@@ -19,9 +19,12 @@ import numpy as np
 
 from ..analysis import Analysis, analyze
 from ..bike import Bike
+from ..design_check import check_design
 from ..errors import BikeFileError, LinkageError, LinkageWarning, UsageError
 from ..options import Attitude
 from ..geometry import fork_mode
+from ..pivots import pivot_torque
+from .checks import design_warnings
 from .pose import Pose, pose_at
 from .saving import Saving
 
@@ -104,8 +107,6 @@ class EditorState(Saving):
         return bike if math.isclose(bike.shock.sag, self.sag) else bike.with_shock(sag=self.sag)
 
     def _analyze(self, bike: Bike) -> Analysis:
-        from ..design_check import check_design
-
         with _Caught() as caught:
             bike = self._with_sag(bike)
             check_design(bike)  # linkage.plausibility.TABLE's design bounds (static, motion: building, solving)
@@ -338,8 +339,6 @@ class EditorState(Saving):
 
     def warnings(self) -> list[str]:
         """Why the edited design looks implausible (see :func:`linkage.viewer.checks.design_warnings`)."""
-        from .checks import design_warnings
-
         with self.lock:
             key = (self.revision, id(self.pose))
             if self._warnings is None or self._warnings[0] != key:
@@ -394,8 +393,6 @@ class EditorState(Saving):
         PivotTorque
             ``points`` of shape (n, n, 2), ``torque`` (n, n) in N·m.
         """
-        from ..pivots import pivot_torque
-
         with self.lock:
             centre = self.pose.points[self.bike.index(point)]
             t = np.linspace(-half, half, int(n))

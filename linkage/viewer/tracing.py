@@ -7,14 +7,17 @@ itself is :mod:`linkage.viewer.photo`.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ..errors import LinkageError, UsageError
+from ..levelling import levelling_angle, rotate_points
 from .panels import ROTATIONS
-from .scene import BikeScene, scene_image
+from .photo import photo_from_table, read_photo, scale_from_points
+from .scene import SCALE, BikeScene, scene_image
 from .state import EditorState, drawn_stroke as _drawn
 
 if TYPE_CHECKING:
@@ -53,8 +56,6 @@ class PhotoTracing:
     push: Callable[..., None]
 
     def _load_initial_photo(self, photo) -> None:
-        from .photo import photo_from_table
-
         try:
             if photo is not None:
                 self.load_photo(photo)
@@ -67,8 +68,6 @@ class PhotoTracing:
 
     def load_photo(self, path) -> bool:
         """Read a local PNG/JPEG and lay it behind the bike (about the bike's size until it is scaled)."""
-        from .photo import read_photo
-
         with self.lock:
             text = str(path).strip()
             try:
@@ -91,8 +90,6 @@ class PhotoTracing:
             return True
 
     def _show_photo(self, photo, message: str) -> None:
-        from .scene import SCALE
-
         self.state.photo = self._photo_shown = photo
         w, h = photo.size
         c = photo.centre()
@@ -157,8 +154,6 @@ class PhotoTracing:
 
     def photo_click(self, xy_mm) -> None:
         """One click on the photo at ``xy_mm`` (scene position, mm); None skips the point being traced."""
-        from .photo import scale_from_points
-
         with self.lock:
             if self._click_mode is None:
                 return
@@ -219,10 +214,6 @@ class PhotoTracing:
         small turn is shown as it was taken and the bike no longer lies on it
         exactly).  Returns the turn (deg); the move is undoable.
         """
-        import math
-
-        from ..levelling import levelling_angle, rotate_points
-
         with self.lock:
             bike = self.state.bike
             w = bike.wheels

@@ -1,7 +1,8 @@
 """Writing an edited bike back to its TOML file, keeping comments and layout.
 
-Only the coordinates of moved points change (their line keeps its comment,
-aligned where it was).  When the file gives no ``[shock] eye_to_eye`` and a
+The viewer's Save, ``linkage import`` and ``linkage optimize --out`` write
+through it.  Only the coordinates of moved points change (their line keeps
+its comment, aligned where it was).  When the file gives no ``[shock] eye_to_eye`` and a
 moved shock eye changed the drawn shock length, ``eye_to_eye`` is added so
 the file keeps meaning the same shock.  The new text is parsed and checked
 against the edited bike before it replaces the file, atomically.
@@ -9,14 +10,19 @@ against the edited bike before it replaces the file, atomically.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import stat
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from ..bike import Bike
-from ..errors import BikeFileError, LinkageError, UsageError
-from ..fileio import atomic_write_text
+from . import bikefile, examples
+from .bike import Bike
+from .errors import BikeFileError, LinkageError, UsageError
+from .fileio import atomic_write_text
 
 __all__ = ["edited_text", "save_bike", "read_raw_text", "write_bike", "is_bundled", "text_hash", "resolve_save_as",
            "FileChangedError"]
@@ -39,8 +45,6 @@ def read_raw_text(path: str | Path) -> str:
 
 def text_hash(text: str) -> str:
     """SHA-256 of ``text`` (UTF-8), hex: how Save tells that a file changed on disk."""
-    import hashlib
-
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -58,9 +62,6 @@ def resolve_save_as(name: str, folder: str | Path) -> Path:
     UsageError
         Naming the path and the reason; nothing is written.
     """
-    import os
-    import stat
-
     text = str(name).strip()
     if not text:
         raise UsageError("Save as: type a file name first")
@@ -103,8 +104,6 @@ def resolve_save_as(name: str, folder: str | Path) -> Path:
 
 def is_bundled(path) -> bool:
     """True for a bike file shipped inside the package (never overwritten)."""
-    from .. import examples
-
     try:
         return Path(path).resolve().parent == Path(examples.__file__).resolve().parent
     except OSError:
@@ -235,15 +234,11 @@ def write_bike(bike: Bike, template_text: str, path: str | Path, *, source: str 
 
 def _check_with_loader(text: str, path: Path, bike: Bike) -> None:
     """Refuse ``text`` unless the bike loader accepts it as exactly ``bike``'s geometry."""
-    import tempfile
-
-    from ..bikefile import load_bike
-
     with tempfile.TemporaryDirectory(prefix="linkage-save-") as tmp:
         probe = Path(tmp) / path.name
         probe.write_bytes(text.encode("utf-8"))
         try:
-            check = load_bike(probe)
+            check = bikefile.load_bike(probe)
         except LinkageError as exc:
             msg = str(exc).replace(str(probe), str(path))
             raise BikeFileError(f"not saved: the loader would refuse it: {msg}") from None
