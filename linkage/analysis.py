@@ -33,6 +33,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CURVE_NAMES", "Curves", "Analysis", "analyze", "curves_from_solution", "leverage_extremes"]
 
+
 def curves_from_solution(bike, sol: Solution, *, gear: tuple[int, int], attitude: str = "level",
                          topout: Solution | None = None, radius: str = "exact", fork: str | None = None,
                          travel: float | None = None, gearbox_ratio=None) -> Curves:

@@ -17,6 +17,7 @@ from .vector2d import dot, line_intersection, perp
 __all__ = ["anti_squat", "anti_squat_from_rate", "anti_rise", "brake_centre",
            "anti_squat_construction", "anti_rise_construction"]
 
+
 def anti_squat(axle_velocity, chain_direction, ground: Ground, r_cog, rear_radius: float) -> np.ndarray:
     """Anti-squat (%) by virtual work.
 

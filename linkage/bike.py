@@ -30,6 +30,7 @@ from .validate import Validator, check_counts, check_text
 __all__ = ["Bike", "parse_gear", "TOPOUT_TOLERANCE", "Body", "Shock", "Wheels", "Idler", "Drivetrain", "Fork",
            "Geometry"]
 
+
 @dataclass(frozen=True, eq=False)
 class Bike:
     """A validated rear-suspension description.

@@ -1,9 +1,10 @@
 """The ``linkage`` command line.
 
 Each sub-command lives in its own module under :mod:`linkage.commands` with a
-``register(subparsers)`` function.  Those modules import only the standard
-library at import time; heavy imports (sympy, matplotlib, viser) happen
-inside the command that needs them, so ``linkage analyze`` starts fast.
+``register(subparsers)`` function.  Only the module of the command being run
+is imported (:data:`COMMAND_MODULES`), and the heavy engines (sympy,
+matplotlib, scipy, viser) are imported inside the functions that need them,
+so ``linkage analyze`` starts fast.
 """
 
 from __future__ import annotations

@@ -114,7 +114,6 @@ def flush_stdout() -> None:
         raise _failed(exc) from None
 
 
-
 #: The errors a write to a full, failing or closed descriptor gives.
 _WRITE_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EIO", "EBADF", "EDQUOT", "EFBIG", "ENXIO")
                           if hasattr(errno, n))

@@ -414,7 +414,6 @@ IMPLAUSIBLE = ("rigid_axle", "zero_length_rocker", "inverted_shock", "front_behi
                "mass_underground")
 
 
-
 # ---------------------------------------------------------------- front ends
 def front_end_points(front_axle, *, head_angle=65.0, offset=44.0, stack=630.0, head_tube=110.0,
                      seat_angle=76.0, saddle_height=720.0) -> dict:

@@ -279,6 +279,7 @@ def test_anti_squat_is_the_virtual_work_of_the_forces(name, gear, attitude):
                    attitude=attitude)
         # contact patch as a point of the axle body: move it with the body's two first points
         body = bike.axle_body.points
+
         def contact(k):
             a, p, q = (pts[k, bike.index(n)] for n in ("rear_axle", body[0], body[1]))
             a2, p2, q2 = (pts[2, bike.index(n)] for n in ("rear_axle", body[0], body[1]))

@@ -57,6 +57,7 @@ def open_page(browser, app, size):
             close.click(timeout=2000)  # the "software WebGL" notice
         except playwright.Error:
             pass
+
     def settled():  # the panels sized for this window, the bike fitted to the canvas they leave
         box = page.locator("canvas").first.bounding_box()
         return app._sizes.get(client.client_id) == (round(box["width"]), round(box["height"]))
@@ -461,6 +462,7 @@ def test_a_2d_workspace_pan_zoom_fit_and_plots_in_view(browser, size):
         page.mouse.move(start[0] - 120, start[1] + 60, steps=10)
         page.mouse.up()
         wait_for(lambda: view()[1][0] > look0[0] + 1e-3, what="the pan")
+
         def side_on():
             p, q = view()
             return np.allclose(p[:2], q[:2], atol=1e-3 * np.linalg.norm(p - q))
@@ -469,6 +471,7 @@ def test_a_2d_workspace_pan_zoom_fit_and_plots_in_view(browser, size):
         pos, look = view()
         assert look[0] > look0[0]  # the drawing followed the mouse to the left
         # --- the wheel zooms in about the cursor (off the centre): the drawing's point under it stays there
+
         def under(uv):  # the bike's plane (z = 0) under page pixel uv, for the camera the page reports
             p = view()[0]
             half_h = p[2] * np.tan(client.camera.fov / 2.0)

@@ -32,6 +32,7 @@ from .validity import check_strokes, drawn_at_toggle, outputs_finite, rates_fini
 __all__ = ["Solution", "BatchSolution", "solve", "solve_batch", "stroke_grid", "check_strokes", "TOGGLE_TOLERANCE",
            "CHECK_STEPS"]
 
+
 def stroke_grid(bike, steps: int) -> np.ndarray:
     """``steps`` shock strokes uniformly from 0 to the full stroke (mm), shape (steps,)."""
     if int(steps) != steps or steps < 2:

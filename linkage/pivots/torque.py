@@ -63,6 +63,7 @@ from .maps import TORQUE_FIELDS, MapOutputs
 __all__ = ["DriveState", "ZeroLine", "PivotTorque", "TorqueMap", "drive_state", "pivot_torque", "torque_map",
            "single_pivot_axle", "state_stroke"]
 
+
 @dataclass(frozen=True)
 class DriveState:
     """The drivetrain, rear wheel and forces at one shock stroke.

@@ -90,6 +90,7 @@ def four_bar_batch(bike, coords, stroke=None, *, steps: int = 201, eye_to_eye=No
     cols = min(N, _BLOCK)
     blocks = [(r, k) for r in range(0, G, rows) for k in range(0, N, cols)]
     tol = TOGGLE_TOLERANCE ** 2
+
     def work(block):
         r0, k0 = block
         r1, k1 = min(G, r0 + rows), min(N, k0 + cols)

@@ -57,10 +57,13 @@ def plot_height(window_height: int) -> int:
 def curves_width(window_width: int) -> int:
     """Width (CSS px) of the curves panel for a page ``window_width`` px wide (290 at 1280, 420 at 1920)."""
     return int(np.clip(290 + (window_width - 1280) * 130 / 640, 290, 560))
+
+
 #: Snap choices for moved and typed coordinates (mm; None: only the 0.01 mm rounding).
 SNAPS = {"off": None, "1 mm": 1.0, "0.5 mm": 0.5}
 #: The photo's quarter turns (counter-clockwise, as it is shown).
 ROTATIONS = {"0°": 0, "90° left": 1, "180°": 2, "90° right": 3}
+
 
 def _cb(action) -> Callable[[Any], None]:
     """A GUI callback that runs ``action()`` and drops its result."""
