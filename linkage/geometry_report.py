@@ -30,6 +30,8 @@ TABLE_ROWS = (("wheel_travel", "rear wheel travel"), ("fork_compression", "fork 
               ("chainstay", "chainstay (direct)"))
 
 COLUMNS = ("top_out", "sag", "full", "per_10mm")
+#: Unit of each quantity of :data:`TABLE_ROWS`.
+ROW_UNITS = {"wheel_travel": "mm", **UNITS}
 
 
 @dataclass(frozen=True)
@@ -58,9 +60,8 @@ class GeometryTable:
 
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage geometry --format json`` (NaN as None)."""
-        units = {"wheel_travel": "mm", **UNITS}
         return json_safe({"bike": self.bike, "fork": self.fork, "fork_travel": self.fork_travel,
-                          "fork_sag": self.fork_sag, "units": {r: units[r] for r, _ in TABLE_ROWS},
+                          "fork_sag": self.fork_sag, "units": {r: ROW_UNITS[r] for r, _ in TABLE_ROWS},
                           "columns": list(COLUMNS), "geometry": self.values})
 
     def to_json(self) -> str:
@@ -69,28 +70,20 @@ class GeometryTable:
 
     def to_csv(self) -> str:
         """One row per quantity: name, unit and the four columns; undefined values empty."""
-        units = {"wheel_travel": "mm", **UNITS}
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["quantity", "unit", *COLUMNS])
-        for row, _ in TABLE_ROWS:
-            writer.writerow([row, units[row], *("" if not math.isfinite(self.values[row][c])
-                                                else repr(float(self.values[row][c])) for c in COLUMNS)])
-        return buf.getvalue()
+        return _csv(self.values, COLUMNS)
 
     def to_table(self) -> str:
         """The table as aligned text."""
-        units = {"wheel_travel": "mm", **UNITS}
         fork = "" if self.fork_travel is None or self.fork_sag is None else \
             f", fork {self.fork_travel:g} mm, sag {100 * self.fork_sag:g} %"
         lines = [f"{self.bike}  (fork mode {self.fork}{fork}; pitch attitude, ground frame)", "",
                  f"  {'rear suspension at':30} {'top-out':>9} {'sag':>9} {'full':>9}   {'per 10 mm travel':>16}"]
         for row, label in TABLE_ROWS:
             v = self.values[row]
-            spec = ".2f" if units[row] == "deg" else ".1f"
+            spec = ".2f" if ROW_UNITS[row] == "deg" else ".1f"
             cells = [format(v[c], spec) if math.isfinite(v[c]) else "n/a" for c in COLUMNS]
             per = cells[3] if row != "wheel_travel" else ""
-            lines.append(f"  {label + ' (' + units[row] + ')':30} {cells[0]:>9} {cells[1]:>9} {cells[2]:>9}   "
+            lines.append(f"  {label + ' (' + ROW_UNITS[row] + ')':30} {cells[0]:>9} {cells[1]:>9} {cells[2]:>9}   "
                          f"{per:>16}")
         return "\n".join(lines) + "\n"
 
@@ -146,9 +139,8 @@ class SizesTable:
 
     def to_json_dict(self) -> dict:
         """The JSON document of ``linkage geometry --sizes --format json`` (NaN as None)."""
-        units = {"wheel_travel": "mm", **UNITS}
         return json_safe({"bike": self.bike, "fork": self.fork, "sizes": list(self.sizes),
-                          "units": {r: units[r] for r, _ in TABLE_ROWS}, "geometry": self.values})
+                          "units": {r: ROW_UNITS[r] for r, _ in TABLE_ROWS}, "geometry": self.values})
 
     def to_json(self) -> str:
         """:meth:`to_json_dict` as JSON text."""
@@ -156,28 +148,20 @@ class SizesTable:
 
     def to_csv(self) -> str:
         """One row per quantity: name, unit and one column per size."""
-        units = {"wheel_travel": "mm", **UNITS}
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["quantity", "unit", *self.sizes])
-        for row, _ in TABLE_ROWS:
-            writer.writerow([row, units[row], *("" if not math.isfinite(self.values[row][s])
-                                                else repr(float(self.values[row][s])) for s in self.sizes)])
-        return buf.getvalue()
+        return _csv(self.values, self.sizes)
 
     def to_table(self) -> str:
         """The sizes as aligned text columns."""
-        units = {"wheel_travel": "mm", **UNITS}
         width = max(9, *(len(s) + 1 for s in self.sizes))
         lines = [f"{self.bike}  (every size at rear top-out, fork mode {self.fork}; pitch attitude, ground frame)",
                  "", f"  {'size':30} " + " ".join(f"{s:>{width}}" for s in self.sizes)]
         for row, label in TABLE_ROWS:
             if row == "wheel_travel":
                 continue
-            spec = ".2f" if units[row] == "deg" else ".1f"
+            spec = ".2f" if ROW_UNITS[row] == "deg" else ".1f"
             cells = [format(self.values[row][s], spec) if math.isfinite(self.values[row][s]) else "n/a"
                      for s in self.sizes]
-            lines.append(f"  {label + ' (' + units[row] + ')':30} " + " ".join(f"{c:>{width}}" for c in cells))
+            lines.append(f"  {label + ' (' + ROW_UNITS[row] + ')':30} " + " ".join(f"{c:>{width}}" for c in cells))
         return "\n".join(lines) + "\n"
 
 
@@ -196,3 +180,17 @@ def sizes_table(bikes, *, fork: str | None = None) -> SizesTable:
     values = {row: {name: t.values[row]["top_out"] for name, t in tables.items()} for row, _ in TABLE_ROWS}
     base = next(iter(bikes.values())).name
     return SizesTable(base.rsplit(", size ", 1)[0], first.fork, tuple(bikes), values)
+
+
+def _csv(values: dict, columns) -> str:
+    """The CSV of a geometry table: one row per quantity of :data:`TABLE_ROWS`.
+
+    Each row is the name, the unit, then ``values[quantity][c]`` for each column ``c`` (undefined values empty).
+    """
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["quantity", "unit", *columns])
+    for row, _ in TABLE_ROWS:
+        writer.writerow([row, ROW_UNITS[row], *("" if not math.isfinite(values[row][c]) else repr(float(values[row][c]))
+                                                for c in columns)])
+    return buf.getvalue()
