@@ -197,6 +197,19 @@ def test_every_layout_virtual_work_and_balance(name, case):
     assert "shock" in table and all(j.point in table for j in r.joints)
 
 
+def check_lagrange(bike, r, sol, k, *, floor=0.0):
+    """The shock force and every joint force of ``r`` at stroke sample ``k`` are the Lagrange multipliers'
+    (to 1e-5 of the shock force, or of ``floor`` when larger); returns (loads, multipliers, that scale)."""
+    ext, _ = case_loads(bike, sol, structure(bike), r.options, sag_index=r.sag_index)
+    S, forces, _ = lagrange(bike, sol, k, ext)
+    scale = max(abs(S), floor)
+    assert abs(S - r.shock[k]) < 1e-5 * scale
+    for (point, body), f in forces.items():
+        j = r.joint(point)
+        assert np.allclose(j.force[k, j.bodies.index(body)], f, atol=1e-5 * scale), (point, body)
+    return ext, forces, scale
+
+
 @pytest.mark.parametrize("name", ["horst", "stephenson_six_bar", "watt_six_bar", "split_pivot", "floating_shock",
                                   "high_pivot_four_bar", "downhill_idler", "gearbox"])
 @pytest.mark.parametrize("case", ["pedal", "brake"])
@@ -204,14 +217,8 @@ def test_lagrange_multipliers_agree(name, case):
     bike = examples.load(name)
     r = loads(bike, case=case, steps=5)
     sol = solve(bike, r.stroke)
-    ext, _ = case_loads(bike, sol, structure(bike), r.options, sag_index=r.sag_index)
     for k in (0, 2, 4):
-        S, forces, first = lagrange(bike, sol, k, ext)
-        scale = max(abs(S), 100.0)
-        assert abs(S - r.shock[k]) < 1e-5 * scale
-        for (point, body), f in forces.items():
-            j = r.joint(point)
-            assert np.allclose(j.force[k, j.bodies.index(body)], f, atol=1e-5 * scale), (point, body)
+        ext, forces, scale = check_lagrange(bike, r, sol, k, floor=100.0)
         # the first body of each joint: the pin's load (given to it here) minus the others' constraint forces
         for j in r.joints:
             total = sum(forces[(j.point, b)] for b in j.bodies[1:])
@@ -514,12 +521,7 @@ def test_caliper_on_another_body(pad):
     sol = solve(bike, r.stroke)
     check_virtual_work(bike, r, sol)
     check_balance(bike, r, sol, r.options)
-    ext, _ = case_loads(bike, sol, structure(bike), r.options, sag_index=r.sag_index)
-    S, forces, _ = lagrange(bike, sol, 3, ext)
-    assert abs(S - r.shock[3]) < 1e-5 * abs(S)
-    for (point, body), f in forces.items():
-        j = r.joint(point)
-        assert np.allclose(j.force[3, j.bodies.index(body)], f, atol=1e-5 * abs(S))
+    check_lagrange(bike, r, sol, 3)
 
 
 @pytest.mark.parametrize("name", examples.names())
@@ -665,12 +667,7 @@ def test_shock_eye_on_a_joint():
     assert "rocker" in r.links  # a two-force link again: its two points are joints
     check_virtual_work(bike, r, sol)
     check_balance(bike, r, sol, r.options)
-    ext, _ = case_loads(bike, sol, structure(bike), r.options, sag_index=r.sag_index)
-    S, forces, _ = lagrange(bike, sol, 4, ext)
-    assert abs(S - r.shock[4]) < 1e-5 * abs(S)
-    for (point, body), f in forces.items():
-        jj = r.joint(point)
-        assert np.allclose(jj.force[4, jj.bodies.index(body)], f, atol=1e-5 * abs(S)), (point, body)
+    check_lagrange(bike, r, sol, 4)
 
 
 def test_positions_are_the_solved_points():

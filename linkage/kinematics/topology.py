@@ -16,13 +16,13 @@ batch.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from ..errors import BikeFileError
+from ..memo import per_bike
 
 __all__ = ["Rotate", "Dyad", "Rigid", "Plan", "plan_for", "degrees_of_freedom"]
 
@@ -112,10 +112,7 @@ def degrees_of_freedom(bike) -> int:
     return 3 * (len(bodies) - 1) - 2 * int(np.sum(np.maximum(count - 1, 0)))
 
 
-#: The plan of each live bike (bikes are immutable values that compare by identity).
-_PLANS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
+@per_bike
 def plan_for(bike) -> Plan:
     """The solving plan for ``bike`` (cached by topology, and kept for each live bike).
 
@@ -125,16 +122,7 @@ def plan_for(bike) -> Plan:
         If the mechanism does not have exactly one degree of freedom, or does
         not decompose into RRR dyads.
     """
-    try:
-        return _PLANS[bike]
-    except (KeyError, TypeError):
-        pass
-    plan = _plan_for(bike)
-    try:
-        _PLANS[bike] = plan
-    except TypeError:  # pragma: no cover - not weak-referenceable
-        pass
-    return plan
+    return _plan_for(bike)
 
 
 def _plan_for(bike) -> Plan:

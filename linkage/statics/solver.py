@@ -19,12 +19,12 @@ with one batched :func:`numpy.linalg.solve`.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import GeometryError
+from ..memo import per_bike
 
 __all__ = ["Structure", "ExternalLoads", "Statics", "structure", "solve_statics", "MOMENT_SCALE"]
 
@@ -96,25 +96,13 @@ class Structure:
         return None
 
 
-#: The structure of each live bike (bikes are immutable and compare by identity).
-_STRUCTURES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
+@per_bike
 def structure(bike) -> Structure:
     """The :class:`Structure` of ``bike`` (raises :class:`GeometryError` unless statically determinate).
 
     Computed once for each live bike.
     """
-    try:
-        return _STRUCTURES[bike]
-    except (KeyError, TypeError):
-        pass
-    st = _structure(bike)
-    try:
-        _STRUCTURES[bike] = st
-    except TypeError:  # pragma: no cover - an object that cannot be weakly referenced
-        pass
-    return st
+    return _structure(bike)
 
 
 def _structure(bike) -> Structure:
