@@ -271,6 +271,8 @@ def main(argv=None) -> int:
                 cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1,
                                                            processes=processes, dashboard_address=None))
                 client = stack.enter_context(Client(cluster))
+                if processes and not _options.wants_default("LINKAGE_MALLOC"):
+                    client.run(heap.keep_freed_memory)  # each worker's heap as this process's (the one worker's)
                 runs[workers] = timed(lambda client=client: sweep_designs(problem, cands, client=client))
             took = {k: v[0] for k, v in interleaved(runs).items()}
         print(f"sweep of {total:,} designs, 2-worker LocalCluster ({kind}): {took[2]:.2f} s, "

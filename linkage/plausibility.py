@@ -334,19 +334,34 @@ _WARNED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 def _refused(stage: Stage, values: dict) -> np.ndarray:
-    """Which of G candidates a refuse bound of ``stage`` rejects (values of shape (G,) or (G, k)); NaN is refused."""
-    bad = None
-    for row in TABLE:
-        if row.stage is not stage or row.quantity not in values:
+    """Which of G candidates a refuse bound of ``stage`` rejects (values of shape (G,) or (G, k)); NaN is refused.
+
+    Every bound of the stage is one column block of a single comparison.
+    """
+    cols, lo, hi, ks = [], [], [], []
+    for quantity, low, high in _REFUSE_ROWS[stage]:
+        v = values.get(quantity)
+        if v is None:
             continue
-        v = np.asarray(values[row.quantity], dtype=float)
-        v = v.reshape(v.shape[0], -1) if v.ndim else v.reshape(1, 1)
+        v = np.asarray(v, dtype=float)
+        if v.ndim != 2:
+            v = v.reshape(v.shape[0], -1) if v.ndim else v.reshape(1, 1)
         if v.shape[1] == 0:
             continue
-        with np.errstate(invalid="ignore"):
-            out = ~np.all((v >= row.refuse[0]) & (v <= row.refuse[1]), axis=1)
-        bad = out if bad is None else bad | out
-    return np.zeros(0, dtype=bool) if bad is None else bad
+        cols.append(v)
+        lo.append(low)
+        hi.append(high)
+        ks.append(v.shape[1])
+    if not cols:
+        return np.zeros(0, dtype=bool)
+    G = max(v.shape[0] for v in cols)
+    every = np.concatenate([v if v.shape[0] == G else np.broadcast_to(v, (G, v.shape[1])) for v in cols], axis=1)
+    with np.errstate(invalid="ignore"):
+        return ~np.all((every >= np.repeat(lo, ks)) & (every <= np.repeat(hi, ks)), axis=1)
+
+
+#: The refuse bounds of each stage: (quantity, low, high) in table order.
+_REFUSE_ROWS = {stage: tuple((row.quantity, *row.refuse) for row in TABLE if row.stage is stage) for stage in Stage}
 
 
 # ----------------------------------------------------------------------------- static

@@ -256,6 +256,41 @@ def test_full_factorial_sweep_local_and_on_a_cluster():
     np.testing.assert_array_equal(far.values["travel"], res.values["travel"])
 
 
+def test_strided_shares_of_a_sweep_give_every_combination_its_own_numbers():
+    """Several workers take strided shares of the grid; each combination's numbers are the ones it gets alone."""
+    bike = examples.load("horst")
+    offsets = np.array([[-30.0, 0.0], [0.0, 0.0], [12.0, -15.0], [25.0, 25.0], [0.0, -35.0]])
+    grid = {"horst_pivot": bike.point("horst_pivot") + offsets, "rocker_pivot": bike.point("rocker_pivot") + offsets}
+    metrics = ["anti_squat@sag", "travel", "kickback_end"]
+    one = sweep(bike, ["horst_pivot", "rocker_pivot"], grid, metrics)
+    three = sweep(bike, ["horst_pivot", "rocker_pivot"], grid, metrics, workers=3)  # 6 shares of 25
+    np.testing.assert_array_equal(three.points, one.points)
+    np.testing.assert_array_equal(three.evaluation.reason, one.evaluation.reason)
+    for m in metrics:
+        np.testing.assert_array_equal(three.values[m], one.values[m])
+    assert 0 < one.feasible.sum() < 25  # a grid whose corners fail: shares of unequal cost
+    for i in (0, 7, 24):  # each combination measured on its own
+        alone = evaluate_designs(one.problem, one.points[i:i + 1])
+        assert alone.reason[0] == one.evaluation.reason[i]
+        np.testing.assert_array_equal(alone.values["travel"], one.values["travel"][i:i + 1])
+
+
+def test_a_problem_sent_to_workers_is_rebuilt_once_per_process():
+    """A dask worker gets the problem's pickle with every chunk and rebuilds it only the first time."""
+    import pickle
+
+    from linkage.synthesis.designs import Shipped
+
+    problem = make_problem(examples.load("horst"), ["horst_pivot"], ["travel"])
+    blob = pickle.dumps(Shipped(problem))
+    assert len(blob) < 20_000
+    first, again = pickle.loads(blob), pickle.loads(pickle.dumps(Shipped(problem)))
+    assert first.obj is again.obj and first.obj is not problem
+    xy = problem.bike.point("horst_pivot")[None, None] + np.array([[[0.0, 0.0]], [[5.0, -5.0]]])
+    np.testing.assert_array_equal(evaluate_designs(first.obj, xy).values["travel"],
+                                  evaluate_designs(problem, xy).values["travel"])
+
+
 def test_each_worker_solves_on_its_own_thread():
     """A chunk on a thread of ``workers`` or on a dask worker solves on that thread alone, so that the workers,
     not the kernel, share the cores; the caller's own solves keep every core."""

@@ -10,9 +10,11 @@ threshold and fixes its mmap threshold, once per process, so that freed
 blocks are reused instead.
 
 It changes no number; its cost is that up to :data:`TRIM_THRESHOLD` bytes of
-freed memory stay with the process for reuse.  The batch solver calls it
-before its first batch.  ``LINKAGE_MALLOC=default`` in the environment leaves
-the allocator as it is; on a C library other than glibc it does nothing.
+freed memory stay with the process for reuse.  The ``linkage`` command line
+calls it for its own process; the library never does (a program that imports
+linkage keeps its allocator as it set it).  ``LINKAGE_MALLOC=default`` in the
+environment leaves the command line's allocator as it is; on a C library
+other than glibc it does nothing.
 """
 
 from __future__ import annotations

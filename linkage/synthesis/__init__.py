@@ -248,13 +248,17 @@ def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minim
     seed : int
         The search is deterministic for a given seed, whatever ``workers``.
     popsize, maxiter : int
-        Differential evolution's population multiplier and generations.
+        Differential evolution's population per moved coordinate (the
+        population is ``popsize`` times the coordinates, rounded up to a
+        power of two) and its generations
+        (:func:`linkage.synthesis.evolution.evolve`).
     workers : int
         Threads evaluating chunks of each population.
     client : dask.distributed.Client, optional
         Evaluate chunks on this cluster instead.
     polish : bool
-        Finish with scipy's polish step.
+        Finish with a batched compass search
+        (:func:`linkage.synthesis.search.polish_batched`).
     progress : bool, optional
         Progress bar with the best score (default: on a terminal).
     **problem_options

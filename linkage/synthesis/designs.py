@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 import warnings
 import weakref
 from concurrent.futures import ThreadPoolExecutor
@@ -540,11 +541,10 @@ def map_chunks(fn, chunks, *, workers: int = 1, client=None) -> list:
     """
     chunks = list(chunks)
     if client is not None:  # a worker process runs under this process's settings (kernel, cache)
-        if isinstance(fn, partial) and len(fn.args) == 1 and not fn.keywords and len(chunks) > 1:
-            # the problem sent to every worker once (not rebuilt from a pickle with every chunk)
-            held = _scattered(client, fn.args[0])
-            futures = client.map(_under_with, chunks, settings=options.current(), call=fn.func, first=held,
-                                 pure=False)
+        if isinstance(fn, partial) and len(fn.args) == 1 and not fn.keywords:
+            # the problem goes with every chunk as its pickle (a few kB) and is rebuilt once per worker process
+            futures = client.map(_under_with, chunks, settings=options.current(), call=fn.func,
+                                 first=Shipped(fn.args[0]), pure=False)
         else:
             futures = client.map(partial(_under, options.current(), fn), chunks, pure=False)
         return client.gather(futures)
@@ -564,27 +564,56 @@ def _under(settings, fn, chunk):
         return fn(chunk)
 
 
-#: The data each client holds for a map (a problem sent once, its workers' caches kept between maps).
-_SCATTERED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+class Shipped:
+    """An object sent to dask workers as its pickle, and rebuilt once per worker process.
+
+    A scattered future would do the same until the scheduler drops the
+    replicas it thinks idle (its memory manager does, within seconds), and
+    then every chunk goes to the one worker that still holds the data.  A
+    problem pickles to a few kB, so each chunk carries it; a worker rebuilds
+    it only the first time it sees those bytes (:data:`SHIPPED_KEPT` kept),
+    and keeps its caches (solving plans, compiled kernels) between chunks.
+    In this process (a threads cluster), ``obj`` is the object itself.
+    """
+
+    __slots__ = ("obj",)
+
+    def __init__(self, obj):
+        self.obj = obj
+
+    def __reduce__(self):
+        return _rebuilt, (_pickled(self.obj),)
 
 
-def _scattered(client, data):
-    """A future of ``data`` on every worker of ``client``, sent once per client while ``data`` lives."""
+#: The shipped objects a worker process keeps, by their pickle.
+SHIPPED_KEPT = 8
+_REBUILT: dict = {}
+_PICKLED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _pickled(obj) -> bytes:
     try:
-        held = _SCATTERED.setdefault(data, {})
-    except TypeError:  # not weak-referenceable: sent with this map only
-        held = {}
-    entry = held.get(id(client))
-    if entry is None or entry[0]() is not client or entry[1].status != "finished":
-        [future] = client.scatter([data], broadcast=True, hash=False)
-        entry = (weakref.ref(client), future)
-        held[id(client)] = entry
-    return entry[1]
+        blob = _PICKLED.get(obj)
+    except TypeError:  # not weak-referenceable
+        return pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    if blob is None:
+        blob = _PICKLED[obj] = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    return blob
+
+
+def _rebuilt(blob: bytes) -> Shipped:
+    held = _REBUILT.pop(blob, None)
+    if held is None:
+        held = Shipped(pickle.loads(blob))
+        while len(_REBUILT) >= SHIPPED_KEPT:
+            _REBUILT.pop(next(iter(_REBUILT)))
+    _REBUILT[blob] = held  # the most recently used last
+    return held
 
 
 def _under_with(chunk, *, settings, call, first):
     with options.using(kernel=settings.kernel, cache=settings.cache), single_threaded():
-        return call(first, chunk)
+        return call(first.obj, chunk)
 
 
 def check_workers(workers) -> int:

@@ -163,23 +163,56 @@ class SweepResult:
         return f"SweepResult({self.points.shape[0]} combinations, {int(self.feasible.sum())} feasible)"
 
 
-#: The fewest chunks of a sweep each of several workers gets.
-CHUNKS_PER_WORKER = 4
+#: The shares of a sweep each of several workers gets (the next share goes to whichever worker is free).
+SHARES_PER_WORKER = 2
+#: The most combinations a worker's share evaluates at once: several workers on one machine share its memory
+#: bus and cache, and smaller blocks measured faster there (``benchmarks/bench_optimize.py``).
+SHARE_CHUNK = 5_000
+
+
+def _combinations(cands, idx: np.ndarray) -> np.ndarray:
+    """The moved points (len(idx), k, 2) of combinations ``idx`` of the full factorial of ``cands`` (C order)."""
+    picks = np.unravel_index(idx, tuple(c.shape[0] for c in cands))
+    return np.stack([c[i] for c, i in zip(cands, picks)], axis=1)
+
+
+def _share(problem: Problem, part) -> Evaluation:
+    """Combinations ``start, start + step, ...`` of the full factorial ``cands``, in chunks of at most ``chunk``."""
+    cands, start, step, chunk = part
+    idx = np.arange(start, math.prod(c.shape[0] for c in cands), step)
+    return join([evaluate_designs(problem, _combinations(cands, idx[a:a + chunk]))
+                 for a in range(0, idx.size, chunk)])
 
 
 def sweep_designs(problem: Problem, candidates, *, workers: int = 1, client=None, chunk: int = 20_000) -> SweepResult:
-    """Every combination of the candidate positions of each moved point (a list of (c_i, 2) arrays)."""
+    """Every combination of the candidate positions of each moved point (a list of (c_i, 2) arrays).
+
+    One worker evaluates the combinations in order, in chunks of at most
+    ``chunk``.  Several workers (threads, or a dask client's workers) take
+    :data:`SHARES_PER_WORKER` strided shares each, every ``n``-th
+    combination, evaluated :data:`SHARE_CHUNK` at a time: the cost of a
+    combination varies along a grid (its corners mostly do not assemble), so
+    a strided share costs about the same as any other, and a share is sent as
+    the candidate lists and three numbers, not as its points.  Every
+    number is the same whichever worker measures it.
+    """
     cands = [np.asarray(c, dtype=float).reshape(-1, 2) for c in candidates]
     if len(cands) != len(problem.moves):
         raise UsageError(f"give candidate positions for each of {', '.join(problem.moves)}")
-    mesh = np.meshgrid(*[np.arange(c.shape[0]) for c in cands], indexing="ij")
-    xy = np.stack([c[m.ravel()] for c, m in zip(cands, mesh)], axis=1)
-    # a whole number of chunks per worker, each at most ``chunk``, and with several workers at least
-    # CHUNKS_PER_WORKER each: the next chunk goes to whichever worker is free (chunks of a grid differ in cost,
-    # and on a shared machine one worker's core may be busier than another's)
+    total = math.prod(c.shape[0] for c in cands)
     n = max(1, workers if client is None else len(client.scheduler_info().get("workers", {})) or 1)
-    count = n * max(CHUNKS_PER_WORKER if n > 1 else 1, math.ceil(xy.shape[0] / (n * chunk)))
-    size = max(1, math.ceil(xy.shape[0] / count))
-    chunks = [xy[a:a + size] for a in range(0, xy.shape[0], size)]
-    parts = map_chunks(partial(evaluate_designs, problem), chunks, workers=workers, client=client)
-    return SweepResult(problem, xy, join(parts))
+    if n == 1 and client is None:
+        xy = _combinations(cands, np.arange(total))
+        chunks = [xy[a:a + chunk] for a in range(0, total, chunk)]
+        return SweepResult(problem, xy, join(map_chunks(partial(evaluate_designs, problem), chunks)))
+    step = min(n * SHARES_PER_WORKER if n > 1 else 1, total)
+    parts = map_chunks(partial(_share, problem), [(cands, k, step, min(chunk, SHARE_CHUNK)) for k in range(step)],
+                       workers=workers, client=client)
+    xy = _combinations(cands, np.arange(total))
+    values = {key: np.empty((total,) + v.shape[1:], dtype=v.dtype) for key, v in parts[0].values.items()}
+    reason = np.empty(total, dtype=parts[0].reason.dtype)
+    for k, part in enumerate(parts):  # share k holds combinations k, k + step, ...
+        reason[k::step] = part.reason
+        for key, v in part.values.items():
+            values[key][k::step] = v
+    return SweepResult(problem, xy, Evaluation(values, reason))

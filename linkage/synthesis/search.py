@@ -3,8 +3,8 @@
 :func:`optimize` moves points of a bike to meet target bands on metrics
 (``anti_squat@sag`` in 95..110 %, ...), ranking the designs that meet every
 band by a minimised (or maximised) metric, or by their distance to the
-band centres.  The search is scipy's :func:`~scipy.optimize.differential_evolution`
-with ``vectorized=True``: a whole population is one batch of
+band centres.  The search is differential evolution
+(:func:`~linkage.synthesis.evolution.evolve`): a whole population is one batch of
 :func:`~linkage.synthesis.designs.evaluate_designs` (split into chunks for
 threads or a ``dask.distributed`` client), then a polish step.  Candidates
 that do not assemble or break a packaging check are infeasible, never an
@@ -38,6 +38,7 @@ from ..design_check import check_design
 from ..errors import LinkageError, UsageError
 from ..fileio import json_safe
 from .designs import REASONS, Evaluation, Problem, evaluate_designs, evaluate_drawn, evaluate_population, join
+from .evolution import evolve
 from .metrics import Metric, parse_metric
 from .packaging import clearance_report
 from .shocks import format_size
@@ -388,8 +389,6 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
            popsize: int = 24, maxiter: int = 60, workers: int = 1, client=None, polish: bool = True,
            progress: bool | None = None) -> OptimizeResult:
     """Differential evolution over the moved points' bounds (see :func:`linkage.optimize`)."""
-    from scipy.optimize import differential_evolution
-
     bounds = [tuple(problem.bounds[k, axis]) for k in range(len(problem.moves)) for axis in (0, 1)]
     n_sizes = len(problem.shock_sizes)
     integrality = None
@@ -401,7 +400,7 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
     fn = _Objective(problem, bands, objective, workers=workers, client=client, bar=bar)
     history: list[float] = []
 
-    def callback(intermediate_result=None, *args):
+    def callback():
         history.append(fn.best)
         if bar is not None:
             bar.update(1)
@@ -412,9 +411,8 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
         x0 = np.append(x0, 0.0)
     x0 = np.clip(x0, [b[0] for b in bounds], [b[1] for b in bounds])
     try:
-        res = differential_evolution(fn, bounds, vectorized=True, updating="deferred", seed=int(seed),
-                                     popsize=popsize, maxiter=maxiter, polish=False, tol=1e-8, atol=0.0,
-                                     init="sobol", x0=x0, callback=callback, integrality=integrality)
+        res = evolve(fn, bounds, seed=int(seed), popsize=popsize, maxiter=maxiter, x0=x0, callback=callback,
+                     integrality=integrality)
         if polish:
             polish_batched(fn, res.x, bounds, continuous=len(problem.moves) * 2)
     finally:
@@ -543,17 +541,14 @@ def smallest_conflict(problem: Problem, bands, archive: Evaluation, *, seed: int
 
 def _search_subset(problem, bands, *, seed, workers, client) -> Evaluation | None:
     """A short search for a candidate meeting every one of ``bands``: its evaluations, or None if none met them."""
-    from scipy.optimize import differential_evolution
-
     bounds = [tuple(problem.bounds[k, axis]) for k in range(len(problem.moves)) for axis in (0, 1)]
     integrality = None
     if len(problem.shock_sizes) > 1:
         bounds.append((0.0, float(len(problem.shock_sizes) - 1)))
         integrality = [False] * (len(bounds) - 1) + [True]
     fn = _Objective(problem, bands, None, workers=workers, client=client, bar=None)
-    differential_evolution(fn, bounds, vectorized=True, updating="deferred", seed=seed, popsize=8, maxiter=20,
-                           polish=False, init="sobol", integrality=integrality,
-                           callback=lambda *a, **k: fn.best < BAND_MISSED)
+    evolve(fn, bounds, seed=seed, popsize=8, maxiter=20, integrality=integrality,
+           callback=lambda: fn.best < BAND_MISSED)
     if fn.best >= BAND_MISSED:
         return None
     ev = join(fn.evs)
