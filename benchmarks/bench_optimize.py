@@ -17,8 +17,9 @@ Printed, for the numpy kernel and (with the ``fast`` extra) numba:
   off), evaluations per second at the default population over 10
   generations and over the default 60 (a search's fixed costs, the drawn
   bike's evaluation and the returned designs' checks, weigh less over a
-  whole run), and at a large population over 10, each against the same
-  candidates evaluated as one sweep batch (the cost
+  whole run), at a large population over 10, and with 8 islands
+  (``--islands 8``) over 10, each against the same candidates evaluated as
+  one sweep batch (the cost
   of a design depends on how far its checks let it go, so a sweep of other
   designs is not the same work);
 * the time to meet the target (polish on and off);
@@ -126,7 +127,7 @@ def main(argv=None) -> int:
     search_module = importlib.import_module("linkage.synthesis.search")  # the module (the package exports a function)
     from linkage.synthesis.designs import evaluate_population
 
-    def optimize_with_archive(pop, maxiter=10):
+    def optimize_with_archive(pop, maxiter=10, islands=1):
         """optimize's evaluations/s, and the candidates it evaluated (recorded on the way)."""
         seen = []
 
@@ -136,8 +137,8 @@ def main(argv=None) -> int:
 
         search_module.evaluate_population = recording
         try:
-            r = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=0, popsize=pop, maxiter=maxiter, polish=False,
-                                 progress=False)
+            r = linkage.optimize(bike, moves=MOVES, targets=TARGETS, seed=0, popsize=pop, maxiter=maxiter,
+                                 islands=islands, polish=False, progress=False)
         finally:
             search_module.evaluate_population = evaluate_population
         return r, np.concatenate([a for a, _ in seen])
@@ -166,14 +167,16 @@ def main(argv=None) -> int:
                     out[k] = (t, res)
         return out
 
-    def optimize_run(pop, maxiter=10):
+    def optimize_run(pop, maxiter=10, islands=1):
         def run():
-            r, archive = optimize_with_archive(pop, maxiter)
+            r, archive = optimize_with_archive(pop, maxiter, islands)
             return r.seconds, (r, archive)  # the search's own seconds
         return run
 
-    # (popsize, generations): the default population over 10 and over the default 60 generations, a large one
-    pops = {"optimize": (24, 10), "optimize, popsize 200": (200, 10), "optimize, 60 generations": (24, 60)}
+    # (popsize, generations, islands): the default population over 10 and over the default 60 generations, a large
+    # population, and 8 islands of the default one (8 searches, one batch of 8 x 256 candidates per generation)
+    pops = {"optimize": (24, 10, 1), "optimize, popsize 200": (200, 10, 1), "optimize, 60 generations": (24, 60, 1),
+            "optimize, 8 islands": (24, 10, 8)}
     rates: dict = {}
     per_cpu: dict = {}
 

@@ -208,6 +208,7 @@ BOUNDS: Mapping[str, Bound] = {
     "designs": Bound(1, 10_000_000, "designs a command evaluates (--samples, --popsize, --maxiter)"),
     "tolerance_samples": Bound(20, 1_000_000, "random samples of a tolerance analysis"),
     "workers": Bound(1, 256, "threads or dask workers"),
+    "islands": Bound(1, 1024, "independent populations of one search"),
     "port": Bound(0, 65535, "TCP port (0: any free port)"),
 }
 

@@ -410,6 +410,8 @@ SCHEMA: tuple[Table, ...] = (
         Key("ride_duration", NUMBER, "Simulated seconds of a `comfort_av` target.", unit="s", default=4.0,
             min=0.5, max=60.0),
         Key("seed", INTEGER, "Random seed of the search.", default_text="not recorded", min=0),
+        Key("islands", INTEGER, "Independent populations of the search (`linkage optimize --islands`).", default=1,
+            min=BOUNDS["islands"].lo, max=BOUNDS["islands"].hi),
         Key("version", STRING, "Version of linkage that wrote the design.", default_text="not recorded"),
     )),
     Table("photo", "A side photo traced in `linkage view`, shown behind the bike (read by `linkage.viewer.photo`).",

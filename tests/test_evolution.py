@@ -105,3 +105,25 @@ def test_same_seed_same_search_x0_is_a_member_and_a_callback_stops_it():
 def test_a_flat_score_converges_at_once():
     res = evolve(lambda X: np.full(X.shape[1], 5.0), [(0, 1)] * 2, seed=0, popsize=5, maxiter=50)
     assert res.generations == 1 and res.fun == 5.0
+
+
+def test_islands_are_independent_searches_the_first_is_the_seed_alone_and_each_generation_is_one_batch():
+    bounds = [(-5.12, 5.12)] * 2
+    alone, together = [], []
+
+    def recorder(calls):
+        def fn(X):
+            calls.append(X.copy())
+            return _rastrigin(X)
+        return fn
+
+    one = evolve(recorder(alone), bounds, seed=11, popsize=6, maxiter=25)
+    many = evolve(recorder(together), bounds, seed=11, popsize=6, maxiter=25, islands=5)
+    S = _population_size(6, 2)
+    assert len(together) == len(alone) == 26 and all(X.shape == (2, 5 * S) for X in together)
+    for a, b in zip(alone, together):  # island 0's candidates, call by call: the search of the seed alone
+        np.testing.assert_array_equal(b[:, :S], a)
+    assert not np.array_equal(together[3][:, S:2 * S], together[3][:, 2 * S:3 * S])  # the others differ
+    assert many.fun <= one.fun and many.evaluations == 5 * one.evaluations
+    every = np.concatenate(together, axis=1)
+    assert many.fun == pytest.approx(float(_rastrigin(every).min()))  # the best of every island

@@ -368,7 +368,7 @@ def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances():
     pytest.importorskip("numba")
     from linkage import options
     from linkage.synthesis import _fast
-    from linkage.synthesis.packaging import keep_out_distances, ring_radius, too_close
+    from linkage.synthesis.packaging import keep_out_distances, plain_radii, ring_radius, too_close
 
     bike = examples.load("horst")
     rng = np.random.default_rng(3)
@@ -402,3 +402,17 @@ def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances():
                       for g in range(G)])
     assert 0 < brute.sum() < G
     np.testing.assert_array_equal(_fast.tyre_hits(axle, points, reach), brute)
+    # read in place from a solver-shaped array (point-major storage, a sag sample last), some rows, columns in any order
+    solved = np.empty((P + 2, 2, G, N + 1)).transpose(2, 3, 0, 1)  # (G, N + 1, P + 2, 2), strided as solve_batch's
+    cols, axle_col = [3, 0, 4], 1
+    solved[:, :N, cols] = paths
+    solved[:, :N, axle_col] = axle
+    solved[:, N] = 1e6  # the sag sample: never checked
+    solved[:, :, 2] = 0.0  # a point that is not checked (at the chainring's centre)
+    rows = np.flatnonzero(rng.random(G) < 0.6)
+    r_ring, cogs = plain_radii(bike)
+    ring_in, chain_in = _fast.too_close_in(solved, solved, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring,
+                                           cogs, True, ring_first=True)
+    np.testing.assert_array_equal(ring_in, ring_ref[rows])
+    np.testing.assert_array_equal(chain_in, (chain_ref & ~ring_ref)[rows])
+

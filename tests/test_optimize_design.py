@@ -112,6 +112,31 @@ def test_the_written_design_remembers_and_check_detects_a_broken_band(tmp_path):
     assert none.returncode == 2 and "no [design] table" in none.stderr
 
 
+def test_islands_find_at_least_the_seed_alone_and_the_written_design_records_them(tmp_path):
+    """Three islands: the first is the seed's search alone, so the best kickback is no worse than that search's;
+    the design written records them; a bad count is a one-line error."""
+    from linkage.synthesis import optimize
+
+    bike = examples.load("horst")
+    kw = dict(moves=["horst_pivot"], targets=["anti_squat@sag=95:130"], minimize="kickback_end", seed=4, popsize=5,
+              maxiter=8, polish=False, progress=False)
+    alone = optimize(bike, **kw)
+    three = optimize(bike, islands=3, **kw)
+    assert three.evaluations == 3 * alone.evaluations
+    assert three.best.meets and three.best.score <= alone.best.score
+    # independent: the written design's kickback, from analyze
+    out = tmp_path / "best.toml"
+    r = cli("optimize", str(bike.source), "--move", "horst_pivot", "--target", "anti_squat@sag=95:130",
+            "--minimize", "kickback_end", "--seed", "4", "--popsize", "5", "--maxiter", "8", "--no-polish",
+            "--islands", "3", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert tomllib.loads(out.read_text())["design"]["islands"] == 3
+    kick = analyze(load_bike(out)).curves.pedal_kickback[-1]
+    assert kick == pytest.approx(three.best.values["kickback_end"], abs=0.05)  # rounded to 0.01 mm as written
+    bad = cli("optimize", str(bike.source), "--move", "horst_pivot", "--target", "travel=1:200", "--islands", "0")
+    assert bad.returncode == 2 and "--islands" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
 def test_a_second_design_replaces_the_first_without_stale_keys():
     """Writing a ``[design]`` over a file that has one: the old table's keys the new one lacks are gone,
     its comments stay."""

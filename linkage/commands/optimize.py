@@ -99,6 +99,10 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0): the same seed, the same designs")
     p.add_argument("--popsize", type=int, default=24, help="population per design variable (default 24)")
     p.add_argument("--maxiter", type=int, default=60, help="generations (default 60)")
+    p.add_argument("--islands", type=int, default=1, metavar="K",
+                   help="K independent searches side by side (the first is the --seed search alone), their candidates "
+                        "evaluated in one batch per generation: the best of K seeds in one run, and batches large "
+                        "enough for a cluster (default 1)"),
     p.add_argument("--no-polish", action="store_true",
                    help="skip the final polish (a compass search in batches, about 5-10 %% of the search time)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
@@ -183,7 +187,9 @@ def run(args) -> int:
         raise UsageError(f"--out {args.out}: a bike file ends in .toml (or .dxf, .svg for CAD drawings)")
     for option, value in (("--samples", args.samples), ("--popsize", args.popsize), ("--maxiter", args.maxiter)):
         check_count("designs", value, option)
-    candidates = args.samples if args.pareto else args.popsize * 2 * max(len(args.move), 1) * (args.maxiter + 1)
+    check_count("islands", args.islands, "--islands")
+    candidates = args.samples if args.pareto else (args.islands * args.popsize * 2 * max(len(args.move), 1)
+                                                   * (args.maxiter + 1))
     budget.confirm(budget.optimize(candidates, budget.check_steps(args.steps),
                                    shock_driven=plan_for(bike).shock_driven), yes=args.yes)
     options = dict(gear=args.gear, attitude=args.attitude, fork=args.fork, steps=args.steps, regions=_regions(args),
@@ -221,7 +227,7 @@ def run(args) -> int:
             res = synthesis.optimize(bike, moves=args.move, targets=args.target, target_curves=args.target_curve,
                                      minimize=args.minimize,
                                      maximize=args.maximize, top=args.top, seed=args.seed, popsize=args.popsize,
-                                     maxiter=args.maxiter, workers=threads, client=client,
+                                     maxiter=args.maxiter, islands=args.islands, workers=threads, client=client,
                                      polish=not args.no_polish, **options)
             if args.out:
                 for path in _write_designs(res, bike, args.out):

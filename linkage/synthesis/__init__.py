@@ -226,7 +226,7 @@ def _objective(minimize, maximize, bike) -> tuple[str | None, list[str]]:
 
 def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minimize: str | None = None,
              maximize: str | None = None, target_curves: Sequence[str] = (), top: int = 3, seed: int = 0,
-             popsize: int = 24, maxiter: int = 60,
+             popsize: int = 24, maxiter: int = 60, islands: int = 1,
              workers: int = 1, client=None, polish: bool = True, progress: bool | None = None,
              **problem_options) -> OptimizeResult:
     """Move ``moves`` until the design meets every target band.
@@ -252,6 +252,10 @@ def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minim
         population is ``popsize`` times the coordinates, rounded up to a
         power of two) and its generations
         (:func:`linkage.synthesis.evolution.evolve`).
+    islands : int
+        Independent searches run side by side, their candidates evaluated in
+        one batch per generation (island 0 is the search of ``seed`` alone);
+        the designs are the best of all.  Larger batches let a cluster pay.
     workers : int
         Threads evaluating chunks of each population.
     client : dask.distributed.Client, optional
@@ -285,10 +289,11 @@ def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minim
         size = BOUNDS["search_size"]
         dataclasses.replace(size, lo=max(size.lo, lo)).check(value, name)
     _seed(seed)
+    check_count("islands", islands)
     metrics: list[str | Metric] = list(dict.fromkeys([*(b.metric for b in bands), *extra]))
     problem = make_problem(bike, moves, metrics, **problem_options)
     return search(problem, bands, objective=objective, seed=int(seed), top=int(top), popsize=int(popsize),
-                  maxiter=int(maxiter), workers=check_workers(workers), client=client, polish=polish,
+                  maxiter=int(maxiter), islands=int(islands), workers=check_workers(workers), client=client, polish=polish,
                   progress=progress)
 
 

@@ -13,19 +13,23 @@ import numpy as np
 
 from .._jit import numba
 
-__all__ = ["too_close_plain", "tyre_hits"]
+__all__ = ["too_close_plain", "too_close_in", "tyre_hits"]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _too_close(paths, axle, ring_limit, chain_limit, r_ring, cogs, check_chain, ring_first, ring_bad, chain_bad):
-    G, N, P = paths.shape[0], paths.shape[1], paths.shape[2]
-    for g in range(G):
+def _too_close(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain, ring_first,
+               ring_bad, chain_bad):
+    # candidate j is row rows[j]; its checked point k is column cols[k] of pts, its axle column axle_col of axs
+    G, P = rows.shape[0], cols.shape[0]
+    for j in range(G):
+        g = rows[j]
         for k in range(P):  # the ring: the closest sample of each point (no verdict where a sample is NaN)
+            col = cols[k]
             m = np.inf
             nan = False
             for n in range(N):
-                x = paths[g, n, k, 0]
-                y = paths[g, n, k, 1]
+                x = pts[g, n, col, 0]
+                y = pts[g, n, col, 1]
                 d = np.sqrt(x * x + y * y)
                 if d != d:
                     nan = True
@@ -33,14 +37,14 @@ def _too_close(paths, axle, ring_limit, chain_limit, r_ring, cogs, check_chain, 
                 if d < m:
                     m = d
             if not nan and m < ring_limit[k]:
-                ring_bad[g] = True
+                ring_bad[j] = True
                 break
-        if not check_chain or (ring_first and ring_bad[g]):
+        if not check_chain or (ring_first and ring_bad[j]):
             continue
         bad = False
         for n in range(N):  # (the numpy test goes cog by cog; any order gives the same verdict)
-            ax = -axle[g, n, 0]
-            ay = -axle[g, n, 1]
+            ax = -axs[g, n, axle_col, 0]
+            ay = -axs[g, n, axle_col, 1]
             dist = np.sqrt(ax * ax + ay * ay)
             ux = ax / dist
             uy = ay / dist
@@ -51,8 +55,8 @@ def _too_close(paths, axle, ring_limit, chain_limit, r_ring, cogs, check_chain, 
                 nx = ca * ux - sa * uy
                 ny = ca * uy + sa * ux
                 for k in range(P):
-                    x = paths[g, n, k, 0]
-                    y = paths[g, n, k, 1]
+                    x = pts[g, n, cols[k], 0]
+                    y = pts[g, n, cols[k], 1]
                     side = nx * x
                     side += ny * y
                     side -= r_ring
@@ -81,7 +85,7 @@ def _too_close(paths, axle, ring_limit, chain_limit, r_ring, cogs, check_chain, 
                     break
             if bad:
                 break
-        chain_bad[g] = bad
+        chain_bad[j] = bad
 
 
 def too_close_plain(paths, axle, ring_limit, chain_limit, r_ring: float, cogs, check_chain: bool, *,
@@ -91,11 +95,26 @@ def too_close_plain(paths, axle, ring_limit, chain_limit, r_ring: float, cogs, c
     ``paths`` (G, N, P, 2) are the checked points, ``axle`` (G, N, 2) the rear axle (read in place, any strides);
     with ``ring_first`` the chain run of a candidate that fails the chainring is not looked at (False).
     """
-    G = paths.shape[0]
+    paths = np.asarray(paths, dtype=float)
+    G, N, P = paths.shape[:3]
+    return too_close_in(paths, np.asarray(axle, dtype=float)[:, :, None, :], np.arange(G), np.arange(P), 0, N,
+                        ring_limit, chain_limit, r_ring, cogs, check_chain, ring_first=ring_first)
+
+
+def too_close_in(points, axles, rows, cols, axle_col: int, N: int, ring_limit, chain_limit, r_ring: float, cogs,
+                 check_chain: bool, *, ring_first: bool = False):
+    """:func:`too_close_plain` read in place from solved points: nothing is gathered.
+
+    Candidate ``j`` is row ``rows[j]`` of ``points`` (G, >= N, n, 2) and
+    ``axles``; its checked points are the columns ``cols`` of ``points``,
+    its rear axle column ``axle_col`` of ``axles``; the first ``N`` stroke
+    samples are checked.  Returns two boolean arrays of shape (len(rows),).
+    """
+    G = len(rows)
     ring_bad = np.zeros(G, dtype=bool)
     chain_bad = np.zeros(G, dtype=bool)
-    _too_close(np.asarray(paths, dtype=float), np.asarray(axle, dtype=float),
-               np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float),
+    _too_close(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col),
+               int(N), np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float),
                float(r_ring), np.asarray(cogs, dtype=float), bool(check_chain), bool(ring_first), ring_bad, chain_bad)
     return ring_bad, chain_bad
 

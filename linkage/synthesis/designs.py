@@ -52,7 +52,7 @@ from ..kinematics.solver import solve, solve_batch, stroke_grid
 from ..plausibility import feasible
 from ..ride import from_bike, parse_road, ride
 from .metrics import Metric, evaluate
-from .packaging import keep_out_distances, ring_radius, too_close
+from .packaging import keep_out_distances, plain_radii, ring_radius, too_close
 
 if TYPE_CHECKING:
     from ..bike import Bike
@@ -342,13 +342,9 @@ def evaluate_designs(problem: Problem, xy, sizes=None, *, coords=None) -> Evalua
         length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
         fail((length < lo) | (length > hi), 2)
     if problem.min_spacing is not None:
-        drawn = bike.coords
-        for i in problem._index:
-            d0 = np.hypot(*(drawn - drawn[i]).T)
-            others = [j for j in range(len(bike.point_names)) if j != i and d0[j] > 1e-6]
-            d = coords[:, others] - coords[:, i:i + 1]
-            close = np.any(np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2) < problem.min_spacing, axis=1)
-            fail(close, 3)
+        moved, other = _spacing_pairs(problem)
+        d = coords[:, other] - coords[:, moved]
+        fail(np.any(np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2) < problem.min_spacing, axis=1), 3)
     values = {m.text: np.full(_shape(m, bike, G), np.nan) for m in problem.metrics}
     for k in np.unique(sizes[reason == 0]):
         todo = np.flatnonzero((reason == 0) & (sizes == k))
@@ -358,6 +354,18 @@ def evaluate_designs(problem: Problem, xy, sizes=None, *, coords=None) -> Evalua
             continue
         _measure(problem, variant, coords, todo, values, reason)
     return Evaluation(values, reason)
+
+
+def _spacing_pairs(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Each moved point and each other point it must keep ``min_spacing`` from (those apart as drawn): two (m,) index
+    arrays, kept with the problem."""
+    cache = problem.__dict__
+    if "_spacing" not in cache:
+        drawn = problem.bike.coords
+        pairs = [(i, j) for i in problem._index for j, d0 in enumerate(np.hypot(*(drawn - drawn[i]).T))
+                 if j != i and d0 > 1e-6]
+        cache["_spacing"] = tuple(np.array([p[k] for p in pairs], dtype=int) for k in (0, 1))
+    return cache["_spacing"]
 
 
 def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
@@ -490,6 +498,17 @@ def _keep_out(problem: Problem, bike, sol, sub) -> None:
     live = np.flatnonzero(sub == 0)  # only the candidates every earlier check passed
 
     if not live.size:
+        return
+    if backend() == "numba" and not d.idlers and d.output is None:  # compiled, read in place (no gather)
+        from ._fast import too_close_in
+
+        r_ring, cogs = plain_radii(bike)
+        ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(n) for n in names],
+                                           pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1, ring_limit,
+                                           chain_limit, r_ring, cogs, bool(np.any(chain_limit > 0)), ring_first=True)
+        sub[live[ring_bad]] = 7
+        if np.isfinite(chain_limit).any():
+            sub[live[chain_bad & ~ring_bad]] = 8
         return
     cols = [pts.index(n) for n in (*names, bike.wheels.rear_axle, *(i.point for i in d.idlers),
                                    *((d.output,) if d.output is not None else ()))]

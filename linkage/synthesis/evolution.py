@@ -80,9 +80,9 @@ def _population_size(popsize: int, dims: int) -> int:
     return 1 << math.ceil(math.log2(n))
 
 
-def evolve(fn, bounds, *, seed: int = 0, popsize: int = 24, maxiter: int = 60, x0=None, integrality=None,
-           mutation: tuple[float, float] = (0.5, 1.0), recombination: float = 0.7, tol: float = 1e-8,
-           atol: float = 0.0, callback=None) -> Evolution:
+def evolve(fn, bounds, *, seed: int = 0, popsize: int = 24, maxiter: int = 60, islands: int = 1, x0=None,
+           integrality=None, mutation: tuple[float, float] = (0.5, 1.0), recombination: float = 0.7,
+           tol: float = 1e-8, atol: float = 0.0, callback=None) -> Evolution:
     """Minimise ``fn`` over the box ``bounds`` by differential evolution (see the module docstring).
 
     Parameters
@@ -96,8 +96,13 @@ def evolve(fn, bounds, *, seed: int = 0, popsize: int = 24, maxiter: int = 60, x
         The same seed gives the same search.
     popsize, maxiter : int
         Population per coordinate, and the most generations.
+    islands : int
+        Independent populations evolved side by side, each as a search of
+        its own (island 0 is the search of ``seed`` alone; island ``k`` draws
+        from the seed ``(seed, k)``), their trials scored in one batch per
+        generation.  The result is the best of all.
     x0 : array_like, shape (D,), optional
-        A member of the first population.
+        A member of the first population (of island 0).
     integrality : sequence of bool, optional
         Coordinates that take whole numbers only.
     callback : callable, optional
@@ -114,45 +119,55 @@ def evolve(fn, bounds, *, seed: int = 0, popsize: int = 24, maxiter: int = 60, x
     D = lo.size
     whole = np.zeros(D, bool) if integrality is None else np.asarray(integrality, dtype=bool)
     span = hi - lo
-    rng = np.random.default_rng(seed)
+    K = int(islands)
+    rngs = [np.random.default_rng(seed if k == 0 else [seed, k]) for k in range(K)]
     S = _population_size(popsize, D)
 
     def scaled(unit):
         x = lo + unit * span
-        x[:, whole] = np.round(x[:, whole])
+        x[..., whole] = np.round(x[..., whole])
         return x
 
-    def score(unit):
-        return np.asarray(fn(scaled(unit).T), dtype=float).reshape(unit.shape[0])
+    def score(unit):  # (k, S, D) -> (k, S): one call
+        return np.asarray(fn(scaled(unit).reshape(-1, D).T), dtype=float).reshape(unit.shape[:2])
 
-    pop = qmc.Sobol(d=D, scramble=True, seed=rng).random(S)
+    pop = np.stack([qmc.Sobol(d=D, scramble=True, seed=rng).random(S) for rng in rngs])
     if x0 is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
-            pop[0] = np.where(span > 0, (np.asarray(x0, dtype=float) - lo) / span, 0.5)
+            pop[0, 0] = np.where(span > 0, (np.asarray(x0, dtype=float) - lo) / span, 0.5)
     energies = score(pop)
-    evaluations = S
+    evaluations = K * S
     idx = np.arange(S)
     generations = 0
+    live = np.ones(K, dtype=bool)  # islands not yet converged
     for _ in range(int(maxiter)):
-        best = int(np.argmin(energies))
-        F = rng.uniform(*mutation)
-        r1, r2 = other_two(rng, S)
-        mutant = pop[best] + F * (pop[r1] - pop[r2])
-        cross = rng.uniform(size=(S, D)) < recombination
-        cross[idx, rng.integers(0, D, size=S)] = True
-        trial = np.where(cross, mutant, pop)
-        out = (trial < 0) | (trial > 1)
-        if out.any():
-            trial[out] = rng.uniform(size=int(out.sum()))
-        f = score(trial)
-        evaluations += S
+        trial = pop.copy()
+        for k in np.flatnonzero(live):
+            rng, p = rngs[k], pop[k]
+            F = rng.uniform(*mutation)
+            r1, r2 = other_two(rng, S)
+            mutant = p[int(np.argmin(energies[k]))] + F * (p[r1] - p[r2])
+            cross = rng.uniform(size=(S, D)) < recombination
+            cross[idx, rng.integers(0, D, size=S)] = True
+            t = np.where(cross, mutant, p)
+            out = (t < 0) | (t > 1)
+            if out.any():
+                t[out] = rng.uniform(size=int(out.sum()))
+            trial[k] = t
+        f = np.full_like(energies, np.inf)
+        f[live] = score(trial[live])
+        evaluations += int(live.sum()) * S
         generations += 1
-        take = f <= energies
-        pop = np.where(take[:, None], trial, pop)
+        take = (f <= energies) & live[:, None]
+        pop = np.where(take[..., None], trial, pop)
         energies = np.where(take, f, energies)
         if callback is not None and callback():
             break
-        if np.all(np.isfinite(energies)) and np.std(energies) <= atol + tol * abs(np.mean(energies)):
+        for k in np.flatnonzero(live):
+            e = energies[k]
+            if np.all(np.isfinite(e)) and np.std(e) <= atol + tol * abs(np.mean(e)):
+                live[k] = False
+        if not live.any():
             break
-    best = int(np.argmin(energies))
-    return Evolution(scaled(pop[best:best + 1])[0], float(energies[best]), generations, evaluations)
+    k, i = np.unravel_index(int(np.argmin(energies)), energies.shape)
+    return Evolution(scaled(pop[k, i][None])[0], float(energies[k, i]), generations, evaluations)

@@ -167,7 +167,7 @@ class SweepResult:
 SHARES_PER_WORKER = 2
 #: The most combinations a worker's share evaluates at once: several workers on one machine share its memory
 #: bus and cache, and smaller blocks measured faster there (``benchmarks/bench_optimize.py``).
-SHARE_CHUNK = 5_000
+SHARE_CHUNK = 10_000
 
 
 def _combinations(cands, idx: np.ndarray) -> np.ndarray:

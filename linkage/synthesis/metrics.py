@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..curves import CURVE_NAMES, UNITS, rear_curves, rear_state
+from ..curves import CURVE_NAMES, UNITS, Curves, rear_curves, rear_state
 from ..errors import UsageError
 from ..geometry import GEOMETRY_NAMES
 
@@ -190,13 +190,13 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
     """
     front = None if front is None else np.asarray(front)[:, None, :]
     state = rear_state(bike, sol, index=[0, -2, -1], front=front, fork=fork, front_points=front_points)
-    cache: dict = {}
     geometry = any(m.name in GEOMETRY_NAMES for m in metrics)  # the geometry curves only when a metric is one
+    placed = [m for m in metrics if m.where != "curve" and m.name not in RIDE_METRICS]
+    cache = _per_gear(bike, state, [g for m in placed for g in _gears(m, bike, gear)], attitude=attitude,
+                      geometry=geometry)
 
     def curves(g):
-        if g not in cache:
-            cache[g] = rear_curves(bike, state, gear=g, attitude=attitude, invalid="nan", geometry=geometry)
-        return cache[g]
+        return cache[tuple(g)]
 
     ia = sol.point_names.index(bike.wheels.rear_axle)
     out = {}
@@ -207,11 +207,29 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
             every = rear_state(bike, sol, index=slice(0, -1), front=front, fork=fork, front_points=front_points)
             whole[g] = rear_curves(bike, every, gear=g, attitude=attitude, invalid="nan", geometry=geometry)
         out[m.text] = deviation(m, whole[g])
-    for m in [m for m in metrics if m.where != "curve" and m.name not in RIDE_METRICS]:
-        gears = [m.gear or gear] if not m.all_gears else [(gear[0], c) for c in bike.drivetrain.cogs]
-        cols = [_one(m, curves(g), sol, ia) for g in gears]
+    for m in placed:
+        cols = [_one(m, curves(g), sol, ia) for g in _gears(m, bike, gear)]
         out[m.text] = cols[0] if not m.all_gears else np.stack(cols, axis=-1)
     return out
+
+
+def _gears(m: Metric, bike, gear) -> list:
+    """The gears metric ``m`` is measured in: its own, the run's, or (``:all_gears``) every cog with the run's ring."""
+    return [m.gear or gear] if not m.all_gears else [(gear[0], c) for c in bike.drivetrain.cogs]
+
+
+def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
+    """The curves of ``state`` in each of ``gears``, composed at once (one gear table along a leading axis)."""
+    gears = list(dict.fromkeys(tuple(g) for g in gears))
+    if not gears:
+        return {}
+    if len(gears) == 1:
+        return {gears[0]: rear_curves(bike, state, gear=gears[0], attitude=attitude, invalid="nan",
+                                      geometry=geometry)}
+    lead = (len(gears),) + (1,) * state.axle.ndim
+    table = tuple(np.array([g[k] for g in gears]).reshape(lead[:-1]) for k in (0, 1))
+    every = rear_curves(bike, state, gear=table, attitude=attitude, invalid="nan", geometry=geometry)
+    return {g: Curves({name: v[j] for name, v in every.data.items()}, None, None) for j, g in enumerate(gears)}
 
 
 def _one(m: Metric, c, sol, ia) -> np.ndarray:

@@ -150,9 +150,7 @@ def _too_close(bike, paths, axle, ring_limit, chain_limit, idlers, front, ring_f
         ring, chain = keep_out_distances(bike, paths, axle, idlers, front)
         with np.errstate(invalid="ignore"):
             return np.any(ring < ring_limit, axis=1), np.any(~(chain >= chain_limit), axis=1)
-    d = bike.drivetrain
-    r_ring = float(sprocket_radius(max(d.chainrings), d.pitch))
-    cogs = [float(sprocket_radius(c, d.pitch)) for c in sorted({min(d.cogs), max(d.cogs)})]
+    r_ring, cogs = plain_radii(bike)
     G = paths.shape[0]
     check_chain = bool(np.any(chain_limit > 0))
     if backend() == "numba":  # the same test compiled (linkage.synthesis._fast)
@@ -199,6 +197,12 @@ def _too_close(bike, paths, axle, ring_limit, chain_limit, idlers, front, ring_f
                 bad[g[hit]] = True
         chain_bad[blk] = bad
     return ring_bad, chain_bad
+
+
+def plain_radii(bike) -> tuple[float, list[float]]:
+    """The largest chainring's pitch radius, and the smallest and largest cogs' (mm): the runs :func:`too_close` checks."""
+    d = bike.drivetrain
+    return ring_radius(bike), [float(sprocket_radius(c, d.pitch)) for c in sorted({min(d.cogs), max(d.cogs)})]
 
 
 #: Candidates :func:`too_close` measures at once.

@@ -183,6 +183,10 @@ class OptimizeResult:
     seconds : float
     seed : int or None
         The search's seed.
+    start : dict or None
+        Every metric of the bike as drawn.
+    islands : int
+        Independent populations the search evolved side by side.
     """
 
     problem: Problem
@@ -194,6 +198,7 @@ class OptimizeResult:
     seconds: float
     seed: int | None = None
     start: dict | None = None
+    islands: int = 1
 
     def design_table(self, design: Design | None = None) -> dict:
         """The ``[design]`` table a written design carries: what was asked, so ``linkage check`` can re-ask it."""
@@ -215,6 +220,8 @@ class OptimizeResult:
             out.update(road=p.ride[0], speed=float(p.ride[1]), ride_duration=float(p.ride[2]))
         if self.seed is not None:
             out["seed"] = int(self.seed)
+        if self.islands > 1:
+            out["islands"] = int(self.islands)
         out["version"] = __version__
         return out
 
@@ -386,7 +393,7 @@ class _Objective:
 
 
 def search(problem: Problem, bands, *, objective: str | None = None, seed: int = 0, top: int = 3,
-           popsize: int = 24, maxiter: int = 60, workers: int = 1, client=None, polish: bool = True,
+           popsize: int = 24, maxiter: int = 60, islands: int = 1, workers: int = 1, client=None, polish: bool = True,
            progress: bool | None = None) -> OptimizeResult:
     """Differential evolution over the moved points' bounds (see :func:`linkage.optimize`)."""
     bounds = [tuple(problem.bounds[k, axis]) for k in range(len(problem.moves)) for axis in (0, 1)]
@@ -411,8 +418,8 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
         x0 = np.append(x0, 0.0)
     x0 = np.clip(x0, [b[0] for b in bounds], [b[1] for b in bounds])
     try:
-        res = evolve(fn, bounds, seed=int(seed), popsize=popsize, maxiter=maxiter, x0=x0, callback=callback,
-                     integrality=integrality)
+        res = evolve(fn, bounds, seed=int(seed), popsize=popsize, maxiter=maxiter, islands=islands, x0=x0,
+                     callback=callback, integrality=integrality)
         if polish:
             polish_batched(fn, res.x, bounds, continuous=len(problem.moves) * 2)
     finally:
@@ -437,7 +444,7 @@ def search(problem: Problem, bands, *, objective: str | None = None, seed: int =
     ev0 = evaluate_drawn(problem)
     start = {k: (v[0].tolist() if v.ndim > 1 else float(v[0])) for k, v in ev0.values.items()}
     return OptimizeResult(problem, tuple(bands), objective, designs, np.asarray(history), int(F.size),
-                          time.perf_counter() - t0, seed=int(seed), start=start)
+                          time.perf_counter() - t0, seed=int(seed), start=start, islands=int(islands))
 
 
 #: Steps (mm) of the batched polish: the first, and the last (below the 0.01 mm a bike file is written to).
