@@ -9,19 +9,21 @@ yes or no).
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 
 from .._jit import numba
+from ..kinematics import evaluators
 
 __all__ = ["too_close_plain", "too_close_in", "tyre_hits"]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _too_close(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain, ring_first,
-               ring_bad, chain_bad):
+def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain,
+                  ring_first, ring_bad, chain_bad):
     # candidate j is row rows[j]; its checked point k is column cols[k] of pts, its axle column axle_col of axs
     G, P = rows.shape[0], cols.shape[0]
-    for j in range(G):
+    for j in numba.prange(G):  # each candidate on its own: parallel over candidates, or serial
         g = rows[j]
         for k in range(P):  # the ring: the closest sample of each point (no verdict where a sample is NaN)
             col = cols[k]
@@ -39,10 +41,9 @@ def _too_close(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_rin
             if not nan and m < ring_limit[k]:
                 ring_bad[j] = True
                 break
-        if not check_chain or (ring_first and ring_bad[j]):
-            continue
         bad = False
-        for n in range(N):  # (the numpy test goes cog by cog; any order gives the same verdict)
+        for n in range(N if check_chain and not (ring_first and ring_bad[j]) else 0):
+            # (the numpy test goes cog by cog; any order gives the same verdict)
             ax = -axs[g, n, axle_col, 0]
             ay = -axs[g, n, axle_col, 1]
             dist = np.sqrt(ax * ax + ay * ay)
@@ -88,6 +89,18 @@ def _too_close(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_rin
         chain_bad[j] = bad
 
 
+def _named(fn, name: str):
+    """``fn`` under another name: numba's on-disk cache tells compiled functions apart by name, not by options."""
+    out = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    out.__qualname__ = name
+    return out
+
+
+_OPTIONS = dict(cache=True, nogil=True, error_model="numpy")
+_too_close = numba.njit(**_OPTIONS)(_named(_too_close_py, "_too_close"))  # prange is range here
+_too_close_parallel = numba.njit(parallel=True, **_OPTIONS)(_named(_too_close_py, "_too_close_parallel"))
+
+
 def too_close_plain(paths, axle, ring_limit, chain_limit, r_ring: float, cogs, check_chain: bool, *,
                     ring_first: bool = False):
     """:func:`~linkage.synthesis.packaging.too_close` on a plain drivetrain.
@@ -113,7 +126,9 @@ def too_close_in(points, axles, rows, cols, axle_col: int, N: int, ring_limit, c
     G = len(rows)
     ring_bad = np.zeros(G, dtype=bool)
     chain_bad = np.zeros(G, dtype=bool)
-    _too_close(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col),
+    # parallel over the candidates of a large batch, as the solver's kernel (evaluators.SERIAL_SAMPLES)
+    parallel = evaluators.kernel_threads() > 1 and G * N >= evaluators.SERIAL_SAMPLES
+    (_too_close_parallel if parallel else _too_close)(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col),
                int(N), np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float),
                float(r_ring), np.asarray(cogs, dtype=float), bool(check_chain), bool(ring_first), ring_bad, chain_bad)
     return ring_bad, chain_bad
