@@ -361,7 +361,7 @@ def test_no_design_linkage_analyze_refuses_is_returned_or_written(tmp_path, monk
     assert cli("analyze", str(out)).returncode == 0
 
 
-def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances():
+def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances(monkeypatch):
     """The numba keep-out and tyre checks (the fast path) against the numpy ones and against brute force: the exact
     point-to-span distances of ``keep_out_distances`` compared with the limits, and every tyre distance, on random
     paths with NaN samples, points on the limits and both cogs."""
@@ -415,4 +415,12 @@ def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances():
                                            cogs, True, ring_first=True)
     np.testing.assert_array_equal(ring_in, ring_ref[rows])
     np.testing.assert_array_equal(chain_in, (chain_ref & ~ring_ref)[rows])
+    from linkage.kinematics import evaluators
+
+    monkeypatch.setattr(evaluators, "SERIAL_SAMPLES", 1)  # the parallel build, as a large batch runs it
+    monkeypatch.setattr(evaluators, "_threads", lambda: 2)
+    ring_par, chain_par = _fast.too_close_in(solved, solved, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring,
+                                             cogs, True, ring_first=True)
+    np.testing.assert_array_equal(ring_par, ring_in)
+    np.testing.assert_array_equal(chain_par, chain_in)
 
