@@ -260,7 +260,9 @@ def test_bad_sketches_get_one_line_errors(case, fragment, tmp_path, capsys):
     elif case == "no_bb":
         points.pop("bb")
     sketch = _sketch(tmp_path / "s.dxf", points, **kw)
-    _error(["import", sketch, "--template", "horst", "--out", tmp_path / "o.toml"], capsys, fragment)
+    err = _error(["import", sketch, "--template", "horst", "--out", tmp_path / "o.toml"], capsys, fragment)
+    assert err.startswith(f"linkage: error: {sketch}: ")  # the sketch's own error: named once, the template not
+    assert str(bike.source) not in err
     assert not (tmp_path / "o.toml").exists()
 
 

@@ -121,7 +121,7 @@ def test_islands_are_independent_searches_the_first_is_the_seed_alone_and_each_g
     many = evolve(recorder(together), bounds, seed=11, popsize=6, maxiter=25, islands=5)
     S = _population_size(6, 2)
     assert len(together) == len(alone) == 26 and all(X.shape == (2, 5 * S) for X in together)
-    for a, b in zip(alone, together):  # island 0's candidates, call by call: the search of the seed alone
+    for a, b in zip(alone, together):  # island 0's candidates, call by call: the search of seed 11 alone
         np.testing.assert_array_equal(b[:, :S], a)
     assert not np.array_equal(together[3][:, S:2 * S], together[3][:, 2 * S:3 * S])  # the others differ
     assert many.fun <= one.fun and many.evaluations == 5 * one.evaluations

@@ -238,6 +238,45 @@ def test_pareto_front_is_non_dominated_and_feasible(tmp_path):
     assert (tmp_path / "front.png").stat().st_size > 1000 and "non-dominated" in r.stdout
 
 
+def test_a_pareto_front_holds_only_designs_linkage_analyze_takes_and_is_the_brute_force_front():
+    """Maximising the head angle drives the samples past the design-stage bounds: the front is the non-dominated
+    set of the samples ``linkage analyze`` takes, each built as a bike, checked and analysed on its own."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    from linkage.design_check import check_design
+    from linkage.errors import ImplausibleError
+
+    bike = examples.load("horst")
+    samples, span = 64, 80.0
+    res = pareto_front(bike, moves=["head_top"], axes=["max:head_angle@top", "kickback_end"], samples=samples,
+                       span=span)
+    # the same samples (the drawn design and a scrambled Sobol' sequence over the box), judged one by one
+    drawn = bike.point("head_top")
+    lo, hi = res.problem.bounds[0, :, 0], res.problem.bounds[0, :, 1]
+    rows = np.concatenate([drawn[None], lo + qmc.Sobol(2, scramble=True, seed=0).random_base2(6) * (hi - lo)])
+    taken, refused, values = [], 0, []
+    for xy in rows:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                design = bike.with_points({"head_top": tuple(xy)})
+                check_design(design)
+                ref = analyze(design)
+        except (ImplausibleError, LinkageError):
+            refused += 1
+            continue
+        taken.append(xy)
+        values.append((-ref.curves["head_angle"][0], ref.curves.pedal_kickback[-1]))
+    assert refused > 0  # the case arises
+    f = np.array(values)
+    front = [i for i in range(len(f)) if not any(np.all(f[j] <= f[i]) and np.any(f[j] < f[i]) for j in range(len(f)))]
+    want = sorted(tuple(np.round(taken[i], 9)) for i in front)
+    got = sorted(tuple(np.round(p[0], 9)) for p in res.points)
+    assert got == want
+
+
 # ------------------------------------------------------------------ sweeps
 def test_full_factorial_sweep_local_and_on_a_cluster():
     distributed = pytest.importorskip("dask.distributed")
@@ -348,7 +387,7 @@ def test_no_design_linkage_analyze_refuses_is_returned_or_written(tmp_path, monk
         return False
 
     with monkeypatch.context() as m:
-        m.setattr(search_module, "_refusal", lambda problem, design: None)
+        m.setattr(search_module, "refusal", lambda problem, design: None)
         unchecked = optimize(bike, **kw)
     assert any(refused(d, unchecked.problem) for d in unchecked.designs)
     res = optimize(bike, **kw)

@@ -113,7 +113,7 @@ def test_the_written_design_remembers_and_check_detects_a_broken_band(tmp_path):
 
 
 def test_islands_find_at_least_the_seed_alone_and_the_written_design_records_them(tmp_path):
-    """Three islands: the first is the seed's search alone, so the best kickback is no worse than that search's;
+    """Three islands: the first is the search of --seed alone, so the best kickback is no worse than that search's;
     the design written records them; a bad count is a one-line error."""
     from linkage.synthesis import optimize
 

@@ -73,13 +73,18 @@ def finite_float(text: str) -> float:
 
 
 @contextlib.contextmanager
-def about(bike):
-    """Name ``bike``'s file in any :class:`~linkage.errors.LinkageError` raised inside that does not yet."""
+def about(bike, *others):
+    """Name ``bike``'s file in any :class:`~linkage.errors.LinkageError` raised inside that names no file yet.
+
+    ``others`` are the other files the block reads (a sketch): an error that
+    names one of them is about it, and is left as it is.
+    """
     try:
         yield
     except LinkageError as exc:
         source = getattr(bike, "source", None)
-        if source is not None and str(source) not in str(exc):
+        named = [str(f) for f in (source, *others) if f is not None]
+        if source is not None and not any(f in str(exc) for f in named):
             exc.args = (f"{source}: {exc}",) + exc.args[1:]
         raise
 

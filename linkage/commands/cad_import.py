@@ -57,7 +57,7 @@ def run(args) -> int:
                          f"replace it with the template's")
     source = _template_path(args.template) if args.template is not None else out
     template = load_bike(source)
-    with about(template):
+    with about(template, args.sketch):
         imported = import_sketch(args.sketch, template, mapping=args.mapping, units=args.units)
         write_bike(imported.bike, read_raw_text(source), out, source=str(source))
     print(f"{out}: {imported.summary()}", file=sys.stderr)

@@ -99,7 +99,7 @@ def evolve(fn, bounds, *, seed: int = 0, popsize: int = 24, maxiter: int = 60, i
     islands : int
         Independent populations evolved side by side, each as a search of
         its own (island 0 is the search of ``seed`` alone; island ``k`` draws
-        from the seed ``(seed, k)``), their trials scored in one batch per
+        from the random seed ``(seed, k)``), their trials scored in one batch per
         generation.  The result is the best of all.
     x0 : array_like, shape (D,), optional
         A member of the first population (of island 0).

@@ -13,7 +13,7 @@ from ..fileio import json_safe
 from ..plot import axes_for
 from .designs import Evaluation, Problem, evaluate_designs, evaluate_population, join, map_chunks
 from .metrics import parse_metric
-from .search import InfeasibleError, closest_miss
+from .search import InfeasibleError, closest_miss, design_of, refusal
 
 __all__ = ["ParetoResult", "SweepResult", "non_dominated", "pareto", "sweep_designs"]
 
@@ -95,7 +95,13 @@ def non_dominated(f: np.ndarray) -> np.ndarray:
 
 def pareto(problem: Problem, bands, axes, *, samples: int = 4096, seed: int = 0, workers: int = 1,
            client=None) -> ParetoResult:
-    """The non-dominated designs over two objectives, among ``samples`` quasi-random feasible designs."""
+    """The non-dominated designs over two objectives, among ``samples`` quasi-random feasible designs.
+
+    A design :func:`linkage.design_check.check_design` refuses (a
+    design-stage bound of the plausibility table, as ``linkage analyze``
+    applies it) is left out, and the front is taken again without it: the
+    designs it dominated may join.
+    """
     from scipy.stats import qmc
 
     k = len(problem.moves)
@@ -123,7 +129,21 @@ def pareto(problem: Problem, bands, axes, *, samples: int = 4096, seed: int = 0,
     if not ok.any():
         raise InfeasibleError(f"{problem.bike.name}: among {xy.shape[0]} samples, " + closest_miss(bands, ev))
     idx = np.flatnonzero(ok)
-    front = idx[non_dominated(f[idx])]
+    coords = problem.design_coords(xy, np.zeros(xy.shape[0], dtype=int))
+    verdict: dict = {}  # row -> why linkage analyze refuses it (None: taken)
+    while True:  # the front of the designs linkage analyze takes (a refused one may hide others it dominated)
+        front = idx[non_dominated(f[idx])]
+        for i in front:
+            if int(i) not in verdict:
+                verdict[int(i)] = refusal(problem, design_of(problem, xy, np.zeros(xy.shape[0], dtype=int), coords,
+                                                             int(i)))
+        refused = [i for i in front if verdict[int(i)] is not None]
+        if not refused:
+            break
+        idx = idx[~np.isin(idx, refused)]
+        if not idx.size:
+            raise InfeasibleError(f"{problem.bike.name}: every non-dominated design is refused by the plausibility "
+                                  f"table (as linkage analyze would refuse it), e.g. {verdict[int(refused[0])]}")
     front = front[np.argsort(f[front, 0], kind="stable")]
     names = [t.partition(":")[2] for t in axes]
     values = {m: (ev.values[m][front] if ev.values[m].ndim == 1 else ev.values[m][front].max(axis=-1))

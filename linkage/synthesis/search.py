@@ -588,7 +588,7 @@ def _distinct_best(problem, bands, objective, X, F, top, *, workers, client, ref
     """The ``top`` best archive entries at least 0.5 mm apart, rounded to 0.01 mm and measured again.
 
     A design :func:`linkage.design_check.check_design` refuses is never
-    returned (:func:`_refusal`): while fewer than ``top`` are kept, the next
+    returned (:func:`refusal`): while fewer than ``top`` are kept, the next
     distinct entries of the archive are measured, twice as many each round
     (at most :data:`PLAUSIBLE_ROUNDS` rounds); the refusals met are appended
     to the list ``refusals``.
@@ -612,7 +612,7 @@ def _distinct_best(problem, bands, objective, X, F, top, *, workers, client, ref
         for d in sorted(_measured(problem, bands, objective, X[batch]), key=lambda d: (not d.meets, d.score)):
             if len(kept) >= top:
                 break
-            why = _refusal(problem, d)
+            why = refusal(problem, d)
             if why is None:
                 kept.append(d)
             elif refusals is not None:
@@ -628,23 +628,30 @@ def _measured(problem, bands, objective, X) -> list:
     xy = np.round(xy, DECIMALS)  # what a bike file holds; measured again as written
     coords = problem.design_coords(xy, sizes, decimals=DECIMALS)
     ev = evaluate_designs(problem, xy, sizes, coords=coords)
-    slid, o = problem.slides(sizes), problem._slide[1]
     out = []
     for r in range(X.shape[0]):
         values = {k: (v[r].tolist() if v.ndim > 1 else float(v[r])) for k, v in ev.values.items()}
         meets = bool(ev.feasible[r]) and all(
             float(np.max(b.miss(ev.values[b.metric.text][r]))) == 0.0 for b in bands)
-        pts = {n: (float(xy[r, k, 0]), float(xy[r, k, 1])) for k, n in enumerate(problem.moves)}
-        derived = {problem.slid_eye: (float(coords[r, o, 0]), float(coords[r, o, 1]))} if slid[r] else {}
-        for n in derived:
-            pts.pop(n, None)
-        out.append(Design(pts, float(scores(_row(ev, r), bands, objective)[0]), values, meets,
-                          shock=problem.shock_sizes[int(sizes[r])] if slid[r] else
-                          (float(problem.bike.shock.eye_to_eye), float(problem.bike.shock.stroke)), derived=derived))
+        out.append(design_of(problem, xy, sizes, coords, r, score=float(scores(_row(ev, r), bands, objective)[0]),
+                             values=values, meets=meets))
     return out
 
 
-def _refusal(problem: Problem, design: Design) -> str | None:
+def design_of(problem: Problem, xy, sizes, coords, r: int, *, score: float = math.nan, values=None,
+              meets: bool = True) -> Design:
+    """Row ``r`` of moved points ``xy`` (G, k, 2), shock-size indices ``sizes`` and full ``coords`` as a Design."""
+    slid, o = problem.slides(sizes), problem._slide[1]
+    pts = {n: (float(xy[r, k, 0]), float(xy[r, k, 1])) for k, n in enumerate(problem.moves)}
+    derived = {problem.slid_eye: (float(coords[r, o, 0]), float(coords[r, o, 1]))} if slid[r] else {}
+    for n in derived:
+        pts.pop(n, None)
+    return Design(pts, score, values or {}, meets,
+                  shock=problem.shock_sizes[int(sizes[r])] if slid[r] else
+                  (float(problem.bike.shock.eye_to_eye), float(problem.bike.shock.stroke)), derived=derived)
+
+
+def refusal(problem: Problem, design: Design) -> str | None:
     """Why ``linkage analyze`` would refuse the design (it is no bike, or a design-stage refuse bound), or None.
 
     The batch mask applies the static and motion refuse bounds of
