@@ -293,8 +293,8 @@ def optimize(bike, *, moves: Sequence[str], targets: Sequence[str | Band], minim
     metrics: list[str | Metric] = list(dict.fromkeys([*(b.metric for b in bands), *extra]))
     problem = make_problem(bike, moves, metrics, **problem_options)
     return search(problem, bands, objective=objective, seed=int(seed), top=int(top), popsize=int(popsize),
-                  maxiter=int(maxiter), islands=int(islands), workers=check_workers(workers), client=client, polish=polish,
-                  progress=progress)
+                  maxiter=int(maxiter), islands=int(islands), workers=check_workers(workers), client=client,
+                  polish=polish, progress=progress)
 
 
 def pareto_front(bike, *, moves: Sequence[str], axes: Sequence[str], targets: Sequence[str | Band] = (),

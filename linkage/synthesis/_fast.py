@@ -96,9 +96,9 @@ def _named(fn, name: str):
     return out
 
 
-_OPTIONS = dict(cache=True, nogil=True, error_model="numpy")
-_too_close = numba.njit(**_OPTIONS)(_named(_too_close_py, "_too_close"))  # prange is range here
-_too_close_parallel = numba.njit(parallel=True, **_OPTIONS)(_named(_too_close_py, "_too_close_parallel"))
+_too_close = numba.njit(cache=True, nogil=True, error_model="numpy")(_named(_too_close_py, "_too_close"))  # serial
+_too_close_parallel = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(
+    _named(_too_close_py, "_too_close_parallel"))
 
 
 def too_close_plain(paths, axle, ring_limit, chain_limit, r_ring: float, cogs, check_chain: bool, *,
@@ -128,9 +128,10 @@ def too_close_in(points, axles, rows, cols, axle_col: int, N: int, ring_limit, c
     chain_bad = np.zeros(G, dtype=bool)
     # parallel over the candidates of a large batch, as the solver's kernel (evaluators.SERIAL_SAMPLES)
     parallel = evaluators.kernel_threads() > 1 and G * N >= evaluators.SERIAL_SAMPLES
-    (_too_close_parallel if parallel else _too_close)(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col),
-               int(N), np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float),
-               float(r_ring), np.asarray(cogs, dtype=float), bool(check_chain), bool(ring_first), ring_bad, chain_bad)
+    run = _too_close_parallel if parallel else _too_close
+    run(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col), int(N),
+        np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float), float(r_ring),
+        np.asarray(cogs, dtype=float), bool(check_chain), bool(ring_first), ring_bad, chain_bad)
     return ring_bad, chain_bad
 
 

@@ -357,8 +357,10 @@ def evaluate_designs(problem: Problem, xy, sizes=None, *, coords=None) -> Evalua
 
 
 def _spacing_pairs(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """Each moved point and each other point it must keep ``min_spacing`` from (those apart as drawn): two (m,) index
-    arrays, kept with the problem."""
+    """Each moved point and each other point it must keep ``min_spacing`` from (those apart as drawn).
+
+    Two (m,) index arrays, kept with the problem.
+    """
     cache = problem.__dict__
     if "_spacing" not in cache:
         drawn = problem.bike.coords

@@ -200,7 +200,7 @@ def _too_close(bike, paths, axle, ring_limit, chain_limit, idlers, front, ring_f
 
 
 def plain_radii(bike) -> tuple[float, list[float]]:
-    """The largest chainring's pitch radius, and the smallest and largest cogs' (mm): the runs :func:`too_close` checks."""
+    """Pitch radii (mm) of the runs :func:`too_close` checks: the largest chainring, the smallest and largest cogs."""
     d = bike.drivetrain
     return ring_radius(bike), [float(sprocket_radius(c, d.pitch)) for c in sorted({min(d.cogs), max(d.cogs)})]
 
