@@ -468,6 +468,7 @@ def test_a_2d_workspace_pan_zoom_fit_and_plots_in_view(browser, size):
             return np.allclose(p[:2], q[:2], atol=1e-3 * np.linalg.norm(p - q))
 
         wait_for(side_on, timeout=8.0, what=f"the view side-on after the pan (it tilted: {view()}, {size})")
+        wait_for(lambda: steady() is not None, what="the camera at rest after the pan")  # before reading the point
         pos, look = view()
         assert look[0] > look0[0]  # the drawing followed the mouse to the left
         # --- the wheel zooms in about the cursor (off the centre): the drawing's point under it stays there
