@@ -589,9 +589,10 @@ class Shipped:
     """An object sent to dask workers as its pickle, and rebuilt once per worker process.
 
     A scattered future would do the same until the scheduler drops the
-    replicas it thinks idle (its memory manager does, within seconds), and
-    then every chunk goes to the one worker that still holds the data.  A
-    problem pickles to a few kB, so each chunk carries it; a worker rebuilds
+    replicas it thinks idle (its memory manager does, within seconds); the
+    chunks then go to the worker that still holds the data, and another gets
+    one only by stealing it and fetching the data.  A problem pickles to a
+    few kB, so each chunk carries it; a worker rebuilds
     it only the first time it sees those bytes (:data:`SHIPPED_KEPT` kept),
     and keeps its caches (solving plans, compiled kernels) between chunks.
     In this process (a threads cluster), ``obj`` is the object itself.
