@@ -502,7 +502,8 @@ def _height_of_bb(axle, front, rr: float, fr: float) -> np.ndarray:
     return -((axle[..., 0] - rr * nx) * nx + (axle[..., 1] - rr * ny) * ny)
 
 
-def motion_values(bike, stroke, axle, leverage, coords=None, *, small: bool | None = None) -> dict[str, np.ndarray]:
+def motion_values(bike, stroke, axle, leverage, coords=None, *, small: bool | None = None,
+                  reductions=None) -> dict[str, np.ndarray]:
     """Every motion quantity of :data:`TABLE`, for one axle path or G of them.
 
     Parameters
@@ -520,6 +521,9 @@ def motion_values(bike, stroke, axle, leverage, coords=None, *, small: bool | No
         Interpolate the mid-stroke leverage one row at a time (as for a batch
         of fewer than 8; default: whether G < 8), so that a part of a batch
         gets the numbers of the whole.
+    reductions : callable, optional
+        What reduces each path over the stroke (:func:`path_reductions`, the
+        default, or the same compiled: ``linkage.synthesis._fast``).
 
     Returns
     -------
@@ -541,33 +545,71 @@ def motion_values(bike, stroke, axle, leverage, coords=None, *, small: bool | No
         mid = np.array([np.interp(0.5 * (s[0] + s[-1]), s, row) for row in lr]) if (
             G < 8 if small is None else small) else \
             _interp_rows(0.5 * (s[0] + s[-1]), s, lr)
+        g = bike.geometry
+        paths = (reductions or path_reductions)(x, y, lr, r, float(bike.mass_centre[1]), _main_pivot(bike, coords),
+                                                None if g is None else coords[:, bike.index(g.saddle)])
         out = {
-            "leverage_peak": np.max(np.abs(lr), axis=1),
-            "leverage_min": np.min(lr, axis=1),
-            "mass_height_travel": np.min(bike.mass_centre[1] - (y - r), axis=1),
-            "leverage_max": np.max(lr, axis=1),
+            "leverage_peak": paths["leverage_peak"],
+            "leverage_min": paths["leverage_min"],
+            "mass_height_travel": paths["mass_height_travel"],
+            "leverage_max": paths["leverage_max"],
             "leverage_topout": lr[:, 0] / mid,
             "leverage_bottomout": lr[:, -1] / mid,
             "mean_leverage": travel / span if span > 0 else np.full(G, np.nan),
             "wheel_travel": travel,
-            "axle_forward": np.max(x - x[:, :1], axis=1),
-            "tyre_to_bb": np.min(np.hypot(x, y), axis=1) - r,
+            **{k: v for k, v in paths.items() if k not in ("leverage_peak", "leverage_min", "mass_height_travel",
+                                                           "leverage_max")},
         }
-        pivot = _main_pivot(bike, coords)
-        if pivot is not None:
-            out["tyre_to_main_pivot"] = np.min(np.hypot(x - pivot[:, :1], y - pivot[:, 1:]), axis=1) - r
-        g = bike.geometry
-        if g is not None:
-            saddle = coords[:, bike.index(g.saddle)]
-            length = np.hypot(*saddle.T)
-            u = saddle / length[:, None]
-            t = np.clip(x * u[:, :1] + y * u[:, 1:], 0.5 * length[:, None], length[:, None])
-            out["tyre_to_seat_tube"] = np.min(np.hypot(x - t * u[:, :1], y - t * u[:, 1:]), axis=1) - r
         front = _front_axle(bike, coords)
         ends = axle[:, [0, -1]]
         h = _height_of_bb(ends, front[:, None, :], r, w.front_radius)
         out["bb_height_topout"], out["bb_height_full"] = h[:, 0], h[:, 1]
     return {k: np.asarray(v, dtype=float).reshape(G, 1) for k, v in out.items()}
+
+
+def path_reductions(x, y, lr, r: float, mass_y: float, pivot=None, saddle=None) -> dict[str, np.ndarray]:
+    """The motion quantities that reduce each axle path over the stroke to one number (numpy).
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (G, N)
+        The rear axle at each stroke (mm).
+    lr : ndarray, shape (G, N)
+        The leverage there.
+    r : float
+        Rear wheel radius (mm).
+    mass_y : float
+        Height of the mass centre in the frame (mm).
+    pivot, saddle : ndarray, shape (G, 2), optional
+        The main pivot and the saddle of each geometry (the seat tube runs from the BB to the saddle).
+
+    Returns
+    -------
+    dict of str -> ndarray, shape (G,)
+        ``leverage_peak``, ``leverage_min``, ``mass_height_travel``,
+        ``leverage_max``, ``axle_forward``, ``tyre_to_bb``, and with ``pivot``
+        ``tyre_to_main_pivot``, with ``saddle`` ``tyre_to_seat_tube``; NaN
+        where a path holds one.
+    """
+    def dist(dx, dy):  # sqrt(dx^2 + dy^2): mm-sized, no overflow; a third of np.hypot's cost (glibc's hypot)
+        return np.sqrt(dx * dx + dy * dy)
+
+    out = {
+        "leverage_peak": np.max(np.abs(lr), axis=1),
+        "leverage_min": np.min(lr, axis=1),
+        "mass_height_travel": np.min(mass_y - (y - r), axis=1),
+        "leverage_max": np.max(lr, axis=1),
+        "axle_forward": np.max(x - x[:, :1], axis=1),
+        "tyre_to_bb": np.min(dist(x, y), axis=1) - r,
+    }
+    if pivot is not None:
+        out["tyre_to_main_pivot"] = np.min(dist(x - pivot[:, :1], y - pivot[:, 1:]), axis=1) - r
+    if saddle is not None:
+        length = dist(saddle[:, 0], saddle[:, 1])
+        u = saddle / length[:, None]
+        t = np.clip(x * u[:, :1] + y * u[:, 1:], 0.5 * length[:, None], length[:, None])
+        out["tyre_to_seat_tube"] = np.min(dist(x - t * u[:, :1], y - t * u[:, 1:]), axis=1) - r
+    return out
 
 
 def _interp_rows(x0: float, s: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -635,7 +677,8 @@ def check_motion(bike, stroke, axle_y, leverage, *, axle_x=None) -> None:
 
 
 # ----------------------------------------------------------------------------- batches
-def feasible(bike, coords, stroke=None, axle=None, leverage=None, *, small: bool | None = None) -> np.ndarray:
+def feasible(bike, coords, stroke=None, axle=None, leverage=None, *, small: bool | None = None,
+             reductions=None) -> np.ndarray:
     """Which of G redrawn geometries pass every static (and, given the motion, every motion) refuse bound.
 
     The optimizer's mask: vectorised over the batch, no warnings, no errors.
@@ -650,7 +693,7 @@ def feasible(bike, coords, stroke=None, axle=None, leverage=None, *, small: bool
         Each geometry's rear-axle path there.
     leverage : ndarray, shape (G, N), optional
         Its exact ``d axle_y / ds``.
-    small : bool, optional
+    small, reductions
         Passed to :func:`motion_values`.
 
     Returns
@@ -661,7 +704,8 @@ def feasible(bike, coords, stroke=None, axle=None, leverage=None, *, small: bool
     coords = np.asarray(coords, dtype=float)
     bad = _refused(Stage.STATIC, static_values(bike, coords))
     if axle is not None:
-        bad = bad | _refused(Stage.MOTION, motion_values(bike, stroke, axle, leverage, coords, small=small))
+        bad = bad | _refused(Stage.MOTION, motion_values(bike, stroke, axle, leverage, coords, small=small,
+                                                         reductions=reductions))
     return ~bad
 
 

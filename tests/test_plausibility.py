@@ -234,3 +234,55 @@ def test_the_table_is_consistent():
 def test_the_definitions_page_shows_the_table():
     page = (ROOT / "docs/definitions.md").read_text(encoding="utf-8")
     assert plausibility.table_markdown() in page
+
+
+def test_path_reductions_against_shapely_and_the_compiled_ones_bit_for_bit(monkeypatch):
+    """The per-path motion quantities of the optimizer's mask: each distance against shapely's (the axle to the BB,
+    to the main pivot, to the upper half of the seat tube), the extremes against Python's own, NaN propagated; the
+    compiled reductions (the ``fast`` extra) give the same bits, serial and parallel."""
+    import shapely
+
+    rng = np.random.default_rng(7)
+    G, N, r, mass_y = 40, 31, 370.0, 900.0
+    x = -430.0 + np.cumsum(rng.normal(0.0, 3.0, (G, N)), axis=1)
+    y = 20.0 + np.cumsum(np.abs(rng.normal(0.0, 3.0, (G, N))), axis=1)
+    lr = rng.uniform(-0.5, 3.5, (G, N))
+    x[3, 7] = np.nan  # a sample where the path is undefined
+    lr[5, 2] = np.nan
+    pivot = rng.normal(0.0, 40.0, (G, 2)) + [60.0, 70.0]
+    saddle = rng.normal(0.0, 30.0, (G, 2)) + [-220.0, 700.0]
+    got = plausibility.path_reductions(x, y, lr, r, mass_y, pivot, saddle)
+    for g in range(G):
+        if g == 3:
+            assert all(math.isnan(got[k][g]) for k in ("axle_forward", "tyre_to_bb", "tyre_to_main_pivot",
+                                                        "tyre_to_seat_tube"))
+            assert got["mass_height_travel"][g] == min(mass_y - (y[g] - r))  # y is whole
+            continue
+        pts = shapely.points(x[g], y[g])
+        half = shapely.LineString([0.5 * saddle[g], saddle[g]])
+        assert got["tyre_to_bb"][g] == pytest.approx(float(shapely.distance(shapely.Point(0, 0), pts).min()) - r,
+                                                      abs=1e-9)
+        assert got["tyre_to_main_pivot"][g] == pytest.approx(
+            float(shapely.distance(shapely.Point(*pivot[g]), pts).min()) - r, abs=1e-9)
+        assert got["tyre_to_seat_tube"][g] == pytest.approx(float(shapely.distance(half, pts).min()) - r, abs=1e-9)
+        assert got["axle_forward"][g] == max(x[g] - x[g, 0])
+        assert got["mass_height_travel"][g] == min(mass_y - (y[g] - r))
+        if g == 5:
+            assert math.isnan(got["leverage_peak"][g]) and math.isnan(got["leverage_min"][g])
+        else:
+            assert got["leverage_peak"][g] == max(abs(lr[g])) and got["leverage_min"][g] == min(lr[g])
+            assert got["leverage_max"][g] == max(lr[g])
+    pytest.importorskip("numba")
+    from linkage.kinematics import evaluators
+    from linkage.synthesis import _fast
+
+    for parallel in (False, True):
+        if parallel:
+            monkeypatch.setattr(evaluators, "SERIAL_SAMPLES", 1)
+            monkeypatch.setattr(evaluators, "_threads", lambda: 2)
+        fast = _fast.path_reductions(x, y, lr, r, mass_y, pivot, saddle)
+        assert fast.keys() == got.keys()
+        for k in got:
+            np.testing.assert_array_equal(fast[k], got[k])
+        assert _fast.path_reductions(x, y, lr, r, mass_y).keys() == plausibility.path_reductions(
+            x, y, lr, r, mass_y).keys()

@@ -16,7 +16,7 @@ import numpy as np
 from .._jit import numba
 from ..kinematics import evaluators
 
-__all__ = ["too_close_plain", "too_close_in", "tyre_hits"]
+__all__ = ["too_close_plain", "too_close_in", "tyre_hits", "path_reductions"]
 
 
 def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain,
@@ -157,3 +157,84 @@ def tyre_hits(axle, points, reach: float) -> np.ndarray:
           np.ascontiguousarray(points[..., 0]), np.ascontiguousarray(points[..., 1]), float(reach) * float(reach),
           hit)
     return hit
+
+
+def _reduce_py(x, y, lr, r, mass_y, px, py, sx, sy, out):
+    # each row: the reductions of linkage.plausibility.path_reductions, operation for operation; a NaN sample makes
+    # the row's reduction NaN (as numpy's max and min do).  Columns: leverage_peak, leverage_min, mass_height_travel,
+    # leverage_max, axle_forward, tyre_to_bb, tyre_to_main_pivot, tyre_to_seat_tube.
+    G, N = x.shape
+    nan = np.nan
+    pivot = px.shape[0] > 0
+    seat = sx.shape[0] > 0
+    for g in numba.prange(G):
+        peak, low, high, mass, fwd, bb, piv, st = -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf, np.inf, np.inf
+        x0 = x[g, 0]
+        if seat:
+            length = np.sqrt(sx[g] * sx[g] + sy[g] * sy[g])
+            ux = sx[g] / length
+            uy = sy[g] / length
+            half = 0.5 * length
+        for n in range(N):
+            v = lr[g, n]
+            a = np.abs(v)
+            peak = nan if (a != a or peak != peak) else (a if a > peak else peak)
+            low = nan if (v != v or low != low) else (v if v < low else low)
+            high = nan if (v != v or high != high) else (v if v > high else high)
+            xv = x[g, n]
+            yv = y[g, n]
+            m = mass_y - (yv - r)
+            mass = nan if (m != m or mass != mass) else (m if m < mass else mass)
+            f = xv - x0
+            fwd = nan if (f != f or fwd != fwd) else (f if f > fwd else fwd)
+            d = np.sqrt(xv * xv + yv * yv)
+            bb = nan if (d != d or bb != bb) else (d if d < bb else bb)
+            if pivot:
+                dx = xv - px[g]
+                dy = yv - py[g]
+                d = np.sqrt(dx * dx + dy * dy)
+                piv = nan if (d != d or piv != piv) else (d if d < piv else piv)
+            if seat:
+                t = xv * ux + yv * uy
+                if t == t:  # np.clip: NaN stays NaN
+                    if t < half:
+                        t = half
+                    elif t > length:
+                        t = length
+                dx = xv - t * ux
+                dy = yv - t * uy
+                d = np.sqrt(dx * dx + dy * dy)
+                st = nan if (d != d or st != st) else (d if d < st else st)
+        out[g, 0] = peak
+        out[g, 1] = low
+        out[g, 2] = mass
+        out[g, 3] = high
+        out[g, 4] = fwd
+        out[g, 5] = bb - r
+        out[g, 6] = piv - r
+        out[g, 7] = st - r
+
+
+_reduce = numba.njit(cache=True, nogil=True, error_model="numpy")(_named(_reduce_py, "_reduce"))
+_reduce_parallel = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(
+    _named(_reduce_py, "_reduce_parallel"))
+
+#: The keys of :func:`path_reductions`, in its output's column order.
+_REDUCED = ("leverage_peak", "leverage_min", "mass_height_travel", "leverage_max", "axle_forward", "tyre_to_bb",
+            "tyre_to_main_pivot", "tyre_to_seat_tube")
+
+
+def path_reductions(x, y, lr, r: float, mass_y: float, pivot=None, saddle=None) -> dict:
+    """:func:`linkage.plausibility.path_reductions` compiled: the same numbers, in one pass over each path."""
+    x, y, lr = (np.asarray(a, dtype=float) for a in (x, y, lr))
+    G, N = x.shape
+    none = np.empty(0)
+    px, py = (none, none) if pivot is None else (np.ascontiguousarray(pivot[:, 0]), np.ascontiguousarray(pivot[:, 1]))
+    sx, sy = (none, none) if saddle is None else (np.ascontiguousarray(saddle[:, 0]),
+                                                  np.ascontiguousarray(saddle[:, 1]))
+    out = np.empty((G, len(_REDUCED)))
+    run = _reduce_parallel if evaluators.kernel_threads() > 1 and G * N >= evaluators.SERIAL_SAMPLES else _reduce
+    run(x, y, lr, float(r), float(mass_y), px, py, sx, sy, out)
+    keep = [k for k in _REDUCED if (k != "tyre_to_main_pivot" or pivot is not None)
+            and (k != "tyre_to_seat_tube" or saddle is not None)]
+    return {k: out[:, _REDUCED.index(k)] for k in keep}

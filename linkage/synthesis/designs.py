@@ -414,7 +414,8 @@ def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
         live = np.flatnonzero(sub == 0)
         if live.size:
             plausible = feasible(bike, coords[todo[live]], strokes[:-1], sol.points[live, :-1, 0],
-                                 sol.velocities[live, :-1, 0, 1], small=todo.size < 8)
+                                 sol.velocities[live, :-1, 0, 1], small=todo.size < 8,
+                                 reductions=_compiled_reductions() if compiled else None)
             sub[live[~plausible]] = 6
         if not ok.all():  # the metrics of the candidates that assemble (the others hold NaN)
             keep = np.flatnonzero(ok)
@@ -438,6 +439,12 @@ def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
         rides = [m for m in problem.metrics if m.name == "comfort_av"]
         if rides:
             _ride_metrics(problem, bike, coords, todo[sub == 0], values, rides)
+
+
+def _compiled_reductions():
+    from ._fast import path_reductions
+
+    return path_reductions
 
 
 def _setup(problem: Problem, bike) -> dict:
