@@ -1,10 +1,12 @@
-"""Compiled packaging checks (numba, the ``fast`` extra), used when the kernel is numba.
+"""Compiled checks of candidate designs (numba, the ``fast`` extra), used when the kernel is numba.
 
-Each reproduces the numpy test it replaces (:func:`linkage.synthesis.packaging.too_close`
-on a plain drivetrain, the tyre keep-out of :mod:`linkage.synthesis.designs`)
-operation for operation, in the same floating-point order, so the verdicts
-are the same; a candidate's loop stops at its first failure (a verdict is a
-yes or no).
+Each reproduces the numpy code it replaces (:func:`linkage.synthesis.packaging.too_close`
+on a plain drivetrain, the tyre keep-out of :mod:`linkage.synthesis.designs`,
+:func:`linkage.plausibility.path_reductions`) operation for operation, in the
+same floating-point order, so the verdicts and numbers are the same; a
+candidate's loop stops at its first failure (a verdict is a yes or no).  The
+checks of a large batch run in parallel over its candidates, above the
+solver's :data:`~linkage.kinematics.evaluators.SERIAL_SAMPLES`.
 """
 
 from __future__ import annotations

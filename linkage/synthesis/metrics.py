@@ -229,6 +229,7 @@ def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
     lead = (len(gears),) + (1,) * state.axle.ndim
     table = tuple(np.array([g[k] for g in gears]).reshape(lead[:-1]) for k in (0, 1))
     every = rear_curves(bike, state, gear=table, attitude=attitude, invalid="nan", geometry=geometry)
+
     def part(obj, j):
         return type(obj)(**{k: v[j] for k, v in vars(obj).items()})
 
