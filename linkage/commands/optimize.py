@@ -102,7 +102,7 @@ def register(sub) -> None:
     p.add_argument("--islands", type=int, default=1, metavar="K",
                    help="K independent searches side by side (the first is the --seed search alone), their candidates "
                         "evaluated in one batch per generation: the best of K seeds in one run, and batches large "
-                        "enough for a cluster (default 1)"),
+                        "enough for a cluster (default 1)")
     p.add_argument("--no-polish", action="store_true",
                    help="skip the final polish (a compass search in batches, about 5-10 %% of the search time)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
