@@ -515,14 +515,21 @@ def _keep_out(problem: Problem, bike, sol, sub) -> None:
         ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(n) for n in names],
                                            pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1, ring_limit,
                                            chain_limit, r_ring, cogs, bool(np.any(chain_limit > 0)), ring_first=True)
-        sub[live[ring_bad]] = 7
-        if np.isfinite(chain_limit).any():
-            sub[live[chain_bad & ~ring_bad]] = 8
-        return
+    else:
+        ring_bad, chain_bad = _too_close_gathered(bike, sol, live, sub.size, names, ring_limit, chain_limit)
+    sub[live[ring_bad]] = 7
+    if np.isfinite(chain_limit).any():
+        sub[live[chain_bad & ~ring_bad]] = 8
+
+
+def _too_close_gathered(bike, sol, live, G: int, names, ring_limit, chain_limit):
+    """:func:`~linkage.synthesis.packaging.too_close` of the candidates ``live`` (of G), their paths gathered once."""
+    pts = sol.point_names
+    d = bike.drivetrain
     cols = [pts.index(n) for n in (*names, bike.wheels.rear_axle, *(i.point for i in d.idlers),
                                    *((d.output,) if d.output is not None else ()))]
     every = sol.points[:, :-1]  # every stroke sample but the sag state
-    picked = every[live] if live.size < sub.size else every
+    picked = every[live] if live.size < G else every
     picked = picked[:, :, cols]  # (g, N, P + 1 + idlers (+ output), 2), one gather
     P = len(names)
     paths = picked[:, :, :P]
@@ -530,12 +537,8 @@ def _keep_out(problem: Problem, bike, sol, sub) -> None:
     def at(k):
         return picked[:, :, k]
 
-    ring_bad, chain_bad = too_close(bike, paths, at(P), ring_limit, chain_limit,
-                                    [at(P + 1 + j) for j in range(len(d.idlers))],
-                                    None if d.output is None else at(P + 1 + len(d.idlers)), ring_first=True)
-    sub[live[ring_bad]] = 7
-    if np.isfinite(chain_limit).any():
-        sub[live[chain_bad & ~ring_bad]] = 8
+    return too_close(bike, paths, at(P), ring_limit, chain_limit, [at(P + 1 + j) for j in range(len(d.idlers))],
+                     None if d.output is None else at(P + 1 + len(d.idlers)), ring_first=True)
 
 
 def _evaluate_chunk(problem: Problem, chunk) -> Evaluation:

@@ -129,14 +129,14 @@ def pareto(problem: Problem, bands, axes, *, samples: int = 4096, seed: int = 0,
     if not ok.any():
         raise InfeasibleError(f"{problem.bike.name}: among {xy.shape[0]} samples, " + closest_miss(bands, ev))
     idx = np.flatnonzero(ok)
-    coords = problem.design_coords(xy, np.zeros(xy.shape[0], dtype=int))
+    sizes = np.zeros(xy.shape[0], dtype=int)  # a front's designs keep the drawn shock
+    coords = problem.design_coords(xy, sizes)
     verdict: dict = {}  # row -> why linkage analyze refuses it (None: taken)
     while True:  # the front of the designs linkage analyze takes (a refused one may hide others it dominated)
         front = idx[non_dominated(f[idx])]
         for i in front:
             if int(i) not in verdict:
-                verdict[int(i)] = refusal(problem, design_of(problem, xy, np.zeros(xy.shape[0], dtype=int), coords,
-                                                             int(i)))
+                verdict[int(i)] = refusal(problem, design_of(problem, xy, sizes, coords, int(i)))
         refused = [i for i in front if verdict[int(i)] is not None]
         if not refused:
             break

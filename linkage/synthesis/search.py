@@ -641,13 +641,13 @@ def _measured(problem, bands, objective, X) -> list:
 def design_of(problem: Problem, xy, sizes, coords, r: int, *, score: float = math.nan, values=None,
               meets: bool = True) -> Design:
     """Row ``r`` of moved points ``xy`` (G, k, 2), shock-size indices ``sizes`` and full ``coords`` as a Design."""
-    slid, o = problem.slides(sizes), problem._slide[1]
+    slid, o = bool(problem.slides(sizes[r:r + 1])[0]), problem._slide[1]  # this row's size only
     pts = {n: (float(xy[r, k, 0]), float(xy[r, k, 1])) for k, n in enumerate(problem.moves)}
-    derived = {problem.slid_eye: (float(coords[r, o, 0]), float(coords[r, o, 1]))} if slid[r] else {}
+    derived = {problem.slid_eye: (float(coords[r, o, 0]), float(coords[r, o, 1]))} if slid else {}
     for n in derived:
         pts.pop(n, None)
     return Design(pts, score, values or {}, meets,
-                  shock=problem.shock_sizes[int(sizes[r])] if slid[r] else
+                  shock=problem.shock_sizes[int(sizes[r])] if slid else
                   (float(problem.bike.shock.eye_to_eye), float(problem.bike.shock.stroke)), derived=derived)
 
 
