@@ -24,7 +24,10 @@ Printed, for the numpy kernel and (with the ``fast`` extra) numba:
   designs is not the same work);
 * the time to meet the target (polish on and off);
 * a 100 000-design sweep on one worker (in-process, and a 1-worker
-  ``LocalCluster``) against a 2-worker ``LocalCluster`` (threads, and processes).
+  ``LocalCluster``) against a 2-worker ``LocalCluster`` (threads, and
+  processes), over the optimizer's +-40 mm box (most designs refused by the
+  cheap checks: a short job, where dispatch weighs) and over the throughput
+  figures' +-10 mm box (most designs solved and measured).
 
 Each figure is the best of ``--repeat`` runs; each line names the issue's
 target (optimize >= 80 % of sweep's evaluations/s, numba >= 3x numpy on
@@ -236,51 +239,60 @@ def main(argv=None) -> int:
 
     if args.part == "throughput":
         return 0
-    # a cluster: the same sweep of ``--designs`` designs on one worker and on a 2-worker LocalCluster
+    # a cluster: the same sweep of ``--designs`` designs on one worker and on a 2-worker LocalCluster, over the
+    # optimizer's +-40 mm box (most designs refused by the cheap checks: a short job) and over the +-10 mm box of
+    # the throughput figures (most designs solved and measured)
     n = int(round(args.designs ** (1 / 6)))
     while n ** 6 < args.designs:
         n += 1
-    big = _grid(bike, n)
-    cands = [big[m] for m in MOVES]
     total = n ** 6
     from linkage.kinematics.evaluators import single_threaded
 
-    def alone():
-        with single_threaded():
-            return sweep_designs(problem, cands, workers=1)
-
-    every, _ = best(lambda: sweep_designs(problem, cands, workers=1))
-    one, _ = best(alone)
-    print(f"sweep of {total:,} designs in this process: one thread (one worker) {one:.2f} s ({total / one:,.0f}/s), "
-          f"every core {every:.2f} s ({total / every:,.0f}/s); {load()}")
     try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        print("dask not installed: skipping the local cluster")
-        return 0
-    import dask
+        import dask
+        from dask.distributed import Client
 
-    # dask's nanny starts worker processes with MALLOC_TRIM_THRESHOLD_=65536: every numpy temporary above 64 KiB
-    # goes back to the OS when freed and is faulted in again, which makes a worker process 2-3x slower than this
-    # one on the same chunk; the bench starts them with glibc's own threshold (as a `dask worker` started by hand)
-    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
-               if k != "MALLOC_TRIM_THRESHOLD_"}
-    for processes in (False, True):
-        kind = "processes" if processes else "threads"
-        with contextlib.ExitStack() as stack:  # both clusters up at once, their runs taking turns with one thread's
-            stack.enter_context(dask.config.set({"distributed.nanny.pre-spawn-environ": environ}))
-            runs = {"one thread": timed(alone)}
-            for workers in (1, 2):
-                cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                           processes=processes, dashboard_address=None))
-                client = stack.enter_context(Client(cluster))
-                if processes and not _options.wants_default("LINKAGE_MALLOC"):
-                    client.run(heap.keep_freed_memory)  # each worker's heap as this process's (the one worker's)
-                runs[workers] = timed(lambda client=client: sweep_designs(problem, cands, client=client))
-            took = {k: v[0] for k, v in interleaved(runs).items()}
-        print(f"sweep of {total:,} designs, 2-worker LocalCluster ({kind}): {took[2]:.2f} s, "
-              f"{took['one thread'] / took[2]:.2f}x one worker in-process ({took['one thread']:.2f} s), "
-              f"{took[1] / took[2]:.2f}x a 1-worker LocalCluster ({took[1]:.2f} s); target >= 1.6x; {load()}")
+        from linkage.synthesis.cluster import local_cluster
+    except ImportError:
+        dask = None
+    for span in (40.0, 10.0):
+        big = _grid(bike, n, span=span)
+        cands = [big[m] for m in MOVES]
+        where = f"{total:,} designs within +-{span:g} mm"
+
+        def alone(cands=cands):
+            with single_threaded():
+                return sweep_designs(problem, cands, workers=1)
+
+        every, res = best(lambda cands=cands: sweep_designs(problem, cands, workers=1))
+        one, _ = best(alone)
+        print(f"sweep of {where} ({res.feasible.mean():.0%} feasible) in this process: one thread (one worker) "
+              f"{one:.2f} s ({total / one:,.0f}/s), every core {every:.2f} s ({total / every:,.0f}/s); {load()}")
+        if dask is None:
+            print("dask not installed: skipping the local cluster")
+            continue
+        # dask's nanny starts worker processes with MALLOC_TRIM_THRESHOLD_=65536: every numpy temporary above
+        # 64 KiB goes back to the OS when freed and is faulted in again, which makes a worker process 2-3x slower
+        # than this one on the same chunk; the bench starts them with glibc's own threshold (as a `dask worker`
+        # started by hand)
+        environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+                   if k != "MALLOC_TRIM_THRESHOLD_"}
+        for processes in (False, True):
+            kind = "processes" if processes else "threads"
+            with contextlib.ExitStack() as stack:  # both clusters up at once, taking turns with one thread's runs
+                stack.enter_context(dask.config.set({"distributed.nanny.pre-spawn-environ": environ}))
+                runs = {"one thread": timed(alone)}
+                for workers in (1, 2):
+                    cluster = stack.enter_context(local_cluster(workers, processes=processes))
+                    client = stack.enter_context(Client(cluster))
+                    if processes and not _options.wants_default("LINKAGE_MALLOC"):
+                        client.run(heap.keep_freed_memory)  # each worker's heap as this process's (the one worker's)
+                    runs[workers] = timed(lambda client=client, cands=cands: sweep_designs(problem, cands,
+                                                                                           client=client))
+                took = {k: v[0] for k, v in interleaved(runs).items()}
+            print(f"sweep of {where}, 2-worker LocalCluster ({kind}): {took[2]:.2f} s, "
+                  f"{took['one thread'] / took[2]:.2f}x one worker in-process ({took['one thread']:.2f} s), "
+                  f"{took[1] / took[2]:.2f}x a 1-worker LocalCluster ({took[1]:.2f} s); target >= 1.6x; {load()}")
     return 0
 
 

@@ -400,6 +400,46 @@ def test_a_real_scheduler_is_identified():
         assert time.monotonic() - t0 < 1.5
 
 
+def _listening() -> dict[int, str]:
+    """The TCP sockets this process listens on: inode -> the local address as the kernel shows it (hex)."""
+    mine = set()
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            link = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            mine.add(int(link[8:-1]))
+    out = {}
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                if cols[3] == "0A" and int(cols[9]) in mine:  # LISTEN
+                    out[int(cols[9])] = cols[1].rpartition(":")[0]
+    return out
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/net/tcp"), reason="reads the kernel's socket tables (Linux)")
+def test_the_local_dask_cluster_listens_only_on_loopback():
+    """``--dask local``: every server the cluster opens (scheduler, workers, their HTTP servers) is on 127.0.0.1."""
+    pytest.importorskip("dask.distributed")
+    from linkage.synthesis import connect
+
+    before = _listening()
+    client = connect("local", workers=2)
+    try:
+        assert client.submit(sum, [1, 2]).result() == 3
+        opened = {k: v for k, v in _listening().items() if k not in before}
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert opened, "the cluster opened no server (the test sees nothing)"
+    loopback = {"0100007F", "00000000000000000000000001000000"}  # 127.0.0.1, ::1 (the kernel's byte order)
+    assert set(opened.values()) <= loopback, opened
+
+
 @pytest.mark.parametrize("address, words", [
     ("nonsense://x", ["nonsense://"]), ("localhost", ["no port"]), ("::::", ["brackets"]),
     ("127.0.0.1:0", ["port must be 1 to 65535"]), ("127.0.0.1:70000", ["port"]), ("", ["not a scheduler"]),

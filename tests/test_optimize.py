@@ -20,6 +20,7 @@ from linkage.errors import LinkageError, UsageError
 from linkage.pivots.regions import tyre_envelope
 from linkage.synthesis import (InfeasibleError, make_problem, optimize, pareto_front, parse_band, parse_metric,
                                sweep)
+from linkage.synthesis.cluster import local_cluster
 from linkage.synthesis.designs import evaluate_designs
 from linkage.synthesis.fronts import non_dominated
 
@@ -199,8 +200,7 @@ def test_same_seed_same_designs_on_one_two_workers_and_a_local_dask_cluster():
               seed=7, maxiter=8, popsize=10, progress=False, top=2)
     one = optimize(bike, workers=1, **kw)
     two = optimize(bike, workers=2, **kw)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with local_cluster(2) as cluster, distributed.Client(cluster) as client:
         far = optimize(bike, client=client, **kw)
     for res in (two, far):
         assert [d.points for d in res.designs] == [d.points for d in one.designs]
@@ -289,8 +289,7 @@ def test_full_factorial_sweep_local_and_on_a_cluster():
         moved = {"horst_pivot": tuple(res.points[i, 0]), "rocker_pivot": tuple(res.points[i, 1])}
         ref = analyze(bike.with_points(moved))
         assert res.values["travel"][i] == pytest.approx(ref.curves.wheel_travel[-1], abs=1e-6)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with local_cluster(2) as cluster, distributed.Client(cluster) as client:
         far = sweep(bike, ["horst_pivot", "rocker_pivot"], grid, ["anti_squat@sag", "travel"], client=client)
     np.testing.assert_array_equal(far.values["travel"], res.values["travel"])
 
@@ -339,8 +338,7 @@ def test_each_worker_solves_on_its_own_thread():
 
     cores = kernel_threads()
     assert map_chunks(lambda c: kernel_threads(), [0, 1, 2], workers=2) == [1, 1, 1]
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with local_cluster(2) as cluster, distributed.Client(cluster) as client:
         assert map_chunks(lambda c: kernel_threads(), [0, 1, 2], client=client) == [1, 1, 1]
     assert kernel_threads() == cores
 

@@ -36,7 +36,7 @@ from ..options import BOUNDS, Attitude, check_count
 from ..pivots.candidates import clearance
 from ..pivots.regions import load_region, rectangle, region_from_bike, region_names
 from ..ride.roads import parse_road
-from .cluster import IDENTIFY_SECONDS, check_address, identify
+from .cluster import IDENTIFY_SECONDS, check_address, identify, local_cluster
 from .packaging import CHAIN_CLEARANCE, CHAINRING_CLEARANCE
 from .designs import DEFAULT_MIN_SPACING, RIDE_DEFAULTS, Evaluation, Problem, check_workers, evaluate_designs
 from .metrics import Metric, did_you_mean, parse_metric
@@ -362,7 +362,7 @@ def _seed(seed) -> None:
 
 
 def connect(address: str, *, workers: int = 2):
-    """A ``dask.distributed`` client: ``"local"`` starts a LocalCluster on this machine (threads).
+    """A ``dask.distributed`` client: ``"local"`` starts a LocalCluster on this machine (threads, on 127.0.0.1).
 
     Raises a one-line error when the ``distributed`` extra is not installed,
     the address is malformed, or no scheduler answers at it within
@@ -374,14 +374,12 @@ def connect(address: str, *, workers: int = 2):
     if where is not None:
         identify(where)  # before dask is imported: a refused port fails at once
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError:
         raise UsageError(f"--dask needs the distributed extra (dask.distributed is not installed): "
                          f"{install_hint('distributed')}") from None
     if where is None:
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=False,
-                               dashboard_address=None)
-        return Client(cluster)
+        return Client(local_cluster(workers))  # every server on 127.0.0.1
     try:
         return Client(str(where), timeout=max(IDENTIFY_SECONDS, 1.0))
     except (OSError, TimeoutError) as exc:

@@ -11,7 +11,10 @@ scheduler sends first on every new connection (a frame of msgpack naming
 its ``compression``, ``python`` and ``pickle-protocol``): a refused port fails
 at once, a silent or foreign one within :data:`IDENTIFY_SECONDS`.
 
-Only the standard library is imported here.
+:func:`local_cluster` starts a ``LocalCluster`` on this machine with every
+server it opens on the loopback interface.
+
+Only the standard library is imported here (dask only inside :func:`local_cluster`).
 """
 
 from __future__ import annotations
@@ -24,7 +27,10 @@ import time
 
 from ..errors import UsageError
 
-__all__ = ["check_address", "identify", "IDENTIFY_SECONDS", "Address"]
+__all__ = ["check_address", "identify", "local_cluster", "IDENTIFY_SECONDS", "Address", "LOOPBACK"]
+
+#: Where every server of a :func:`local_cluster` listens, on a port the system picks.
+LOOPBACK = "127.0.0.1:0"
 
 #: Hard deadline (s) to resolve, connect to and hear the greeting of a scheduler.
 IDENTIFY_SECONDS = 1.5
@@ -193,3 +199,19 @@ def identify(address: Address, *, seconds: float = IDENTIFY_SECONDS) -> None:
                          "(no scheduler listens there)")
     reason = getattr(last, "strerror", None) or last or f"no connection within {seconds:g} s"
     raise UsageError(f"cannot reach the dask scheduler at {address}: {reason}")
+
+
+def local_cluster(workers: int = 2, *, processes: bool = False):
+    """A ``dask.distributed.LocalCluster`` of ``workers`` one-thread workers, every server on 127.0.0.1.
+
+    ``LocalCluster(dashboard_address=None)`` turns the dashboard off but not
+    the HTTP servers of its scheduler and workers: with thread workers
+    (``inproc://`` transport, no host) they listen on every interface, the
+    scheduler's on 8787 (a warning when that port is taken).  Here each
+    listens on :data:`LOOPBACK`, a free port of the loopback interface, for
+    thread and process workers alike.
+    """
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=processes, dashboard_address=None,
+                        scheduler_kwargs={"dashboard_address": LOOPBACK}, worker_dashboard_address=LOOPBACK)
