@@ -398,6 +398,62 @@ def test_no_design_linkage_analyze_refuses_is_returned_or_written(tmp_path, monk
     assert cli("analyze", str(out)).returncode == 0
 
 
+@pytest.mark.parametrize("attitude", ["level", "pitch"])
+def test_compiled_state_curves_are_the_numpy_composition_bit_for_bit(attitude, monkeypatch):
+    """The batch metrics' curves composed compiled (numba kernel, a plain chain) against ``rear_curves`` (numpy):
+    every bundled plain-chain bike, every fork mode, three gears, designs that do not assemble (NaN) and an axle
+    inside the chainring (no chain line: NaN chain curves), serial and parallel, the same bits."""
+    pytest.importorskip("numba")
+    import dataclasses
+
+    from linkage import options
+    from linkage.curves import rear_state, state_bodies, state_points
+    from linkage.kinematics import evaluators
+    from linkage.kinematics.solver import solve_batch, stroke_grid
+    from linkage.synthesis import _fast, metrics
+
+    rng = np.random.default_rng(11)
+    seen = 0
+    for name in examples.names():
+        bike = examples.load(name)
+        if bike.drivetrain.routed:
+            continue
+        G = 24
+        coords = np.repeat(bike.coords[None], G, axis=0)
+        frame = [bike.index(p) for p in bike.frame.points if p != bike.wheels.front_axle]
+        coords[:, frame] += rng.normal(0.0, 4.0, (G, len(frame), 2))
+        coords[0, frame] += 500.0  # does not assemble: NaN throughout
+        strokes = np.append(stroke_grid(bike, 21), bike.shock.sag_stroke)
+        sol = solve_batch(bike, coords, strokes, points=state_points(bike), bodies=state_bodies(bike))
+        g = bike.geometry
+        heads = None if g is None else coords[:, [bike.index(g.head_top), bike.index(g.head_bottom),
+                                                  bike.index(g.saddle)]]
+        gears = [(bike.drivetrain.chainrings[-1], c) for c in bike.drivetrain.cogs[:3]]
+        for fork in ("top", "sag", "follow"):
+            with np.errstate(invalid="ignore"):
+                state = rear_state(bike, sol, index=[0, -2, -1], front=coords[:, None, bike.index(
+                    bike.wheels.front_axle)], fork=fork, front_points=heads)
+            axle = state.axle.copy()
+            axle[1, 2] = [1.0, 0.5]  # inside the chainring: no chain line
+            state = dataclasses.replace(state, axle=axle)
+            with options.using(kernel="numpy"), np.errstate(invalid="ignore"):
+                ref = metrics._per_gear(bike, state, gears, attitude=attitude, geometry=False)
+            for parallel in (False, True):
+                if parallel:
+                    monkeypatch.setattr(evaluators, "SERIAL_SAMPLES", 1)
+                    monkeypatch.setattr(evaluators, "_threads", lambda: 2)
+                with options.using(kernel="numba"):
+                    got = metrics._per_gear(bike, state, gears, attitude=attitude, geometry=False)
+                monkeypatch.undo()
+                for gear in gears:
+                    assert set(got[gear]) == set(_fast.CURVES) | {"shock_stroke"}
+                    for key, v in got[gear].items():
+                        np.testing.assert_array_equal(v, ref[gear][key], err_msg=f"{name} {fork} {gear} {key}")
+                    assert np.isnan(got[gear]["chain_growth"][1, 2]) and np.isnan(got[gear]["anti_squat"][0]).all()
+        seen += 1
+    assert seen >= 8
+
+
 def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances(monkeypatch):
     """The numba keep-out and tyre checks (the fast path) against the numpy ones and against brute force: the exact
     point-to-span distances of ``keep_out_distances`` compared with the limits, and every tyre distance, on random

@@ -2,8 +2,11 @@
 
 Each reproduces the numpy code it replaces (:func:`linkage.synthesis.packaging.too_close`
 on a plain drivetrain, the tyre keep-out of :mod:`linkage.synthesis.designs`,
-:func:`linkage.plausibility.path_reductions`) operation for operation, in the
-same floating-point order, so the verdicts and numbers are the same; a
+:func:`linkage.plausibility.path_reductions`, and the curves of
+:func:`linkage.curves.rear_curves` the batch metrics read on a plain chain)
+operation for operation, in the same floating-point order, so the verdicts
+and numbers are the same (a least distance is the root of the least squared
+distance: ``sqrt`` is monotonic and correctly rounded); a
 candidate's loop stops at its first failure (a verdict is a yes or no).  The
 checks of a large batch run in parallel over its candidates, above the
 solver's :data:`~linkage.kinematics.evaluators.SERIAL_SAMPLES`.
@@ -18,7 +21,7 @@ import numpy as np
 from .._jit import numba
 from ..kinematics import evaluators
 
-__all__ = ["too_close_plain", "too_close_in", "tyre_hits", "path_reductions"]
+__all__ = ["too_close_plain", "too_close_in", "tyre_hits", "path_reductions", "state_curves", "CURVES"]
 
 
 def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain,
@@ -29,18 +32,18 @@ def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_
         g = rows[j]
         for k in range(P):  # the ring: the closest sample of each point (no verdict where a sample is NaN)
             col = cols[k]
-            m = np.inf
-            nan = False
+            m = np.inf  # the least squared distance: its root is the least distance (sqrt is monotonic and
+            nan = False  # correctly rounded), one root for the whole path
             for n in range(N):
                 x = pts[g, n, col, 0]
                 y = pts[g, n, col, 1]
-                d = np.sqrt(x * x + y * y)
+                d = x * x + y * y
                 if d != d:
                     nan = True
                     break
                 if d < m:
                     m = d
-            if not nan and m < ring_limit[k]:
+            if not nan and np.sqrt(m) < ring_limit[k]:
                 ring_bad[j] = True
                 break
         bad = False
@@ -189,12 +192,14 @@ def _reduce_py(x, y, lr, r, mass_y, px, py, sx, sy, out):
             mass = nan if (m != m or mass != mass) else (m if m < mass else mass)
             f = xv - x0
             fwd = nan if (f != f or fwd != fwd) else (f if f > fwd else fwd)
-            d = np.sqrt(xv * xv + yv * yv)
+            # the distances' least squares (one root each at the end: sqrt is monotonic and correctly rounded, so
+            # the root of the least square is the least of the roots)
+            d = xv * xv + yv * yv
             bb = nan if (d != d or bb != bb) else (d if d < bb else bb)
             if pivot:
                 dx = xv - px[g]
                 dy = yv - py[g]
-                d = np.sqrt(dx * dx + dy * dy)
+                d = dx * dx + dy * dy
                 piv = nan if (d != d or piv != piv) else (d if d < piv else piv)
             if seat:
                 t = xv * ux + yv * uy
@@ -205,16 +210,16 @@ def _reduce_py(x, y, lr, r, mass_y, px, py, sx, sy, out):
                         t = length
                 dx = xv - t * ux
                 dy = yv - t * uy
-                d = np.sqrt(dx * dx + dy * dy)
+                d = dx * dx + dy * dy
                 st = nan if (d != d or st != st) else (d if d < st else st)
         out[g, 0] = peak
         out[g, 1] = low
         out[g, 2] = mass
         out[g, 3] = high
         out[g, 4] = fwd
-        out[g, 5] = bb - r
-        out[g, 6] = piv - r
-        out[g, 7] = st - r
+        out[g, 5] = np.sqrt(bb) - r
+        out[g, 6] = np.sqrt(piv) - r
+        out[g, 7] = np.sqrt(st) - r
 
 
 _reduce = numba.njit(cache=True, nogil=True, error_model="numpy")(_named(_reduce_py, "_reduce"))
@@ -240,3 +245,134 @@ def path_reductions(x, y, lr, r: float, mass_y: float, pivot=None, saddle=None) 
     keep = [k for k in _REDUCED if (k != "tyre_to_main_pivot" or pivot is not None)
             and (k != "tyre_to_seat_tube" or saddle is not None)]
     return {k: out[:, _REDUCED.index(k)] for k in keep}
+
+
+#: The curves :func:`state_curves` composes, in its output's row order.
+CURVES = ("wheel_travel", "leverage_ratio", "axle_x", "axle_y", "ic_x", "ic_y", "chain_growth", "pedal_kickback",
+          "anti_squat", "anti_rise", "frame_pitch")
+_DEG = 180.0 / np.pi  # np.degrees' factor
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _chain_line(px, py, r_ring, r_cog):
+    # linkage.curves._chain_line with invalid="nan", then linkage.chain.chain_line: normal, gamma, span
+    if not np.sqrt(px * px + py * py) > np.abs(r_ring - r_cog):  # no chain line
+        px, py = np.nan, np.nan
+    dx, dy = -px, -py
+    dist = np.sqrt(dx * dx + dy * dy)
+    ca = (r_cog - r_ring) / dist
+    sa = np.sqrt(1.0 - ca * ca)
+    ux, uy = dx / dist, dy / dist
+    nx = ca * ux - sa * uy
+    ny = ca * uy + sa * ux
+    return nx, ny, np.arctan2(-nx, ny), dist * sa
+
+
+def _curves_py(ax, ay, vx, vy, x0, y0, wa, wo, fx, fy, rings, cogs, rr, fr, mx, my, pitch, ratio, out):
+    # each sample m of the flattened batch, each gear k: linkage.curves.rear_curves on a plain chain (invalid="nan"),
+    # operation for operation; the ground and everything not of the gear once per sample
+    K = rings.shape[0]
+    nan = np.nan
+    for m in numba.prange(ax.shape[0]):
+        a_x, a_y, v_x, v_y = ax[m], ay[m], vx[m], vy[m]
+        # ground (linkage.ground.ground)
+        if pitch:
+            dx, dy = fx[m] - a_x, fy[m] - a_y
+            dist = np.sqrt(dx * dx + dy * dy)
+            angle = np.arctan2(dy, dx) + np.arccos((fr - rr) / dist)
+            nx, ny = np.cos(angle), np.sin(angle)
+            rcx, rcy = a_x - rr * nx, a_y - rr * ny
+            fcx, fcy = fx[m] - fr * nx, fy[m] - fr * ny
+            tx, ty = ny, -nx
+        else:
+            nx, ny, tx, ty = 0.0, 1.0, 1.0, 0.0
+            rcx, rcy = a_x - 0.0, a_y - rr
+            fcx, fcy = fx[m], rcy
+        wb = (fcx - rcx) * tx + (fcy - rcy) * ty
+        h = (mx - rcx) * nx + (my - rcy) * ny
+        speed = np.sqrt(v_x * v_x + v_y * v_y)
+        finite = np.abs(wa[m]) * 1e7 > speed
+        icx = a_x + (-v_y) / wa[m]
+        icy = a_y + v_x / wa[m]
+        # anti-rise (linkage.anti_squat.anti_rise)
+        cx = v_x + wo[m] * (-(rcy - a_y))
+        cy = v_y + wo[m] * (rcx - a_x)
+        rise_c = -(tx * cx + ty * cy)
+        rise_e = h / wb * (nx * cx + ny * cy)
+        rise = 100.0 * rise_c / rise_e if np.abs(rise_e) > 1e-12 else nan
+        frame = -(np.arctan2(ty, tx) * _DEG) + 0.0
+        for k in range(K):
+            r_ring, r_cog = rings[k], cogs[k]
+            o = out[k]
+            o[0, m] = a_y - y0[m]
+            o[1, m] = v_y
+            o[2, m] = a_x
+            o[3, m] = a_y
+            o[4, m] = icx if finite else nan
+            o[5, m] = icy if finite else nan
+            # the chain line at this sample and at top-out (linkage.chain.chain_line)
+            cnx, cny, gamma, span = _chain_line(a_x, a_y, r_ring, r_cog)
+            _, _, gamma0, span0 = _chain_line(x0[m], y0[m], r_ring, r_cog)
+            d = gamma - gamma0
+            growth = (span - span0) + (r_ring - r_cog) * np.arctan2(np.sin(d), np.cos(d))
+            kick = (growth + r_cog * (x0[m] - a_x) / rr) / r_ring * _DEG
+            o[6, m] = growth
+            o[7, m] = ratio * kick + 0.0 if ratio == ratio else kick
+            # anti-squat (linkage.anti_squat.anti_squat): the chain's direction is its normal turned clockwise
+            f = r_cog / rr
+            extend = -((cny * v_x + (-cnx) * v_y) + f * (tx * v_x + ty * v_y))
+            compress = f * h / wb * (nx * v_x + ny * v_y)
+            o[8, m] = 100.0 * extend / compress if np.abs(compress) > 1e-12 else nan
+            o[9, m] = rise
+            o[10, m] = frame
+
+
+_curves = numba.njit(cache=True, nogil=True, error_model="numpy")(_named(_curves_py, "_curves"))
+_curves_parallel = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(
+    _named(_curves_py, "_curves_parallel"))
+
+
+def state_curves(bike, state, gears, *, attitude: str, front) -> dict:
+    """:func:`linkage.curves.rear_curves` of a plain chain (``invalid="nan"``, no geometry curves), compiled.
+
+    Parameters
+    ----------
+    bike : Bike
+        No idlers, no output sprocket (:attr:`~linkage.parts.Drivetrain.routed` false).
+    state : RearState
+        Batch shape ``B``.
+    gears : sequence of (int, int)
+        The gears (chainring, cog teeth).
+    attitude : {"level", "pitch"}
+    front : ndarray, shape B + (2,)
+        The front axle the ground stands on (the drawn one level; at the fork's compression in the pitch attitude).
+
+    Returns
+    -------
+    dict of (int, int) -> dict of str -> ndarray, shape B
+        Each gear's curves (:data:`CURVES` and ``shock_stroke``).
+    """
+    from ..curves import gear_radii
+
+    shape = state.axle.shape[:-1]
+    M = int(np.prod(shape))
+
+    def flat(a, k=None):
+        a = np.broadcast_to(a, shape + ((2,) if k is not None else ()))
+        return np.ascontiguousarray((a[..., k] if k is not None else a).reshape(M), dtype=float)
+
+    radii = [gear_radii(bike, g) for g in gears]
+    rings = np.array([float(r) for r, _ in radii])
+    cogs = np.array([float(c) for _, c in radii])
+    d = bike.drivetrain
+    ratio = float(d.gearbox_ratio()) if d.gearbox_ratios else np.nan  # NaN: no gearbox
+    w = bike.wheels
+    out = np.empty((len(gears), len(CURVES), M))
+    run = _curves_parallel if evaluators.kernel_threads() > 1 and M >= evaluators.SERIAL_SAMPLES else _curves
+    run(flat(state.axle, 0), flat(state.axle, 1), flat(state.axle_velocity, 0), flat(state.axle_velocity, 1),
+        flat(state.axle_topout, 0), flat(state.axle_topout, 1), flat(state.axle_omega), flat(state.brake_omega),
+        flat(front, 0), flat(front, 1), rings, cogs, float(w.rear_radius), float(w.front_radius),
+        float(bike.mass_centre[0]), float(bike.mass_centre[1]), attitude == "pitch", ratio, out)
+    stroke = np.broadcast_to(state.stroke, shape).copy()
+    return {tuple(g): {"shock_stroke": stroke, **{name: out[j, i].reshape(shape) for i, name in enumerate(CURVES)}}
+            for j, g in enumerate(gears)}

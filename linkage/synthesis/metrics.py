@@ -32,7 +32,8 @@ import numpy as np
 
 from ..curves import CURVE_NAMES, UNITS, Curves, rear_curves, rear_state
 from ..errors import UsageError
-from ..geometry import GEOMETRY_NAMES
+from ..geometry import GEOMETRY_NAMES, compressed_front_axle
+from ..kinematics.kernel import backend
 
 __all__ = ["Metric", "parse_metric", "evaluate", "deviation", "WHOLE_STROKE", "metric_unit", "metrics_help",
            "did_you_mean", "QUALIFIERS"]
@@ -219,10 +220,26 @@ def _gears(m: Metric, bike, gear) -> list:
 
 
 def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
-    """The curves of ``state`` in each of ``gears``, composed at once (one gear table along a leading axis)."""
+    """The curves of ``state`` in each of ``gears``, composed at once (one gear table along a leading axis).
+
+    With the numba kernel, a plain chain's curves (no geometry curves) are
+    composed compiled (:func:`linkage.synthesis._fast.state_curves`), the
+    same numbers.
+    """
     gears = list(dict.fromkeys(tuple(g) for g in gears))
     if not gears:
         return {}
+    if not geometry and not bike.drivetrain.routed and backend() == "numba":  # the same curves compiled
+        from ._fast import state_curves
+
+        shape = state.axle.shape[:-1]
+        front = np.broadcast_to(state.front_axle, shape + (2,))
+        if attitude == "pitch":  # the ground stands on the front axle at the fork's compression
+            front = compressed_front_axle(bike, front, None if state.fork_compression is None else
+                                          np.broadcast_to(state.fork_compression, shape),
+                                          None if state.front_points is None else
+                                          np.broadcast_to(state.front_points, shape + (3, 2)))
+        return state_curves(bike, state, gears, attitude=attitude, front=front)
     if len(gears) == 1:
         return {gears[0]: rear_curves(bike, state, gear=gears[0], attitude=attitude, invalid="nan",
                                       geometry=geometry)}
@@ -238,16 +255,16 @@ def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
 
 
 def _one(m: Metric, c, sol, ia) -> np.ndarray:
-    lr = c.leverage_ratio
+    lr = c["leverage_ratio"]
     with np.errstate(invalid="ignore", divide="ignore"):
         if m.name == "travel":
-            return c.wheel_travel[:, 1]
+            return c["wheel_travel"][:, 1]
         if m.name == "progression":
             return 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 0]
         if m.name == "progression_end_ref":
             return 100.0 * (lr[:, 0] - lr[:, 1]) / lr[:, 1]
         if m.name == "kickback_end":
-            return c.pedal_kickback[:, 1]
+            return c["pedal_kickback"][:, 1]
         if m.name in ("leverage_ratio_min", "leverage_ratio_max"):
             whole = sol.velocities[:, :-1, ia, 1]  # every stroke sample but the state
             return whole.min(axis=1) if m.name.endswith("min") else whole.max(axis=1)
