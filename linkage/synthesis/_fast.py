@@ -332,7 +332,7 @@ _curves_parallel = numba.njit(parallel=True, cache=True, nogil=True, error_model
     _named(_curves_py, "_curves_parallel"))
 
 
-def state_curves(bike, state, gears, *, attitude: str, front) -> dict:
+def state_curves(bike, state, gears, *, attitude: str, front, parallel: bool | None = None) -> dict:
     """:func:`linkage.curves.rear_curves` of a plain chain (``invalid="nan"``, no geometry curves), compiled.
 
     Parameters
@@ -346,6 +346,10 @@ def state_curves(bike, state, gears, *, attitude: str, front) -> dict:
     attitude : {"level", "pitch"}
     front : ndarray, shape B + (2,)
         The front axle the ground stands on (the drawn one level; at the fork's compression in the pitch attitude).
+    parallel : bool, optional
+        Over the machine's cores (default: with as many samples as the
+        solver's :data:`~linkage.kinematics.evaluators.SERIAL_SAMPLES`); the
+        same numbers either way.
 
     Returns
     -------
@@ -368,7 +372,9 @@ def state_curves(bike, state, gears, *, attitude: str, front) -> dict:
     ratio = float(d.gearbox_ratio()) if d.gearbox_ratios else np.nan  # NaN: no gearbox
     w = bike.wheels
     out = np.empty((len(gears), len(CURVES), M))
-    run = _curves_parallel if evaluators.kernel_threads() > 1 and M >= evaluators.SERIAL_SAMPLES else _curves
+    if parallel is None:
+        parallel = M >= evaluators.SERIAL_SAMPLES
+    run = _curves_parallel if parallel and evaluators.kernel_threads() > 1 else _curves
     run(flat(state.axle, 0), flat(state.axle, 1), flat(state.axle_velocity, 0), flat(state.axle_velocity, 1),
         flat(state.axle_topout, 0), flat(state.axle_topout, 1), flat(state.axle_omega), flat(state.brake_omega),
         flat(front, 0), flat(front, 1), rings, cogs, float(w.rear_radius), float(w.front_radius),

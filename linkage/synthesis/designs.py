@@ -389,7 +389,7 @@ def _measure(problem: Problem, bike, coords, todo, values, reason) -> None:
         sub = np.zeros(todo.size, dtype=np.int8)
         sub[~ok] = 4
         if packed:
-            _keep_out(problem, bike, sol, sub)
+            _keep_out(problem, bike, sol, coords[todo], sub)
         if problem.tyre_clearance is not None and compiled:  # the same test compiled
             from ._fast import tyre_hits
 
@@ -450,12 +450,17 @@ def _compiled_reductions():
 def _setup(problem: Problem, bike) -> dict:
     """What every batch of one shock size re-uses: the strokes, the solved points and bodies (kept per problem)."""
     cache = problem.__dict__.setdefault("_setups", {})
-    key = id(bike)
+    compiled = backend() == "numba"
+    key = (id(bike), compiled)
     if key not in cache or cache[key][0] is not bike:
         packed = problem._pack[0] if problem._pack else ()
+        # a frame point is where the design draws it at every stroke: the compiled keep-outs read it from the
+        # coordinates, and the solve returns only the points that move (less to write for a large batch); the
+        # numpy ones gather every held point from the solve at once
+        moving = packed if not compiled else tuple(n for n in packed if n not in bike.frame.points)
         cache[key] = (bike, {"strokes": np.append(stroke_grid(bike, problem.steps), bike.shock.sag_stroke),
                              "packed": packed,
-                             "points": tuple(dict.fromkeys((*state_points(bike), *packed))),
+                             "points": tuple(dict.fromkeys((*state_points(bike), *moving))),
                              "bodies": state_bodies(bike)})
     return cache[key][1]
 
@@ -499,8 +504,12 @@ def evaluate_drawn(problem: Problem) -> Evaluation:
     return Evaluation(values, reason)
 
 
-def _keep_out(problem: Problem, bike, sol, sub) -> None:
-    """Refuse (codes 7, 8) candidates whose held points come too near the chainring or the chain run."""
+def _keep_out(problem: Problem, bike, sol, coords, sub) -> None:
+    """Refuse (codes 7, 8) candidates whose held points come too near the chainring or the chain run.
+
+    ``coords`` (G, n, 2) are the solved designs' points: a held frame point is
+    read there (the solve returns the moving ones only, see :func:`_setup`).
+    """
     names, ring_limit, chain_limit = problem._pack
     pts = sol.point_names
     d = bike.drivetrain
@@ -512,33 +521,64 @@ def _keep_out(problem: Problem, bike, sol, sub) -> None:
         from ._fast import too_close_in
 
         r_ring, cogs = plain_radii(bike)
-        ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(n) for n in names],
-                                           pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1, ring_limit,
-                                           chain_limit, r_ring, cogs, bool(np.any(chain_limit > 0)), ring_first=True)
+        axle, N = pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1
+        check_chain = bool(np.any(chain_limit > 0))
+        ring_bad = np.zeros(live.size, dtype=bool)
+        chain_bad = np.zeros(live.size, dtype=bool)
+        for moving in (True, False):
+            held = _held(bike, names, moving=moving)
+            if not held.size:
+                continue
+            if moving:  # the solved paths, read in place
+                where, cols = sol.points, [pts.index(names[k]) for k in held]
+            else:  # frame points: the drawn point at every stroke (a view, no copy)
+                idx = [bike.index(names[k]) for k in held]
+                where = np.broadcast_to(coords[:, None, idx], (coords.shape[0], N + 1, len(idx), 2))
+                cols = list(range(len(idx)))
+            ring, chain = too_close_in(where, sol.points, live, cols, axle, N, ring_limit[held], chain_limit[held],
+                                       r_ring, cogs, check_chain, ring_first=True)
+            ring_bad |= ring
+            chain_bad |= chain
+        chain_bad &= ~ring_bad  # (as one pass over every held point: the chain run judged where the ring is clear)
     else:
-        ring_bad, chain_bad = _too_close_gathered(bike, sol, live, sub.size, names, ring_limit, chain_limit)
+        ring_bad, chain_bad = _too_close_gathered(bike, sol, coords, live, sub.size, names, ring_limit, chain_limit)
     sub[live[ring_bad]] = 7
     if np.isfinite(chain_limit).any():
         sub[live[chain_bad & ~ring_bad]] = 8
 
 
-def _too_close_gathered(bike, sol, live, G: int, names, ring_limit, chain_limit):
-    """:func:`~linkage.synthesis.packaging.too_close` of the candidates ``live`` (of G), their paths gathered once."""
+def _held(bike, names, *, moving: bool) -> np.ndarray:
+    """Indices into ``names`` of the held points that move with the suspension (or of those fixed to the frame)."""
+    return np.array([k for k, n in enumerate(names) if (n not in bike.frame.points) == moving], dtype=int)
+
+
+def _too_close_gathered(bike, sol, coords, live, G: int, names, ring_limit, chain_limit):
+    """:func:`~linkage.synthesis.packaging.too_close` of the candidates ``live`` (of G), their paths gathered once.
+
+    A held point the solve did not return (a frame point) is read from ``coords`` (G, n, 2).
+    """
     pts = sol.point_names
     d = bike.drivetrain
-    cols = [pts.index(n) for n in (*names, bike.wheels.rear_axle, *(i.point for i in d.idlers),
+    solved = [k for k, n in enumerate(names) if n in pts]
+    drawn = [k for k, n in enumerate(names) if n not in pts]
+    cols = [pts.index(n) for n in (*(names[k] for k in solved), bike.wheels.rear_axle, *(i.point for i in d.idlers),
                                    *((d.output,) if d.output is not None else ()))]
     every = sol.points[:, :-1]  # every stroke sample but the sag state
     picked = every[live] if live.size < G else every
-    picked = picked[:, :, cols]  # (g, N, P + 1 + idlers (+ output), 2), one gather
-    P = len(names)
+    picked = picked[:, :, cols]  # (g, N, solved + 1 + idlers (+ output), 2), one gather
+    P = len(solved)
     paths = picked[:, :, :P]
+    if drawn:  # the frame points after the solved ones (any order gives the same verdicts), the limits with them
+        at_rest = (coords[live] if live.size < G else coords)[:, None, [bike.index(names[k]) for k in drawn]]
+        paths = np.concatenate([paths, np.broadcast_to(at_rest, paths.shape[:2] + at_rest.shape[2:])], axis=2)
+        order = solved + drawn
+        ring_limit, chain_limit = np.asarray(ring_limit)[order], np.asarray(chain_limit)[order]
 
     def at(k):
-        return picked[:, :, k]
+        return picked[:, :, P + k]
 
-    return too_close(bike, paths, at(P), ring_limit, chain_limit, [at(P + 1 + j) for j in range(len(d.idlers))],
-                     None if d.output is None else at(P + 1 + len(d.idlers)), ring_first=True)
+    return too_close(bike, paths, at(0), ring_limit, chain_limit, [at(1 + j) for j in range(len(d.idlers))],
+                     None if d.output is None else at(1 + len(d.idlers)), ring_first=True)
 
 
 def _evaluate_chunk(problem: Problem, chunk) -> Evaluation:

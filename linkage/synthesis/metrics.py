@@ -33,6 +33,7 @@ import numpy as np
 from ..curves import CURVE_NAMES, UNITS, Curves, rear_curves, rear_state
 from ..errors import UsageError
 from ..geometry import GEOMETRY_NAMES, compressed_front_axle
+from ..kinematics import evaluators
 from ..kinematics.kernel import backend
 
 __all__ = ["Metric", "parse_metric", "evaluate", "deviation", "WHOLE_STROKE", "metric_unit", "metrics_help",
@@ -193,8 +194,10 @@ def evaluate(bike, sol, metrics, *, gear, attitude: str = "level", front=None, f
     state = rear_state(bike, sol, index=[0, -2, -1], front=front, fork=fork, front_points=front_points)
     geometry = any(m.name in GEOMETRY_NAMES for m in metrics)  # the geometry curves only when a metric is one
     placed = [m for m in metrics if m.where != "curve" and m.name not in RIDE_METRICS]
+    # compiled curves go parallel where the batch's solve did (a few samples each, but costlier ones)
+    parallel = sol.points.shape[0] * sol.points.shape[1] >= evaluators.SERIAL_SAMPLES
     cache = _per_gear(bike, state, [g for m in placed for g in _gears(m, bike, gear)], attitude=attitude,
-                      geometry=geometry)
+                      geometry=geometry, parallel=parallel)
 
     def curves(g):
         return cache[tuple(g)]
@@ -219,12 +222,12 @@ def _gears(m: Metric, bike, gear) -> list:
     return [m.gear or gear] if not m.all_gears else [(gear[0], c) for c in bike.drivetrain.cogs]
 
 
-def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
+def _per_gear(bike, state, gears, *, attitude: str, geometry: bool, parallel: bool | None = None) -> dict:
     """The curves of ``state`` in each of ``gears``, composed at once (one gear table along a leading axis).
 
     With the numba kernel, a plain chain's curves (no geometry curves) are
     composed compiled (:func:`linkage.synthesis._fast.state_curves`), the
-    same numbers.
+    same numbers (``parallel``: see :func:`~linkage.synthesis._fast.state_curves`).
     """
     gears = list(dict.fromkeys(tuple(g) for g in gears))
     if not gears:
@@ -239,7 +242,7 @@ def _per_gear(bike, state, gears, *, attitude: str, geometry: bool) -> dict:
                                           np.broadcast_to(state.fork_compression, shape),
                                           None if state.front_points is None else
                                           np.broadcast_to(state.front_points, shape + (3, 2)))
-        return state_curves(bike, state, gears, attitude=attitude, front=front)
+        return state_curves(bike, state, gears, attitude=attitude, front=front, parallel=parallel)
     if len(gears) == 1:
         return {gears[0]: rear_curves(bike, state, gear=gears[0], attitude=attitude, invalid="nan",
                                       geometry=geometry)}
