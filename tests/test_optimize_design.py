@@ -308,6 +308,34 @@ def test_no_design_violates_a_default_keep_out():
     assert any(_violations(bike, d.bike(free.problem), ["main_pivot", "horst_pivot"]) for d in free.designs)
 
 
+@pytest.mark.parametrize("name", ["horst", "high_pivot_idler"])
+def test_both_kernels_judge_every_candidate_alike(name):
+    """The numba kernel's checks (compiled keep-outs reading held frame points from the design, compiled tyre and
+    mask, compiled curves) give every candidate the numpy kernel's verdict and metrics: a plain chain and an idler,
+    frame pivots and a link pivot moved, designs inside and outside every keep-out."""
+    pytest.importorskip("numba")
+    from linkage import options
+    from linkage.synthesis import make_problem
+    from linkage.synthesis.designs import evaluate_designs
+
+    bike = examples.load(name)
+    links = {p for b in bike.links for p in b.points}
+    moves = [p for p in bike.point_names if p in links and p not in (bike.wheels.rear_axle, bike.wheels.front_axle)]
+    assert any(m in bike.frame.points for m in moves) and any(m not in bike.frame.points for m in moves)
+    problem = make_problem(bike, moves, ["travel", "anti_squat@sag", "kickback_end", "progression"], span=80.0)
+    rng = np.random.default_rng(5)
+    xy = np.stack([bike.point(m) for m in moves]) + rng.uniform(-80.0, 80.0, (600, len(moves), 2))
+    got = {}
+    for kernel in ("numpy", "numba"):
+        with options.using(kernel=kernel):
+            got[kernel] = evaluate_designs(problem, xy)
+    a, b = got["numpy"], got["numba"]
+    np.testing.assert_array_equal(a.reason, b.reason)
+    assert {0, 4, 5, 6, 7, 8}.issubset(set(a.reason.tolist())), np.unique(a.reason)  # every check bites
+    for key in a.values:
+        np.testing.assert_allclose(b.values[key], a.values[key], rtol=1e-9, atol=1e-9, err_msg=key)
+
+
 def test_regions_in_the_file_are_used_unless_ignored(tmp_path):
     import shapely
     from shapely.geometry import Point
