@@ -516,4 +516,19 @@ def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances(monk
                                              cogs, True, ring_first=True)
     np.testing.assert_array_equal(ring_par, ring_in)
     np.testing.assert_array_equal(chain_par, chain_in)
+    # points fixed to the frame given once per candidate (``fixed``): the verdicts of the same points as constant paths
+    monkeypatch.undo()
+    frame = rng.uniform([-450.0, -120.0], [60.0, 120.0], (G, 2, 2))
+    frame[::41, 1] = np.nan
+    every = np.concatenate([paths, np.broadcast_to(frame[:, None], (G, N, 2, 2))], axis=2)
+    # (the paths' chainring limits at 0, so that the frame points' decide the ring, and the chain run is judged)
+    limits = np.append(np.zeros(P), [ring_radius(bike) + 12.0, ring_radius(bike)]), np.append(chain_limit, [6.0, 2.0])
+    with options.using(kernel="numpy"):
+        ring_all, chain_all = too_close(bike, every, axle, *limits, ring_first=True)
+    assert 0 < ring_all.sum() < G and 0 < chain_all.sum() < G
+    coords = np.concatenate([np.zeros((G, 1, 2)), frame[:, ::-1]], axis=1)  # columns in another order, one unused
+    ring_fx, chain_fx = _fast.too_close_in(solved, solved, np.arange(G), cols, axle_col, N, *limits, r_ring, cogs,
+                                           True, ring_first=True, fixed=coords, fixed_cols=[2, 1])
+    np.testing.assert_array_equal(ring_fx, ring_all)
+    np.testing.assert_array_equal(chain_fx, chain_all)
 

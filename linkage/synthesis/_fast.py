@@ -24,13 +24,21 @@ from ..kinematics import evaluators
 __all__ = ["too_close_plain", "too_close_in", "tyre_hits", "path_reductions", "state_curves", "CURVES"]
 
 
-def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain,
+def _too_close_py(pts, axs, fixed, rows, cols, fcols, axle_col, N, ring_limit, chain_limit, r_ring, cogs, check_chain,
                   ring_first, ring_bad, chain_bad):
-    # candidate j is row rows[j]; its checked point k is column cols[k] of pts, its axle column axle_col of axs
-    G, P = rows.shape[0], cols.shape[0]
+    # candidate j is row rows[j]; its checked point k is column cols[k] of pts (a path), then column fcols[k - P] of
+    # fixed (a point fixed to the frame: the same at every sample); its axle column axle_col of axs
+    G, P, F = rows.shape[0], cols.shape[0], fcols.shape[0]
     for j in numba.prange(G):  # each candidate on its own: parallel over candidates, or serial
         g = rows[j]
-        for k in range(P):  # the ring: the closest sample of each point (no verdict where a sample is NaN)
+        for k in range(F):  # a frame point's distance to the chainring's centre is one number
+            x = fixed[g, fcols[k], 0]
+            y = fixed[g, fcols[k], 1]
+            d = x * x + y * y
+            if d == d and np.sqrt(d) < ring_limit[P + k]:
+                ring_bad[j] = True
+                break
+        for k in range(P if not ring_bad[j] else 0):  # the ring: each path's closest sample (no verdict at a NaN)
             col = cols[k]
             m = np.inf  # the least squared distance: its root is the least distance (sqrt is monotonic and
             nan = False  # correctly rounded), one root for the whole path
@@ -60,9 +68,13 @@ def _too_close_py(pts, axs, rows, cols, axle_col, N, ring_limit, chain_limit, r_
                 sa = np.sqrt(1.0 - ca * ca)
                 nx = ca * ux - sa * uy
                 ny = ca * uy + sa * ux
-                for k in range(P):
-                    x = pts[g, n, cols[k], 0]
-                    y = pts[g, n, cols[k], 1]
+                for k in range(P + F):
+                    if k < P:
+                        x = pts[g, n, cols[k], 0]
+                        y = pts[g, n, cols[k], 1]
+                    else:
+                        x = fixed[g, fcols[k - P], 0]
+                        y = fixed[g, fcols[k - P], 1]
                     side = nx * x
                     side += ny * y
                     side -= r_ring
@@ -120,23 +132,28 @@ def too_close_plain(paths, axle, ring_limit, chain_limit, r_ring: float, cogs, c
 
 
 def too_close_in(points, axles, rows, cols, axle_col: int, N: int, ring_limit, chain_limit, r_ring: float, cogs,
-                 check_chain: bool, *, ring_first: bool = False):
+                 check_chain: bool, *, ring_first: bool = False, fixed=None, fixed_cols=()):
     """:func:`too_close_plain` read in place from solved points: nothing is gathered.
 
     Candidate ``j`` is row ``rows[j]`` of ``points`` (G, >= N, n, 2) and
     ``axles``; its checked points are the columns ``cols`` of ``points``,
-    its rear axle column ``axle_col`` of ``axles``; the first ``N`` stroke
-    samples are checked.  Returns two boolean arrays of shape (len(rows),).
+    then the columns ``fixed_cols`` of ``fixed`` (G, m, 2), points fixed to
+    the frame (the same at every sample); ``ring_limit`` and ``chain_limit``
+    follow that order.  Its rear axle is column ``axle_col`` of ``axles``;
+    the first ``N`` stroke samples are checked.  Returns two boolean arrays
+    of shape (len(rows),).
     """
     G = len(rows)
     ring_bad = np.zeros(G, dtype=bool)
     chain_bad = np.zeros(G, dtype=bool)
-    # parallel over the candidates of a large batch, as the solver's kernel (evaluators.SERIAL_SAMPLES)
-    parallel = evaluators.kernel_threads() > 1 and G * N >= evaluators.SERIAL_SAMPLES
+    # parallel where the solve of the batch is (evaluators.SERIAL_SAMPLES), whichever candidates are left to check
+    parallel = evaluators.kernel_threads() > 1 and points.shape[0] * N >= evaluators.SERIAL_SAMPLES
     run = _too_close_parallel if parallel else _too_close
-    run(points, axles, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), int(axle_col), int(N),
-        np.ascontiguousarray(ring_limit, dtype=float), np.ascontiguousarray(chain_limit, dtype=float), float(r_ring),
-        np.asarray(cogs, dtype=float), bool(check_chain), bool(ring_first), ring_bad, chain_bad)
+    fixed = np.empty((1, 0, 2)) if fixed is None else fixed
+    run(points, axles, fixed, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64),
+        np.asarray(fixed_cols, dtype=np.int64), int(axle_col), int(N), np.ascontiguousarray(ring_limit, dtype=float),
+        np.ascontiguousarray(chain_limit, dtype=float), float(r_ring), np.asarray(cogs, dtype=float),
+        bool(check_chain), bool(ring_first), ring_bad, chain_bad)
     return ring_bad, chain_bad
 
 

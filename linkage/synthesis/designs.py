@@ -523,23 +523,12 @@ def _keep_out(problem: Problem, bike, sol, coords, sub) -> None:
         r_ring, cogs = plain_radii(bike)
         axle, N = pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1
         check_chain = bool(np.any(chain_limit > 0))
-        ring_bad = np.zeros(live.size, dtype=bool)
-        chain_bad = np.zeros(live.size, dtype=bool)
-        for moving in (True, False):
-            held = _held(bike, names, moving=moving)
-            if not held.size:
-                continue
-            if moving:  # the solved paths, read in place
-                where, cols = sol.points, [pts.index(names[k]) for k in held]
-            else:  # frame points: the drawn point at every stroke (a view, no copy)
-                idx = [bike.index(names[k]) for k in held]
-                where = np.broadcast_to(coords[:, None, idx], (coords.shape[0], N + 1, len(idx), 2))
-                cols = list(range(len(idx)))
-            ring, chain = too_close_in(where, sol.points, live, cols, axle, N, ring_limit[held], chain_limit[held],
-                                       r_ring, cogs, check_chain, ring_first=True)
-            ring_bad |= ring
-            chain_bad |= chain
-        chain_bad &= ~ring_bad  # (as one pass over every held point: the chain run judged where the ring is clear)
+        moving, fixed = _held(bike, names, moving=True), _held(bike, names, moving=False)
+        order = np.concatenate([moving, fixed])  # the solved paths, read in place, then the drawn frame points
+        ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(names[k]) for k in moving], axle,
+                                           N, ring_limit[order], chain_limit[order], r_ring, cogs, check_chain,
+                                           ring_first=True, fixed=coords,
+                                           fixed_cols=[bike.index(names[k]) for k in fixed])
     else:
         ring_bad, chain_bad = _too_close_gathered(bike, sol, coords, live, sub.size, names, ring_limit, chain_limit)
     sub[live[ring_bad]] = 7
