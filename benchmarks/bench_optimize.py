@@ -27,7 +27,7 @@ Printed, for the numpy kernel and (with the ``fast`` extra) numba:
   ``LocalCluster``) against a 2-worker ``LocalCluster`` (threads, and
   processes), over the optimizer's +-40 mm box (most designs refused by the
   cheap checks: a short job, where dispatch weighs) and over the throughput
-  figures' +-10 mm box (most designs solved and measured).
+  figures' +-10 mm box (most designs solved, a fifth of them feasible).
 
 Each figure is the best of ``--repeat`` runs; each line names the issue's
 target (optimize >= 80 % of sweep's evaluations/s, numba >= 3x numpy on
@@ -38,7 +38,8 @@ worker solves on its own thread alone, so "one worker" is the same sweep
 in this process on one thread (``evaluators.single_threaded``), and the
 all-cores figure is printed beside it.  The heap is tuned as the command
 line tunes it (``heap.keep_freed_memory``; ``LINKAGE_MALLOC=default`` leaves
-glibc's own): the figures are the commands'.
+glibc's own), and a process worker's as this process's
+(``synthesis.cluster.local_cluster``): the figures are the commands'.
 
 The machine these figures come from may be shared: quote them with the floor
 measured in the same run and the load average printed with them.
@@ -249,12 +250,11 @@ def main(argv=None) -> int:
     from linkage.kinematics.evaluators import single_threaded
 
     try:
-        import dask
         from dask.distributed import Client
 
         from linkage.synthesis.cluster import local_cluster
     except ImportError:
-        dask = None
+        Client = None
     for span in (40.0, 10.0):
         big = _grid(bike, n, span=span)
         cands = [big[m] for m in MOVES]
@@ -268,25 +268,16 @@ def main(argv=None) -> int:
         one, _ = best(alone)
         print(f"sweep of {where} ({res.feasible.mean():.0%} feasible) in this process: one thread (one worker) "
               f"{one:.2f} s ({total / one:,.0f}/s), every core {every:.2f} s ({total / every:,.0f}/s); {load()}")
-        if dask is None:
+        if Client is None:
             print("dask not installed: skipping the local cluster")
             continue
-        # dask's nanny starts worker processes with MALLOC_TRIM_THRESHOLD_=65536: every numpy temporary above
-        # 64 KiB goes back to the OS when freed and is faulted in again, which makes a worker process 2-3x slower
-        # than this one on the same chunk; the bench starts them with glibc's own threshold (as a `dask worker`
-        # started by hand)
-        environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
-                   if k != "MALLOC_TRIM_THRESHOLD_"}
-        for processes in (False, True):
+        for processes in (False, True):  # (process workers start with this process's heap: local_cluster)
             kind = "processes" if processes else "threads"
             with contextlib.ExitStack() as stack:  # both clusters up at once, taking turns with one thread's runs
-                stack.enter_context(dask.config.set({"distributed.nanny.pre-spawn-environ": environ}))
                 runs = {"one thread": timed(alone)}
                 for workers in (1, 2):
                     cluster = stack.enter_context(local_cluster(workers, processes=processes))
                     client = stack.enter_context(Client(cluster))
-                    if processes and not _options.wants_default("LINKAGE_MALLOC"):
-                        client.run(heap.keep_freed_memory)  # each worker's heap as this process's (the one worker's)
                     runs[workers] = timed(lambda client=client, cands=cands: sweep_designs(problem, cands,
                                                                                            client=client))
                 took = {k: v[0] for k, v in interleaved(runs).items()}

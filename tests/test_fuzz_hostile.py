@@ -400,16 +400,37 @@ def test_a_real_scheduler_is_identified():
         assert time.monotonic() - t0 < 1.5
 
 
+def _family() -> list[int]:
+    """This process and every process it started (their process ids)."""
+    parents = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    parents[int(entry)] = int(f.read().rpartition(")")[2].split()[1])
+            except OSError:
+                continue
+    family = [os.getpid()]
+    for pid in family:
+        family.extend(child for child, parent in parents.items() if parent == pid)
+    return family
+
+
 def _listening() -> dict[int, str]:
-    """The TCP sockets this process listens on: inode -> the local address as the kernel shows it (hex)."""
+    """The TCP sockets this process and its children listen on: inode -> the local address as the kernel shows it."""
     mine = set()
-    for fd in os.listdir("/proc/self/fd"):
+    for pid in _family():
         try:
-            link = os.readlink(f"/proc/self/fd/{fd}")
+            fds = os.listdir(f"/proc/{pid}/fd")
         except OSError:
             continue
-        if link.startswith("socket:["):
-            mine.add(int(link[8:-1]))
+        for fd in fds:
+            try:
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue
+            if link.startswith("socket:["):
+                mine.add(int(link[8:-1]))
     out = {}
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         with open(table) as f:
@@ -436,8 +457,40 @@ def test_the_local_dask_cluster_listens_only_on_loopback():
         client.close()
         cluster.close()
     assert opened, "the cluster opened no server (the test sees nothing)"
-    loopback = {"0100007F", "00000000000000000000000001000000"}  # 127.0.0.1, ::1 (the kernel's byte order)
-    assert set(opened.values()) <= loopback, opened
+    assert set(opened.values()) <= LOOPBACK, opened
+
+
+#: 127.0.0.1 and ::1 as the kernel's socket tables write them.
+LOOPBACK = {"0100007F", "00000000000000000000000001000000"}
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/net/tcp"), reason="reads the kernel's socket tables (Linux)")
+def test_a_process_cluster_listens_on_loopback_and_its_workers_keep_the_c_heap(monkeypatch):
+    """``local_cluster(processes=True)``: the scheduler, the worker processes and their nannies listen on 127.0.0.1
+    only, the workers start without dask's 64 KiB heap trim threshold and, where this process's heap is tuned (the
+    command line's), tuned as it is, and a sweep on them gives this process's numbers."""
+    distributed = pytest.importorskip("dask.distributed")
+    from linkage import examples
+    from linkage.kinematics import heap
+    from linkage.synthesis import sweep
+    from linkage.synthesis.cluster import local_cluster
+
+    before = _listening()
+    monkeypatch.setattr(heap, "tuned", lambda: True)  # as in the command line (this test process keeps its heap)
+    with local_cluster(2, processes=True) as cluster, distributed.Client(cluster) as client:
+        opened = {k: v for k, v in _listening().items() if k not in before}
+        trims = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+        if heap._glibc():
+            assert set(client.run(heap.tuned).values()) == {True}
+        bike = examples.load("horst")
+        grid = {"horst_pivot": bike.point("horst_pivot") + np.array([[0.0, 0.0], [4.0, -3.0], [-6.0, 2.0]]),
+                "rocker_pivot": bike.point("rocker_pivot") + np.array([[0.0, 0.0], [3.0, 5.0]])}
+        far = sweep(bike, list(grid), grid, ["anti_squat@sag", "travel"], client=client)
+    assert len(trims) == 2 and set(trims.values()) == {None}, trims
+    assert len(opened) >= 4 and set(opened.values()) <= LOOPBACK, opened  # the scheduler and two workers at least
+    here = sweep(bike, list(grid), grid, ["anti_squat@sag", "travel"])
+    for k in here.values:
+        np.testing.assert_array_equal(far.values[k], here.values[k])
 
 
 @pytest.mark.parametrize("address, words", [

@@ -24,7 +24,7 @@ import os
 import sys
 import threading
 
-__all__ = ["TRIM_THRESHOLD", "MMAP_THRESHOLD", "keep_freed_memory"]
+__all__ = ["TRIM_THRESHOLD", "MMAP_THRESHOLD", "keep_freed_memory", "tuned"]
 
 #: Freed memory (bytes) at the top of the heap that is kept rather than returned.
 TRIM_THRESHOLD = 256 << 20
@@ -53,6 +53,11 @@ def keep_freed_memory() -> bool:
         if _done is None:
             _done = _tune()
     return _done
+
+
+def tuned() -> bool:
+    """Whether this process's heap is tuned (:func:`keep_freed_memory` has been called here and took effect)."""
+    return _done is True
 
 
 def _tune() -> bool:

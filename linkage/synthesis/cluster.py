@@ -208,10 +208,30 @@ def local_cluster(workers: int = 2, *, processes: bool = False):
     the HTTP servers of its scheduler and workers: with thread workers
     (``inproc://`` transport, no host) they listen on every interface, the
     scheduler's on 8787 (a warning when that port is taken).  Here each
-    listens on :data:`LOOPBACK`, a free port of the loopback interface, for
-    thread and process workers alike.
-    """
-    from dask.distributed import LocalCluster
+    listens on :data:`LOOPBACK`, a free port of the loopback interface.
 
-    return LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=processes, dashboard_address=None,
-                        scheduler_kwargs={"dashboard_address": LOOPBACK}, worker_dashboard_address=LOOPBACK)
+    ``processes=True`` starts each worker in a process of its own (no
+    shared interpreter lock: the cluster that pays on a long sweep).  dask's
+    nanny starts them with ``MALLOC_TRIM_THRESHOLD_=65536``, which hands every
+    freed temporary above 64 KiB back to the system and makes a worker 2-3x
+    slower than this process on the same chunk; here they start with the C
+    library's own heap, and with this process's tuning where this process
+    has it (:func:`linkage.kinematics.heap.tuned`: the command line's).
+    """
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    from ..kinematics import heap
+
+    options = dict(n_workers=int(workers), threads_per_worker=1, processes=processes, dashboard_address=None,
+                   scheduler_kwargs={"dashboard_address": LOOPBACK}, worker_dashboard_address=LOOPBACK)
+    if not processes:
+        return LocalCluster(**options)
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        cluster = LocalCluster(**options)
+    if heap.tuned():
+        with Client(cluster) as client:
+            client.run(heap.keep_freed_memory)
+    return cluster
