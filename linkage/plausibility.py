@@ -366,6 +366,26 @@ _REFUSE_ROWS = {stage: tuple((row.quantity, *row.refuse) for row in TABLE if row
 
 # ----------------------------------------------------------------------------- static
 def _ride_values(bike) -> dict:
+    """The ride quantities of a bike, (1, k) each (read-only; kept for the bike: a batch of its designs shares them)."""
+    try:
+        return _RIDE[bike]
+    except (KeyError, TypeError):
+        pass
+    out = _read_ride_values(bike)
+    for v in out.values():
+        v.flags.writeable = False
+    try:
+        _RIDE[bike] = out
+    except TypeError:  # pragma: no cover - not weak-referenceable
+        pass
+    return out
+
+
+#: The ride quantities of each live bike.
+_RIDE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _read_ride_values(bike) -> dict:
     ride = bike.sections.get("ride") if hasattr(bike.sections, "get") else None
     ride = ride if hasattr(ride, "get") else {}
 

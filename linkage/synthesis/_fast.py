@@ -285,26 +285,27 @@ def _chain_line(px, py, r_ring, r_cog):
     return nx, ny, np.arctan2(-nx, ny), dist * sa
 
 
-def _curves_py(ax, ay, vx, vy, x0, y0, wa, wo, fx, fy, rings, cogs, rr, fr, mx, my, pitch, ratio, out):
+def _curves_py(axle, vel, top, wa, wo, front, rings, cogs, rr, fr, mx, my, pitch, ratio, out):
     # each sample m of the flattened batch, each gear k: linkage.curves.rear_curves on a plain chain (invalid="nan"),
     # operation for operation; the ground and everything not of the gear once per sample
     K = rings.shape[0]
     nan = np.nan
-    for m in numba.prange(ax.shape[0]):
-        a_x, a_y, v_x, v_y = ax[m], ay[m], vx[m], vy[m]
+    for m in numba.prange(axle.shape[0]):
+        a_x, a_y, v_x, v_y = axle[m, 0], axle[m, 1], vel[m, 0], vel[m, 1]
+        x0, y0, f_x, f_y = top[m, 0], top[m, 1], front[m, 0], front[m, 1]
         # ground (linkage.ground.ground)
         if pitch:
-            dx, dy = fx[m] - a_x, fy[m] - a_y
+            dx, dy = f_x - a_x, f_y - a_y
             dist = np.sqrt(dx * dx + dy * dy)
             angle = np.arctan2(dy, dx) + np.arccos((fr - rr) / dist)
             nx, ny = np.cos(angle), np.sin(angle)
             rcx, rcy = a_x - rr * nx, a_y - rr * ny
-            fcx, fcy = fx[m] - fr * nx, fy[m] - fr * ny
+            fcx, fcy = f_x - fr * nx, f_y - fr * ny
             tx, ty = ny, -nx
         else:
             nx, ny, tx, ty = 0.0, 1.0, 1.0, 0.0
             rcx, rcy = a_x - 0.0, a_y - rr
-            fcx, fcy = fx[m], rcy
+            fcx, fcy = f_x, rcy
         wb = (fcx - rcx) * tx + (fcy - rcy) * ty
         h = (mx - rcx) * nx + (my - rcy) * ny
         speed = np.sqrt(v_x * v_x + v_y * v_y)
@@ -321,7 +322,7 @@ def _curves_py(ax, ay, vx, vy, x0, y0, wa, wo, fx, fy, rings, cogs, rr, fr, mx, 
         for k in range(K):
             r_ring, r_cog = rings[k], cogs[k]
             o = out[k]
-            o[0, m] = a_y - y0[m]
+            o[0, m] = a_y - y0
             o[1, m] = v_y
             o[2, m] = a_x
             o[3, m] = a_y
@@ -329,10 +330,10 @@ def _curves_py(ax, ay, vx, vy, x0, y0, wa, wo, fx, fy, rings, cogs, rr, fr, mx, 
             o[5, m] = icy if finite else nan
             # the chain line at this sample and at top-out (linkage.chain.chain_line)
             cnx, cny, gamma, span = _chain_line(a_x, a_y, r_ring, r_cog)
-            _, _, gamma0, span0 = _chain_line(x0[m], y0[m], r_ring, r_cog)
+            _, _, gamma0, span0 = _chain_line(x0, y0, r_ring, r_cog)
             d = gamma - gamma0
             growth = (span - span0) + (r_ring - r_cog) * np.arctan2(np.sin(d), np.cos(d))
-            kick = (growth + r_cog * (x0[m] - a_x) / rr) / r_ring * _DEG
+            kick = (growth + r_cog * (x0 - a_x) / rr) / r_ring * _DEG
             o[6, m] = growth
             o[7, m] = ratio * kick + 0.0 if ratio == ratio else kick
             # anti-squat (linkage.anti_squat.anti_squat): the chain's direction is its normal turned clockwise
@@ -378,9 +379,8 @@ def state_curves(bike, state, gears, *, attitude: str, front, parallel: bool | N
     shape = state.axle.shape[:-1]
     M = int(np.prod(shape))
 
-    def flat(a, k=None):
-        a = np.broadcast_to(a, shape + ((2,) if k is not None else ()))
-        return np.ascontiguousarray((a[..., k] if k is not None else a).reshape(M), dtype=float)
+    def flat(a, tail=()):
+        return np.ascontiguousarray(np.broadcast_to(a, shape + tail).reshape((M,) + tail), dtype=float)
 
     radii = [gear_radii(bike, g) for g in gears]
     rings = np.array([float(r) for r, _ in radii])
@@ -392,9 +392,8 @@ def state_curves(bike, state, gears, *, attitude: str, front, parallel: bool | N
     if parallel is None:
         parallel = M >= evaluators.SERIAL_SAMPLES
     run = _curves_parallel if parallel and evaluators.kernel_threads() > 1 else _curves
-    run(flat(state.axle, 0), flat(state.axle, 1), flat(state.axle_velocity, 0), flat(state.axle_velocity, 1),
-        flat(state.axle_topout, 0), flat(state.axle_topout, 1), flat(state.axle_omega), flat(state.brake_omega),
-        flat(front, 0), flat(front, 1), rings, cogs, float(w.rear_radius), float(w.front_radius),
+    run(flat(state.axle, (2,)), flat(state.axle_velocity, (2,)), flat(state.axle_topout, (2,)), flat(state.axle_omega),
+        flat(state.brake_omega), flat(front, (2,)), rings, cogs, float(w.rear_radius), float(w.front_radius),
         float(bike.mass_centre[0]), float(bike.mass_centre[1]), attitude == "pitch", ratio, out)
     stroke = np.broadcast_to(state.stroke, shape).copy()
     return {tuple(g): {"shock_stroke": stroke, **{name: out[j, i].reshape(shape) for i, name in enumerate(CURVES)}}
