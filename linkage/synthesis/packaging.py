@@ -165,8 +165,8 @@ def _too_close(bike, paths, axle, ring_limit, chain_limit, idlers, front, ring_f
         both = np.ascontiguousarray(np.moveaxis(paths[blk], (2, 3), (0, 1)))  # (P, 2, b, N): each point's x and y
         px, py = both[:, 0], both[:, 1]  # (P, b, N), each point's samples contiguous
         bad = ring_bad[blk]
-        for k in range(P):
-            bad |= np.sqrt(px[k] * px[k] + py[k] * py[k]).min(axis=1) < ring_limit[k]
+        for k in range(P):  # the root of the least square is the least distance (sqrt is monotonic), one a path
+            bad |= np.sqrt((px[k] * px[k] + py[k] * py[k]).min(axis=1)) < ring_limit[k]
         ring_bad[blk] = bad
         if not check_chain:
             continue
