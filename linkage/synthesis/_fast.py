@@ -19,6 +19,7 @@ import types
 import numpy as np
 
 from .._jit import numba
+from ..curves import gear_radii
 from ..kinematics import evaluators
 
 __all__ = ["too_close_plain", "too_close_in", "tyre_hits", "path_reductions", "state_curves", "CURVES"]
@@ -374,8 +375,6 @@ def state_curves(bike, state, gears, *, attitude: str, front, parallel: bool | N
     dict of (int, int) -> dict of str -> ndarray, shape B
         Each gear's curves (:data:`CURVES` and ``shock_stroke``).
     """
-    from ..curves import gear_radii
-
     shape = state.axle.shape[:-1]
     M = int(np.prod(shape))
 

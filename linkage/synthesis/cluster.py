@@ -14,7 +14,8 @@ at once, a silent or foreign one within :data:`IDENTIFY_SECONDS`.
 :func:`local_cluster` starts a ``LocalCluster`` on this machine with every
 server it opens on the loopback interface.
 
-Only the standard library is imported here (dask only inside :func:`local_cluster`).
+Only the standard library and linkage's own modules are imported here (dask
+only inside :func:`local_cluster`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import threading
 import time
 
 from ..errors import UsageError
+from ..kinematics import heap
 
 __all__ = ["check_address", "identify", "local_cluster", "IDENTIFY_SECONDS", "Address", "LOOPBACK"]
 
@@ -220,8 +222,6 @@ def local_cluster(workers: int = 2, *, processes: bool = False):
     """
     import dask
     from dask.distributed import Client, LocalCluster
-
-    from ..kinematics import heap
 
     options = dict(n_workers=int(workers), threads_per_worker=1, processes=processes, dashboard_address=None,
                    scheduler_kwargs={"dashboard_address": LOOPBACK}, worker_dashboard_address=LOOPBACK)

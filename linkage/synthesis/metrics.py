@@ -225,6 +225,7 @@ def _gears(m: Metric, bike, gear) -> list:
 def _per_gear(bike, state, gears, *, attitude: str, geometry: bool, parallel: bool | None = None) -> dict:
     """The curves of ``state`` in each of ``gears``, composed at once (one gear table along a leading axis).
 
+    A dict gear -> mapping of curve name -> array of the state's batch shape.
     With the numba kernel, a plain chain's curves (no geometry curves) are
     composed compiled (:func:`linkage.synthesis._fast.state_curves`), the
     same numbers (``parallel``: see :func:`~linkage.synthesis._fast.state_curves`).
