@@ -353,6 +353,12 @@ def gearbox_single_pivot(drop=(), **overrides) -> dict:
     return merge(data, overrides, drop)
 
 
+def gearbox_at_bb(drop=(), **overrides) -> dict:
+    """The single pivot with a gearbox whose output sprocket is at the BB (a plain chain), three ratios."""
+    data = merge(single_pivot(), {"drivetrain": {"gearbox_ratios": [1.82, 1.0, 0.55], "chainrings": [30]}})
+    return merge(data, overrides, drop)
+
+
 # ------------------------------------- bikes that assemble but are no suspension
 def rigid_axle(drop=(), **overrides) -> dict:
     """The axle on a swingarm braced to the frame by a strut; the shock turns a separate rocker."""

@@ -401,8 +401,9 @@ def test_no_design_linkage_analyze_refuses_is_returned_or_written(tmp_path, monk
 @pytest.mark.parametrize("attitude", ["level", "pitch"])
 def test_compiled_state_curves_are_the_numpy_composition_bit_for_bit(attitude, monkeypatch):
     """The batch metrics' curves composed compiled (numba kernel, a plain chain) against ``rear_curves`` (numpy):
-    every bundled plain-chain bike, every fork mode, three gears, designs that do not assemble (NaN) and an axle
-    inside the chainring (no chain line: NaN chain curves), serial and parallel, the same bits."""
+    every bundled plain-chain bike and a gearbox at the BB, every fork mode, three gears, designs that do not
+    assemble (NaN) and an axle inside the chainring (no chain line: NaN chain curves), serial and parallel, the
+    same bits."""
     pytest.importorskip("numba")
     import dataclasses
 
@@ -412,10 +413,14 @@ def test_compiled_state_curves_are_the_numpy_composition_bit_for_bit(attitude, m
     from linkage.kinematics.solver import solve_batch, stroke_grid
     from linkage.synthesis import _fast, metrics
 
+    from linkage.bike import Bike
+
+    # (a gearbox at the BB: a plain chain, the kickback times the box's ratio)
+    plain = [(name, examples.load(name)) for name in examples.names()] + [
+        ("gearbox_at_bb", Bike.from_dict(bikes.with_front_end(bikes.gearbox_at_bb())))]
     rng = np.random.default_rng(11)
     seen = 0
-    for name in examples.names():
-        bike = examples.load(name)
+    for name, bike in plain:
         if bike.drivetrain.routed:
             continue
         G = 24
@@ -451,7 +456,7 @@ def test_compiled_state_curves_are_the_numpy_composition_bit_for_bit(attitude, m
                         np.testing.assert_array_equal(v, ref[gear][key], err_msg=f"{name} {fork} {gear} {key}")
                     assert np.isnan(got[gear]["chain_growth"][1, 2]) and np.isnan(got[gear]["anti_squat"][0]).all()
         seen += 1
-    assert seen >= 8
+    assert seen >= 9
 
 
 def test_compiled_keep_outs_give_the_numpy_verdicts_and_the_exact_distances(monkeypatch):
