@@ -110,7 +110,7 @@ def register(sub) -> None:
                         "local cluster (default 2)")
     p.add_argument("--dask", metavar="ADDRESS",
                        help="evaluate on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster "
-                            "(needs the distributed extra)")
+                            "of threads listening on 127.0.0.1 only (needs the distributed extra)")
     p.add_argument("--format", choices=(OutputFormat.TABLE, OutputFormat.JSON), default="table", help="output format")
     p.add_argument("--out", metavar="BEST.toml",
                    help="write the best design(s) as bike files: BEST.toml, BEST-2.toml, ...; a .dxf or .svg "
