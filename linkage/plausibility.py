@@ -287,16 +287,19 @@ def judge(bike, stage: Stage, values: dict, context: dict, *, stacklevel: int = 
     """Raise for the first refused row of ``stage``, in table order; then warn for every row outside its warn bounds."""
     where = _where(bike)
     notes = []
-    for row in TABLE:
-        if row.stage is not stage or row.quantity not in values:
+    for row in _STAGE_ROWS[stage]:
+        if row.quantity not in values:
             continue
         v = np.asarray(values[row.quantity], dtype=float).ravel()
         if v.size == 0:
             continue
-        fields = dict(context, where=where, label=row.label, unit=row.unit)
-        if not np.all(np.isfinite(v)):
+        lo, hi = float(v.min()), float(v.max())
+        if not (math.isfinite(lo) and math.isfinite(hi)):  # (NaN is the min and the max of an array holding one)
             raise ImplausibleError(f"{where}{row.label} is not finite")
-        lo, hi = float(np.min(v)), float(np.max(v))
+        inside = row.warn[0] <= lo and hi <= row.warn[1] and row.refuse[0] <= lo and hi <= row.refuse[1]
+        if inside:  # (the common case: nothing to say)
+            continue
+        fields = dict(context, where=where, label=row.label, unit=row.unit)
         names = context.get(f"{row.quantity}_names")
         for value, limit, low in ((lo, row.refuse[0], True), (hi, row.refuse[1], False)):
             if (value < limit) if low else (value > limit):
@@ -359,6 +362,9 @@ def _refused(stage: Stage, values: dict) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         return ~np.all((every >= np.repeat(lo, ks)) & (every <= np.repeat(hi, ks)), axis=1)
 
+
+#: The rows of each stage, in table order.
+_STAGE_ROWS = {stage: tuple(row for row in TABLE if row.stage is stage) for stage in Stage}
 
 #: The refuse bounds of each stage: (quantity, low, high) in table order.
 _REFUSE_ROWS = {stage: tuple((row.quantity, *row.refuse) for row in TABLE if row.stage is stage) for stage in Stage}
