@@ -481,7 +481,9 @@ def test_a_process_cluster_listens_on_loopback_and_its_workers_keep_the_c_heap(m
         opened = {k: v for k, v in _listening().items() if k not in before}
         trims = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
         if heap._glibc():
-            assert set(client.run(heap.tuned).values()) == {True}
+            # (each worker's own module asked: a lambda travels by value, the import runs in the worker)
+            asked = client.run(lambda: __import__("linkage.kinematics.heap", fromlist=["tuned"]).tuned())
+            assert set(asked.values()) == {True}, asked
         bike = examples.load("horst")
         grid = {"horst_pivot": bike.point("horst_pivot") + np.array([[0.0, 0.0], [4.0, -3.0], [-6.0, 2.0]]),
                 "rocker_pivot": bike.point("rocker_pivot") + np.array([[0.0, 0.0], [3.0, 5.0]])}
