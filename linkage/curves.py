@@ -112,6 +112,18 @@ class RearState:
     def __repr__(self) -> str:
         return f"RearState(batch shape {self.axle.shape[:-1]})"
 
+    def front_end(self, shape) -> tuple:
+        """The drawn front axle, the fork's compression and the front points, broadcast to batch shape ``shape``.
+
+        ``(front_axle (shape + (2,)), fork_compression (shape) or None,
+        front_points (shape + (3, 2)) or None)``: what
+        :func:`linkage.geometry.compressed_front_axle` takes.
+        """
+        shape = tuple(shape)
+        return (np.broadcast_to(self.front_axle, shape + (2,)),
+                None if self.fork_compression is None else np.broadcast_to(self.fork_compression, shape),
+                None if self.front_points is None else np.broadcast_to(self.front_points, shape + (3, 2)))
+
 
 @dataclass(frozen=True)
 class Curves(Mapping):
@@ -336,9 +348,7 @@ def rear_curves(bike, state: RearState, *, gear, attitude: str = "level", radius
         ratio = bike.drivetrain.gearbox_ratio() if gearbox_ratio is None else np.asarray(gearbox_ratio, float)
         kick = np.broadcast_to(ratio * kick, shape) + 0.0
     # front end: the fork's compression moves the front axle (the level attitude ignores it)
-    drawn = np.broadcast_to(state.front_axle, vec)
-    compression = None if state.fork_compression is None else np.broadcast_to(state.fork_compression, shape)
-    points = None if state.front_points is None else np.broadcast_to(state.front_points, shape + (3, 2))
+    drawn, compression, points = state.front_end(shape)
     front = _geometry.compressed_front_axle(bike, drawn, compression, points)
     # ground
     with np.errstate(invalid="ignore", divide="ignore"):

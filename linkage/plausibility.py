@@ -367,7 +367,7 @@ def _refused(stage: Stage, values: dict) -> np.ndarray:
 _STAGE_ROWS = {stage: tuple(row for row in TABLE if row.stage is stage) for stage in Stage}
 
 #: The refuse bounds of each stage: (quantity, low, high) in table order.
-_REFUSE_ROWS = {stage: tuple((row.quantity, *row.refuse) for row in TABLE if row.stage is stage) for stage in Stage}
+_REFUSE_ROWS = {stage: tuple((row.quantity, *row.refuse) for row in rows) for stage, rows in _STAGE_ROWS.items()}
 
 
 # ----------------------------------------------------------------------------- static

@@ -523,12 +523,12 @@ def _keep_out(problem: Problem, bike, sol, coords, sub) -> None:
         r_ring, cogs = plain_radii(bike)
         axle, N = pts.index(bike.wheels.rear_axle), sol.points.shape[1] - 1
         check_chain = bool(np.any(chain_limit > 0))
-        moving, fixed = _held(bike, names, moving=True), _held(bike, names, moving=False)
-        order = np.concatenate([moving, fixed])  # the solved paths, read in place, then the drawn frame points
-        ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(names[k]) for k in moving], axle,
+        solved, drawn = _held(names, pts)
+        order = solved + drawn  # the solved paths, read in place, then the drawn frame points
+        ring_bad, chain_bad = too_close_in(sol.points, sol.points, live, [pts.index(names[k]) for k in solved], axle,
                                            N, ring_limit[order], chain_limit[order], r_ring, cogs, check_chain,
                                            ring_first=True, fixed=coords,
-                                           fixed_cols=[bike.index(names[k]) for k in fixed])
+                                           fixed_cols=[bike.index(names[k]) for k in drawn])
     else:
         ring_bad, chain_bad = _too_close_gathered(bike, sol, coords, live, sub.size, names, ring_limit, chain_limit)
     sub[live[ring_bad]] = 7
@@ -536,9 +536,10 @@ def _keep_out(problem: Problem, bike, sol, coords, sub) -> None:
         sub[live[chain_bad & ~ring_bad]] = 8
 
 
-def _held(bike, names, *, moving: bool) -> np.ndarray:
-    """Indices into ``names`` of the held points that move with the suspension (or of those fixed to the frame)."""
-    return np.array([k for k, n in enumerate(names) if (n not in bike.frame.points) == moving], dtype=int)
+def _held(names, solved_names) -> tuple[list[int], list[int]]:
+    """Indices into ``names`` of the held points the solve returned, and of the others (frame points, as drawn)."""
+    return ([k for k, n in enumerate(names) if n in solved_names],
+            [k for k, n in enumerate(names) if n not in solved_names])
 
 
 def _too_close_gathered(bike, sol, coords, live, G: int, names, ring_limit, chain_limit):
@@ -548,8 +549,7 @@ def _too_close_gathered(bike, sol, coords, live, G: int, names, ring_limit, chai
     """
     pts = sol.point_names
     d = bike.drivetrain
-    solved = [k for k, n in enumerate(names) if n in pts]
-    drawn = [k for k, n in enumerate(names) if n not in pts]
+    solved, drawn = _held(names, pts)
     cols = [pts.index(n) for n in (*(names[k] for k in solved), bike.wheels.rear_axle, *(i.point for i in d.idlers),
                                    *((d.output,) if d.output is not None else ()))]
     every = sol.points[:, :-1]  # every stroke sample but the sag state

@@ -236,13 +236,9 @@ def _per_gear(bike, state, gears, *, attitude: str, geometry: bool, parallel: bo
     if not geometry and not bike.drivetrain.routed and backend() == "numba":  # the same curves compiled
         from ._fast import state_curves
 
-        shape = state.axle.shape[:-1]
-        front = np.broadcast_to(state.front_axle, shape + (2,))
-        if attitude == "pitch":  # the ground stands on the front axle at the fork's compression
-            front = compressed_front_axle(bike, front, None if state.fork_compression is None else
-                                          np.broadcast_to(state.fork_compression, shape),
-                                          None if state.front_points is None else
-                                          np.broadcast_to(state.front_points, shape + (3, 2)))
+        drawn, compression, points = state.front_end(state.axle.shape[:-1])
+        # the ground stands on the drawn front axle level, and on the one at the fork's compression pitched
+        front = compressed_front_axle(bike, drawn, compression, points) if attitude == "pitch" else drawn
         return state_curves(bike, state, gears, attitude=attitude, front=front, parallel=parallel)
     if len(gears) == 1:
         return {gears[0]: rear_curves(bike, state, gear=gears[0], attitude=attitude, invalid="nan",
